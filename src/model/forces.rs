@@ -1,31 +1,31 @@
 //! The forces on the car, one small function each, with `MODEL.md`'s formulas.
 
-use super::{Inputs, Parameters, State, TyreModel};
+use super::{Inputs, Parameters, Scalar, State, TyreModel};
 
 /// Every force and intermediate quantity of one evaluation of the model.
 #[allow(non_snake_case)]
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Forces {
+pub struct Forces<T = f64> {
     /// Front slip angle [rad].
-    pub alpha_f: f64,
+    pub alpha_f: T,
     /// Rear slip angle [rad].
-    pub alpha_r: f64,
+    pub alpha_r: T,
     /// Front lateral tyre force [N].
-    pub F_sf: f64,
+    pub F_sf: T,
     /// Rear lateral tyre force [N].
-    pub F_sr: f64,
+    pub F_sr: T,
     /// Front longitudinal tyre force [N] (the note's `F_uv`).
-    pub F_lf: f64,
+    pub F_lf: T,
     /// Rear longitudinal tyre force [N] (the note's `F_uh`).
-    pub F_lr: f64,
+    pub F_lr: T,
     /// Longitudinal air resistance [N].
-    pub F_Ax: f64,
+    pub F_Ax: T,
     /// Lateral air force from side wind [N].
-    pub F_Ay: f64,
+    pub F_Ay: T,
     /// Engine speed at which the torque is evaluated [rad/s].
-    pub w_mot: f64,
+    pub w_mot: T,
     /// Engine torque [N m].
-    pub M_mot: f64,
+    pub M_mot: T,
 }
 
 /// The inputs, held constant over a communication step, with everything that
@@ -35,33 +35,33 @@ pub struct Forces {
 /// the axle loads, the side wind force).
 #[allow(non_snake_case)]
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HeldInputs {
+pub struct HeldInputs<T = f64> {
     /// The inputs themselves.
-    pub inputs: Inputs,
+    pub inputs: Inputs<T>,
     /// `sin(delta)`.
-    pub sin_delta: f64,
+    pub sin_delta: T,
     /// `cos(delta)`.
-    pub cos_delta: f64,
+    pub cos_delta: T,
     /// The pedal weight `f1(phi)`.
-    pub f1: f64,
+    pub f1: T,
     /// The gear ratio `i_g(mu)`.
     pub i_g: f64,
     /// Front brake force, 2/3 of `F_B` [N].
-    pub F_Bf: f64,
+    pub F_Bf: T,
     /// Rear brake force, 1/3 of `F_B` [N].
-    pub F_Br: f64,
+    pub F_Br: T,
     /// Static front axle load [N].
     pub F_zf: f64,
     /// Static rear axle load [N].
     pub F_zr: f64,
     /// Lateral air force from side wind [N].
-    pub F_Ay: f64,
+    pub F_Ay: T,
 }
 
-impl HeldInputs {
+impl<T: Scalar> HeldInputs<T> {
     /// What `u` fixes for the vehicle `p`.
     #[allow(non_snake_case)]
-    pub fn new(p: &Parameters, u: &Inputs) -> Self {
+    pub fn new(p: &Parameters, u: &Inputs<T>) -> Self {
         let (sin_delta, cos_delta) = u.delta.sin_cos();
         let (F_zf, F_zr) = axle_loads(p);
         Self {
@@ -71,8 +71,8 @@ impl HeldInputs {
             f1: pedal_weight(u.phi),
             i_g: p.gear_ratio(u.gear),
             // Brake force distribution: 2/3 front, 1/3 rear.
-            F_Bf: 2.0 / 3.0 * u.F_B,
-            F_Br: 1.0 / 3.0 * u.F_B,
+            F_Bf: u.F_B * (2.0 / 3.0),
+            F_Br: u.F_B * (1.0 / 3.0),
             F_zf,
             F_zr,
             F_Ay: side_wind_force(p, u.v_wind),
@@ -92,29 +92,29 @@ impl HeldInputs {
 /// turned across a slowly sliding car would otherwise flip its force with
 /// every change of sign of its own small velocity along it, and the
 /// integrator would grind through that chattering.
-pub fn forces(p: &Parameters, s: &State, u: &Inputs) -> Forces {
+pub fn forces<T: Scalar>(p: &Parameters, s: &State<T>, u: &Inputs<T>) -> Forces<T> {
     forces_held(p, &HeldInputs::new(p, u), s, s.beta.sin_cos())
 }
 
 /// [`forces`] with the inputs' share computed already, and `sin(beta)`,
 /// `cos(beta)`, which the equations of motion use again.
 #[allow(non_snake_case)]
-pub(super) fn forces_held(
+pub(super) fn forces_held<T: Scalar>(
     p: &Parameters,
-    held: &HeldInputs,
-    s: &State,
-    (sin_beta, cos_beta): (f64, f64),
-) -> Forces {
+    held: &HeldInputs<T>,
+    s: &State<T>,
+    (sin_beta, cos_beta): (T, T),
+) -> Forces<T> {
     let contact = contact_velocities(p, s, (sin_beta, cos_beta), (held.sin_delta, held.cos_delta));
     let (alpha_f, alpha_r) = slip_angles_from(&contact, held.inputs.delta);
     let f_R = rolling_resistance_coefficient(p, s.v);
 
-    let w_mot = (s.v * held.i_g * p.i_t / p.R).max(p.w_idle);
+    let w_mot = (s.v * held.i_g * p.i_t / p.R).at_least(p.w_idle);
     let M_mot = weighted_engine_torque(held.f1, w_mot);
     let M_wheel = if contact.tail_first {
-        0.0
+        T::from(0.0)
     } else {
-        held.i_g * p.i_t * M_mot
+        M_mot * (held.i_g * p.i_t)
     };
 
     Forces {
@@ -152,7 +152,7 @@ pub(super) fn forces_held(
 /// A friction force of size `resistance` along the car: backwards, as in
 /// `MODEL.md`, unless the car slides tail first. At rest it is backwards too:
 /// the low-speed extension decides whether it holds the car.
-fn against(tail_first: bool, resistance: f64) -> f64 {
+fn against<T: Scalar>(tail_first: bool, resistance: T) -> T {
     if tail_first { resistance } else { -resistance }
 }
 
@@ -161,40 +161,47 @@ fn against(tail_first: bool, resistance: f64) -> f64 {
 /// forwards and `-v*sin(beta)` to the left, and turns with `w_z`; the front
 /// wheel is turned by `delta`. At rest the kinematic model holds, in which
 /// no wheel slips: all are 0 then, also while the car still turns.
-#[derive(Default)]
-struct ContactVelocities {
+struct ContactVelocities<T = f64> {
     /// Whether the car slides tail first, `cos(beta) < 0`. It is the side
     /// slip angle that decides this, not the sign of the velocity: the
     /// integrator's trial stages may overshoot to `v < 0` near a stop, and
     /// there the forces must continue smoothly to where the stop is located.
     tail_first: bool,
     /// Along the car, the same at every point of it.
-    rear_along: f64,
+    rear_along: T,
     /// Across the rear axle, to the left.
-    rear_across: f64,
+    rear_across: T,
     /// Across the car at the front axle, to the left.
-    front_lateral: f64,
+    front_lateral: T,
     /// Along the front wheel.
-    front_along: f64,
+    front_along: T,
     /// Across the front wheel, to its left.
-    front_across: f64,
+    front_across: T,
 }
 
-fn contact_velocities(
+fn contact_velocities<T: Scalar>(
     p: &Parameters,
-    s: &State,
-    (sin_beta, cos_beta): (f64, f64),
-    (sin_delta, cos_delta): (f64, f64),
-) -> ContactVelocities {
-    if s.v == 0.0 {
-        return ContactVelocities::default();
+    s: &State<T>,
+    (sin_beta, cos_beta): (T, T),
+    (sin_delta, cos_delta): (T, T),
+) -> ContactVelocities<T> {
+    if s.v.re() == 0.0 {
+        let zero = T::from(0.0);
+        return ContactVelocities {
+            tail_first: false,
+            rear_along: zero,
+            rear_across: zero,
+            front_lateral: zero,
+            front_along: zero,
+            front_across: zero,
+        };
     }
     let rear_along = s.v * cos_beta;
-    let front_lateral = p.l_f * s.w_z - s.v * sin_beta;
+    let front_lateral = s.w_z * p.l_f - s.v * sin_beta;
     ContactVelocities {
-        tail_first: cos_beta < 0.0,
+        tail_first: cos_beta.re() < 0.0,
         rear_along,
-        rear_across: -(p.l_r * s.w_z + s.v * sin_beta),
+        rear_across: -(s.w_z * p.l_r + s.v * sin_beta),
         front_lateral,
         front_along: rear_along * cos_delta + front_lateral * sin_delta,
         front_across: front_lateral * cos_delta - rear_along * sin_delta,
@@ -211,22 +218,27 @@ fn contact_velocities(
 /// the tyre force against the wheel's sideways slip when it rolls backwards,
 /// and is continuous where it changes direction. At rest, or where a contact
 /// point does not move sideways, the slip angle is 0.
-pub fn slip_angles(p: &Parameters, s: &State, delta: f64) -> (f64, f64) {
+pub fn slip_angles<T: Scalar>(p: &Parameters, s: &State<T>, delta: T) -> (T, T) {
     let contact = contact_velocities(p, s, s.beta.sin_cos(), delta.sin_cos());
     slip_angles_from(&contact, delta)
 }
 
-fn slip_angles_from(c: &ContactVelocities, delta: f64) -> (f64, f64) {
-    let slip = |across: f64, along: f64| {
-        if across == 0.0 {
-            0.0
+fn slip_angles_from<T: Scalar>(c: &ContactVelocities<T>, delta: T) -> (T, T) {
+    let slip = |across: T, along: T| {
+        if across.re() != 0.0 {
+            -across.divided_by(along.abs()).atan()
+        } else if along.re() != 0.0 {
+            // No sideways motion: the slip angle is +0, whatever the sign of
+            // the zero across, and as arctan is the identity to first order
+            // at 0, its derivative is that of -across/|along|.
+            T::from(0.0) - across.divided_by(along.abs())
         } else {
-            -(across / along.abs()).atan()
+            T::from(0.0)
         }
     };
     let alpha_r = slip(c.rear_across, c.rear_along);
-    let alpha_f = if c.rear_along > 0.0 && c.front_along > 0.0 {
-        delta - (c.front_lateral / c.rear_along).atan()
+    let alpha_f = if c.rear_along.re() > 0.0 && c.front_along.re() > 0.0 {
+        delta - c.front_lateral.divided_by(c.rear_along).atan()
     } else {
         slip(c.front_across, c.front_along)
     };
@@ -236,50 +248,50 @@ fn slip_angles_from(c: &ContactVelocities, delta: f64) -> (f64, f64) {
 /// The lateral force of one axle for the selected tyre model
 /// (`MODEL.md`, "Lateral tyre forces").
 #[allow(non_snake_case, clippy::too_many_arguments)]
-pub fn lateral_force(
+pub fn lateral_force<T: Scalar>(
     model: TyreModel,
-    alpha: f64,
+    alpha: T,
     B: f64,
     C: f64,
     D: f64,
     E: f64,
     cAT1: f64,
     cAT2: f64,
-) -> f64 {
+) -> T {
     match model {
         // F_s = cAT1 * arctan(cAT2 * alpha)
-        TyreModel::AT => cAT1 * (cAT2 * alpha).atan(),
+        TyreModel::AT => (alpha * cAT2).atan() * cAT1,
         // F_s = D * sin(C * arctan(B*alpha - E*(B*alpha - arctan(B*alpha))))
         TyreModel::Pacejka => {
-            let b_alpha = B * alpha;
-            D * (C * (b_alpha - E * (b_alpha - b_alpha.atan())).atan()).sin()
+            let b_alpha = alpha * B;
+            ((b_alpha - (b_alpha - b_alpha.atan()) * E).atan() * C).sin() * D
         }
     }
 }
 
 /// Pedal weighting `f1(phi) = 1 - exp(-3*phi)`.
-pub fn pedal_weight(phi: f64) -> f64 {
-    1.0 - (-3.0 * phi).exp()
+pub fn pedal_weight<T: Scalar>(phi: T) -> T {
+    T::from(1.0) - (phi * -3.0).exp()
 }
 
 /// Full-load torque `f2(w) = -37.8 + 1.54*w - 0.0019*w^2` [N m].
-pub fn full_load_torque(w: f64) -> f64 {
-    -37.8 + 1.54 * w - 0.0019 * w * w
+pub fn full_load_torque<T: Scalar>(w: T) -> T {
+    T::from(-37.8) + w * 1.54 - w * 0.0019 * w
 }
 
 /// Drag torque `f3(w) = -34.9 - 0.04775*w` [N m].
-pub fn drag_torque(w: f64) -> f64 {
-    -34.9 - 0.04775 * w
+pub fn drag_torque<T: Scalar>(w: T) -> T {
+    T::from(-34.9) - w * 0.04775
 }
 
 /// Engine torque `M_mot = f1(phi)*f2(w) + (1 - f1(phi))*f3(w)` [N m].
-pub fn engine_torque(phi: f64, w: f64) -> f64 {
+pub fn engine_torque<T: Scalar>(phi: T, w: T) -> T {
     weighted_engine_torque(pedal_weight(phi), w)
 }
 
 /// [`engine_torque`] for the pedal weight `f1 = f1(phi)`.
-fn weighted_engine_torque(f1: f64, w: f64) -> f64 {
-    f1 * full_load_torque(w) + (1.0 - f1) * drag_torque(w)
+fn weighted_engine_torque<T: Scalar>(f1: T, w: T) -> T {
+    f1 * full_load_torque(w) + (T::from(1.0) - f1) * drag_torque(w)
 }
 
 /// Static axle loads `(F_zf, F_zr) = (m*l_r*g, m*l_f*g) / (l_f + l_r)` [N].
@@ -291,21 +303,21 @@ pub fn axle_loads(p: &Parameters) -> (f64, f64) {
 
 /// Rolling resistance coefficient `f_R = f_R0 + f_R1*(V/100) + f_R4*(V/100)^4`
 /// with `V = 3.6*v` in km/h.
-pub fn rolling_resistance_coefficient(p: &Parameters, v: f64) -> f64 {
-    let speed = 3.6 * v / 100.0;
+pub fn rolling_resistance_coefficient<T: Scalar>(p: &Parameters, v: T) -> T {
+    let speed = v * 3.6 / 100.0;
     let speed_squared = speed * speed;
-    p.f_R0 + p.f_R1 * speed + p.f_R4 * speed_squared * speed_squared
+    T::from(p.f_R0) + speed * p.f_R1 + speed_squared * p.f_R4 * speed_squared
 }
 
 /// Longitudinal air resistance `F_Ax = 1/2 * c_w * rho * A * v^2` [N].
-pub fn air_drag(p: &Parameters, v: f64) -> f64 {
-    0.5 * p.c_w * p.rho * p.A * v * v
+pub fn air_drag<T: Scalar>(p: &Parameters, v: T) -> T {
+    v * (0.5 * p.c_w * p.rho * p.A) * v
 }
 
 /// Lateral air force `F_Ay = 1/2 * c_y * rho * A * v_R * |v_R|` [N]: signed, so
 /// that wind from the right pushes the other way.
-pub fn side_wind_force(p: &Parameters, v_wind: f64) -> f64 {
-    0.5 * p.c_y * p.rho * p.A * v_wind * v_wind.abs()
+pub fn side_wind_force<T: Scalar>(p: &Parameters, v_wind: T) -> T {
+    v_wind * (0.5 * p.c_y * p.rho * p.A) * v_wind.abs()
 }
 
 #[cfg(test)]

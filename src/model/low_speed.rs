@@ -20,7 +20,7 @@
 //! it pulls away when the force along its direction of travel at rest,
 //! [`rest_acceleration`], becomes positive; the integrator finds both events.
 
-use super::{Forces, Inputs, Parameters, State, TyreModel};
+use super::{Forces, Inputs, Parameters, Scalar, State, TyreModel};
 
 /// The longitudinal mode of the car.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -34,16 +34,16 @@ pub enum Motion {
 impl Motion {
     /// The weight of the note's equations in this mode at speed `v`:
     /// [`dynamic_weight`] while rolling, 0 while stopped.
-    pub fn weight(self, p: &Parameters, v: f64) -> f64 {
+    pub fn weight<T: Scalar>(self, p: &Parameters, v: T) -> T {
         match self {
             Self::Rolling => dynamic_weight(p, v),
-            Self::Stopped => 0.0,
+            Self::Stopped => T::from(0.0),
         }
     }
 
     /// The mode of a car in state `s` with inputs `u`.
-    pub fn of(p: &Parameters, s: &State, u: &Inputs) -> Self {
-        if s.v > 0.0 || rest_acceleration(p, s, u) > 0.0 {
+    pub fn of<T: Scalar>(p: &Parameters, s: &State<T>, u: &Inputs<T>) -> Self {
+        if s.v.re() > 0.0 || rest_acceleration(p, s, u).re() > 0.0 {
             Self::Rolling
         } else {
             Self::Stopped
@@ -53,16 +53,19 @@ impl Motion {
 
 /// The weight `lambda` of the note's equations at speed `v`:
 /// `s^2*(3 - 2*s)` with `s = clamp(v/v_blend, 0, 1)`.
-pub fn dynamic_weight(p: &Parameters, v: f64) -> f64 {
-    let s = (v / p.v_blend).clamp(0.0, 1.0);
-    s * s * (3.0 - 2.0 * s)
+pub fn dynamic_weight<T: Scalar>(p: &Parameters, v: T) -> T {
+    let s = (v / p.v_blend).clamped(0.0, 1.0);
+    s * s * (T::from(3.0) - s * 2.0)
 }
 
 /// The kinematic model's side slip angle `-arctan(l_r*tan(delta)/(l_f+l_r))`
 /// and its cosine, `1/sqrt(1 + (l_r*tan(delta)/(l_f+l_r))^2)`.
-pub fn kinematic_side_slip(p: &Parameters, delta: f64) -> (f64, f64) {
-    let ratio = p.l_r * delta.tan() / p.wheel_base();
-    (-ratio.atan(), 1.0 / ratio.mul_add(ratio, 1.0).sqrt())
+pub fn kinematic_side_slip<T: Scalar>(p: &Parameters, delta: T) -> (T, T) {
+    let ratio = delta.tangent() * p.l_r / p.wheel_base();
+    (
+        -ratio.atan(),
+        ratio.fused_mul_add(ratio, T::from(1.0)).sqrt().recip(),
+    )
 }
 
 /// The rate [1/s] at which the kinematic part draws `beta` and `w_z` to their
@@ -79,36 +82,44 @@ pub fn kinematic_rate(p: &Parameters) -> f64 {
 /// The acceleration along the direction of travel from every force but the
 /// tyres' lateral ones, which the kinematic model replaces by its constraint:
 /// `[(F_lr - F_Ax)*cos(beta) + F_lf*cos(delta + beta) + F_Ay*sin(beta)] / m`.
-pub fn kinematic_acceleration(p: &Parameters, s: &State, u: &Inputs, f: &Forces) -> f64 {
+pub fn kinematic_acceleration<T: Scalar>(
+    p: &Parameters,
+    s: &State<T>,
+    u: &Inputs<T>,
+    f: &Forces<T>,
+) -> T {
     ((f.F_lr - f.F_Ax) * s.beta.cos() + f.F_lf * (u.delta + s.beta).cos() + f.F_Ay * s.beta.sin())
         / p.m
 }
 
 /// [`kinematic_acceleration`] of the car at rest in state `s`: positive when
 /// the drive overcomes brakes, rolling resistance and engine drag.
-pub fn rest_acceleration(p: &Parameters, s: &State, u: &Inputs) -> f64 {
-    let at_rest = State { v: 0.0, ..*s };
+pub fn rest_acceleration<T: Scalar>(p: &Parameters, s: &State<T>, u: &Inputs<T>) -> T {
+    let at_rest = State {
+        v: T::from(0.0),
+        ..*s
+    };
     kinematic_acceleration(p, &at_rest, u, &super::forces(p, &at_rest, u))
 }
 
 /// The kinematic part of `(v', beta', w_z')` for mode `motion`.
-pub fn kinematic_derivatives(
+pub fn kinematic_derivatives<T: Scalar>(
     p: &Parameters,
-    s: &State,
-    u: &Inputs,
-    f: &Forces,
+    s: &State<T>,
+    u: &Inputs<T>,
+    f: &Forces<T>,
     motion: Motion,
-) -> (f64, f64, f64) {
+) -> (T, T, T) {
     let v_dot = match motion {
         Motion::Rolling => kinematic_acceleration(p, s, u, f),
-        Motion::Stopped => 0.0,
+        Motion::Stopped => T::from(0.0),
     };
     let (beta_kinematic, cos_beta_kinematic) = kinematic_side_slip(p, u.delta);
     // w_z = v*cos(beta)*tan(delta)/(l_f+l_r), and its derivative at constant delta.
-    let curvature = cos_beta_kinematic * u.delta.tan() / p.wheel_base();
+    let curvature = cos_beta_kinematic * u.delta.tangent() / p.wheel_base();
     let rate = kinematic_rate(p);
-    let beta_dot = rate * (beta_kinematic - s.beta);
-    let w_z_dot = v_dot * curvature + rate * (s.v * curvature - s.w_z);
+    let beta_dot = (beta_kinematic - s.beta) * rate;
+    let w_z_dot = v_dot * curvature + (s.v * curvature - s.w_z) * rate;
     (v_dot, beta_dot, w_z_dot)
 }
 

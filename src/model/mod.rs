@@ -1,14 +1,22 @@
 //! The single track model of `MODEL.md`: parameters, inputs, state, forces and
 //! equations of motion.
 //!
-//! Plain Rust on `f64`: no FMI types, no `unsafe`, no allocation. The names of
-//! the fields are those of `MODEL.md` and of the model description, which is
+//! Plain Rust: no FMI types, no `unsafe`, no allocation. The names of the
+//! fields are those of `MODEL.md` and of the model description, which is
 //! where their defaults come from (see [`crate::interface`]).
+//!
+//! Inputs, state, forces and outputs are generic over the number type,
+//! [`Scalar`]: `f64`, the default, for simulation, and a dual number for
+//! exact directional derivatives ([`directional_derivatives`]). The
+//! parameters are always `f64`: nothing is differentiated with respect to
+//! them.
 
 mod forces;
 mod inertial;
 mod low_speed;
 mod motion;
+mod scalar;
+mod tangent;
 
 pub use forces::{
     Forces, HeldInputs, air_drag, axle_loads, drag_torque, engine_torque, forces, full_load_torque,
@@ -21,8 +29,10 @@ pub use low_speed::{
 };
 pub use motion::{
     Evaluation, body_accelerations, derivatives, derivatives_held, evaluate_held, outputs,
-    outputs_of, yaw_acceleration,
+    outputs_in, outputs_of, outputs_of_in, yaw_acceleration,
 };
+pub use scalar::Scalar;
+pub use tangent::{Tangent, directional_derivatives, tangent};
 
 use nalgebra::SVector;
 
@@ -140,34 +150,34 @@ impl Parameters {
 /// The driver's and the environment's inputs, held constant over a step.
 #[allow(non_snake_case)]
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Inputs {
+pub struct Inputs<T = f64> {
     /// Steering angle of the front wheel [rad].
-    pub delta: f64,
+    pub delta: T,
     /// Total brake force [N].
-    pub F_B: f64,
+    pub F_B: T,
     /// Accelerator pedal position [1].
-    pub phi: f64,
+    pub phi: T,
     /// Lateral air velocity `v_R` [m/s].
-    pub v_wind: f64,
+    pub v_wind: T,
     /// Selected gear `mu` in 1..=5.
     pub gear: i32,
 }
 
 /// The state of equations of motion I.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct State {
+pub struct State<T = f64> {
     /// Position of the centre of gravity [m].
-    pub x: f64,
+    pub x: T,
     /// Position of the centre of gravity, to the left of `x` [m].
-    pub y: f64,
+    pub y: T,
     /// Speed of the centre of gravity [m/s].
-    pub v: f64,
+    pub v: T,
     /// Side slip angle [rad]: the velocity points in direction `psi - beta`.
-    pub beta: f64,
+    pub beta: T,
     /// Yaw angle [rad].
-    pub psi: f64,
+    pub psi: T,
     /// Yaw rate [rad/s].
-    pub w_z: f64,
+    pub w_z: T,
 }
 
 impl State {
@@ -189,30 +199,63 @@ impl State {
     }
 }
 
+impl<T: Copy> State<T> {
+    /// The state with `f` applied to each component.
+    fn map<U>(&self, f: impl Fn(T) -> U) -> State<U> {
+        State {
+            x: f(self.x),
+            y: f(self.y),
+            v: f(self.v),
+            beta: f(self.beta),
+            psi: f(self.psi),
+            w_z: f(self.w_z),
+        }
+    }
+}
+
 /// The model's computed outputs, consistent with one state and one set of inputs.
 #[allow(non_snake_case)]
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Outputs {
+pub struct Outputs<T = f64> {
     /// Longitudinal acceleration in the body frame [m/s2].
-    pub a_x: f64,
+    pub a_x: T,
     /// Lateral acceleration in the body frame, positive to the left [m/s2].
-    pub a_y: f64,
+    pub a_y: T,
     /// Front slip angle [rad].
-    pub alpha_f: f64,
+    pub alpha_f: T,
     /// Rear slip angle [rad].
-    pub alpha_r: f64,
+    pub alpha_r: T,
     /// Front lateral tyre force [N].
-    pub F_sf: f64,
+    pub F_sf: T,
     /// Rear lateral tyre force [N].
-    pub F_sr: f64,
+    pub F_sr: T,
     /// Front longitudinal tyre force [N].
-    pub F_lf: f64,
+    pub F_lf: T,
     /// Rear longitudinal tyre force [N].
-    pub F_lr: f64,
+    pub F_lr: T,
     /// Engine speed used for the torque [rad/s].
-    pub w_mot: f64,
+    pub w_mot: T,
     /// Engine torque [N m].
-    pub M_mot: f64,
+    pub M_mot: T,
     /// Steering wheel angle [rad].
-    pub delta_w: f64,
+    pub delta_w: T,
+}
+
+impl<T: Copy> Outputs<T> {
+    /// The outputs with `f` applied to each of them.
+    fn map<U>(&self, f: impl Fn(T) -> U) -> Outputs<U> {
+        Outputs {
+            a_x: f(self.a_x),
+            a_y: f(self.a_y),
+            alpha_f: f(self.alpha_f),
+            alpha_r: f(self.alpha_r),
+            F_sf: f(self.F_sf),
+            F_sr: f(self.F_sr),
+            F_lf: f(self.F_lf),
+            F_lr: f(self.F_lr),
+            w_mot: f(self.w_mot),
+            M_mot: f(self.M_mot),
+            delta_w: f(self.delta_w),
+        }
+    }
 }

@@ -3,33 +3,43 @@
 
 use super::forces::{HeldInputs, forces_held};
 use super::low_speed::{Motion, kinematic_derivatives};
-use super::{Forces, Inputs, Outputs, Parameters, State};
+use super::{Forces, Inputs, Outputs, Parameters, Scalar, State};
 
 /// The time derivative of the state in mode `motion`: equations of motion I
 /// at and above `v_blend`, their blend with the kinematic model below it
 /// (see [`super::low_speed`]).
-pub fn derivatives(p: &Parameters, s: &State, u: &Inputs, motion: Motion) -> State {
+pub fn derivatives<T: Scalar>(
+    p: &Parameters,
+    s: &State<T>,
+    u: &Inputs<T>,
+    motion: Motion,
+) -> State<T> {
     derivatives_held(p, &HeldInputs::new(p, u), s, motion)
 }
 
 /// [`derivatives`] for inputs whose share is computed already: what the
 /// integrator evaluates at each stage of a step.
-pub fn derivatives_held(p: &Parameters, held: &HeldInputs, s: &State, motion: Motion) -> State {
+pub fn derivatives_held<T: Scalar>(
+    p: &Parameters,
+    held: &HeldInputs<T>,
+    s: &State<T>,
+    motion: Motion,
+) -> State<T> {
     let beta = s.beta.sin_cos();
     let f = forces_held(p, held, s, beta);
     derivatives_from_forces(p, held, s, &f, beta, motion)
 }
 
-fn derivatives_from_forces(
+fn derivatives_from_forces<T: Scalar>(
     p: &Parameters,
-    held: &HeldInputs,
-    s: &State,
-    f: &Forces,
-    beta: (f64, f64),
+    held: &HeldInputs<T>,
+    s: &State<T>,
+    f: &Forces<T>,
+    beta: (T, T),
     motion: Motion,
-) -> State {
+) -> State<T> {
     let weight = motion.weight(p, s.v);
-    if weight == 1.0 {
+    if weight.re() == 1.0 {
         return note_derivatives(p, held, s, f, beta);
     }
     let (v_dot, beta_dot, w_z_dot) = kinematic_derivatives(p, s, &held.inputs, f, motion);
@@ -42,9 +52,9 @@ fn derivatives_from_forces(
         psi: s.w_z,
         w_z: w_z_dot,
     };
-    if weight > 0.0 {
+    if weight.re() > 0.0 {
         let note = note_derivatives(p, held, s, f, beta);
-        let blend = |note: f64, kinematic: f64| weight * note + (1.0 - weight) * kinematic;
+        let blend = |note: T, kinematic: T| weight * note + (T::from(1.0) - weight) * kinematic;
         blended.v = blend(note.v, v_dot);
         blended.beta = blend(note.beta, beta_dot);
         blended.w_z = blend(note.w_z, w_z_dot);
@@ -55,13 +65,13 @@ fn derivatives_from_forces(
 /// Equations of motion I of `MODEL.md`, for `v > 0`. The sine and cosine of
 /// `delta + beta` come from those of `delta` and `beta` by the addition
 /// theorems, which saves two transcendental functions per evaluation.
-fn note_derivatives(
+fn note_derivatives<T: Scalar>(
     p: &Parameters,
-    held: &HeldInputs,
-    s: &State,
-    f: &Forces,
-    (sin_beta, cos_beta): (f64, f64),
-) -> State {
+    held: &HeldInputs<T>,
+    s: &State<T>,
+    f: &Forces<T>,
+    (sin_beta, cos_beta): (T, T),
+) -> State<T> {
     let (sin_delta, cos_delta) = (held.sin_delta, held.cos_delta);
     let sin_delta_beta = sin_delta * cos_beta + cos_delta * sin_beta;
     let cos_delta_beta = cos_delta * cos_beta - sin_delta * sin_beta;
@@ -79,7 +89,7 @@ fn note_derivatives(
             + f.F_lf * sin_delta_beta
             + rear_lateral * cos_beta
             + f.F_sf * cos_delta_beta)
-            / (p.m * s.v);
+            .divided_by(s.v * p.m);
 
     State {
         x: s.v * cos_course,
@@ -93,12 +103,12 @@ fn note_derivatives(
 
 /// `w_z' = psi'' = [F_sf*l_f*cos(delta) - F_sr*l_r - F_Ay*e_SP + F_lf*l_f*sin(delta)] / I_zz`,
 /// the same in both forms of the equations of motion.
-pub fn yaw_acceleration(p: &Parameters, f: &Forces, delta: f64) -> f64 {
+pub fn yaw_acceleration<T: Scalar>(p: &Parameters, f: &Forces<T>, delta: T) -> T {
     let (sin_delta, cos_delta) = delta.sin_cos();
     yaw_acceleration_of(p, f, sin_delta, cos_delta)
 }
 
-fn yaw_acceleration_of(p: &Parameters, f: &Forces, sin_delta: f64, cos_delta: f64) -> f64 {
+fn yaw_acceleration_of<T: Scalar>(p: &Parameters, f: &Forces<T>, sin_delta: T, cos_delta: T) -> T {
     (f.F_sf * p.l_f * cos_delta - f.F_sr * p.l_r - f.F_Ay * p.e_SP + f.F_lf * p.l_f * sin_delta)
         / p.I_zz
 }
@@ -106,29 +116,47 @@ fn yaw_acceleration_of(p: &Parameters, f: &Forces, sin_delta: f64, cos_delta: f6
 /// Body-frame accelerations of the centre of gravity (`MODEL.md`, "Equations of
 /// motion II"): `a_x = (F_lr - F_Ax + F_lf*cos(delta) - F_sf*sin(delta)) / m`,
 /// `a_y = (F_sr - F_Ay + F_lf*sin(delta) + F_sf*cos(delta)) / m`.
-pub fn body_accelerations(p: &Parameters, f: &Forces, delta: f64) -> (f64, f64) {
+pub fn body_accelerations<T: Scalar>(p: &Parameters, f: &Forces<T>, delta: T) -> (T, T) {
     let (sin_delta, cos_delta) = delta.sin_cos();
     body_accelerations_of(p, f, sin_delta, cos_delta)
 }
 
-fn body_accelerations_of(p: &Parameters, f: &Forces, sin_delta: f64, cos_delta: f64) -> (f64, f64) {
+fn body_accelerations_of<T: Scalar>(
+    p: &Parameters,
+    f: &Forces<T>,
+    sin_delta: T,
+    cos_delta: T,
+) -> (T, T) {
     let a_x = (f.F_lr - f.F_Ax + f.F_lf * cos_delta - f.F_sf * sin_delta) / p.m;
     let a_y = (f.F_sr - f.F_Ay + f.F_lf * sin_delta + f.F_sf * cos_delta) / p.m;
     (a_x, a_y)
 }
 
-/// The outputs for one state and set of inputs.
+/// The outputs for one state and set of inputs, in the mode [`Motion::of`]
+/// gives them: [`outputs_in`] that mode.
+pub fn outputs<T: Scalar>(p: &Parameters, s: &State<T>, u: &Inputs<T>) -> Outputs<T> {
+    outputs_in(p, s, u, Motion::of(p, s, u))
+}
+
+/// The outputs for one state and set of inputs in mode `motion`, which a
+/// caller that keeps the mode (the integrator's, until an event switches it)
+/// passes rather than have it computed from the state again.
 ///
 /// Below `v_blend` the tyre laws' lateral forces act with the weight of the
 /// note's equations, and the accelerations are those of the blended motion:
 /// the centre of gravity moves with speed `v` along the course `psi - beta`,
 /// so in the body frame `a_x = v'*cos(beta) + v*(w_z - beta')*sin(beta)` and
 /// `a_y = -v'*sin(beta) + v*(w_z - beta')*cos(beta)`.
-pub fn outputs(p: &Parameters, s: &State, u: &Inputs) -> Outputs {
+pub fn outputs_in<T: Scalar>(
+    p: &Parameters,
+    s: &State<T>,
+    u: &Inputs<T>,
+    motion: Motion,
+) -> Outputs<T> {
     let held = HeldInputs::new(p, u);
     let beta = s.beta.sin_cos();
     let f = forces_held(p, &held, s, beta);
-    outputs_of(
+    outputs_of_in(
         p,
         &held,
         &Evaluation {
@@ -136,25 +164,26 @@ pub fn outputs(p: &Parameters, s: &State, u: &Inputs) -> Outputs {
             forces: f,
             sin_cos_beta: beta,
         },
+        motion,
     )
 }
 
 /// The forces at one state, with the sine and cosine of its side slip angle:
 /// what an evaluation of the derivative leaves for the outputs.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Evaluation {
-    pub state: State,
-    pub forces: Forces,
-    pub sin_cos_beta: (f64, f64),
+pub struct Evaluation<T = f64> {
+    pub state: State<T>,
+    pub forces: Forces<T>,
+    pub sin_cos_beta: (T, T),
 }
 
 /// [`derivatives_held`], and the evaluation it made.
-pub fn evaluate_held(
+pub fn evaluate_held<T: Scalar>(
     p: &Parameters,
-    held: &HeldInputs,
-    s: &State,
+    held: &HeldInputs<T>,
+    s: &State<T>,
     motion: Motion,
-) -> (State, Evaluation) {
+) -> (State<T>, Evaluation<T>) {
     let beta = s.beta.sin_cos();
     let f = forces_held(p, held, s, beta);
     let derivative = derivatives_from_forces(p, held, s, &f, beta, motion);
@@ -168,16 +197,31 @@ pub fn evaluate_held(
 
 /// [`outputs`] from an evaluation with the inputs `held`: the same numbers,
 /// bit for bit, without evaluating the forces again.
-pub fn outputs_of(p: &Parameters, held: &HeldInputs, evaluation: &Evaluation) -> Outputs {
+pub fn outputs_of<T: Scalar>(
+    p: &Parameters,
+    held: &HeldInputs<T>,
+    evaluation: &Evaluation<T>,
+) -> Outputs<T> {
+    let motion = Motion::of(p, &evaluation.state, &held.inputs);
+    outputs_of_in(p, held, evaluation, motion)
+}
+
+/// [`outputs_in`] mode `motion` from an evaluation with the inputs `held`:
+/// the same numbers, bit for bit, without evaluating the forces again.
+pub fn outputs_of_in<T: Scalar>(
+    p: &Parameters,
+    held: &HeldInputs<T>,
+    evaluation: &Evaluation<T>,
+    motion: Motion,
+) -> Outputs<T> {
     let (s, f, beta) = (
         &evaluation.state,
         &evaluation.forces,
         evaluation.sin_cos_beta,
     );
     let u = &held.inputs;
-    let motion = Motion::of(p, s, u);
     let weight = motion.weight(p, s.v);
-    let (a_x, a_y) = if weight == 1.0 {
+    let (a_x, a_y) = if weight.re() == 1.0 {
         body_accelerations_of(p, f, held.sin_delta, held.cos_delta)
     } else {
         let d = derivatives_from_forces(p, held, s, f, beta, motion);
@@ -199,7 +243,7 @@ pub fn outputs_of(p: &Parameters, held: &HeldInputs, evaluation: &Evaluation) ->
         F_lr: f.F_lr,
         w_mot: f.w_mot,
         M_mot: f.M_mot,
-        delta_w: p.i_L * u.delta,
+        delta_w: u.delta * p.i_L,
     }
 }
 

@@ -1,0 +1,427 @@
+//! Exact directional derivatives of the model by forward-mode automatic
+//! differentiation: one evaluation on dual numbers ([`Dual64`]) whose
+//! derivative parts are seeded with a direction in the state and the
+//! continuous inputs gives the Jacobians of the state derivative and of the
+//! outputs times that direction, with no step size to choose.
+//!
+//! The mode and the gear are discrete and are not differentiated. Where the
+//! model branches on a value (at rest, tail first, the engine at idle, the
+//! blend's ends), the derivative is that of the branch the point lies in.
+
+use num_dual::Dual64;
+
+use super::forces::HeldInputs;
+use super::low_speed::Motion;
+use super::motion::{evaluate_held, outputs_of_in};
+use super::{Inputs, Outputs, Parameters, State};
+
+/// The state derivative and the outputs at one point, with their directional
+/// derivatives along one direction `(ds, du)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tangent {
+    /// The state derivative, [`derivatives`](super::derivatives), bit for bit.
+    pub derivatives: State,
+    /// The outputs, [`outputs_in`](super::outputs_in), bit for bit.
+    pub outputs: Outputs,
+    /// The Jacobian of the state derivative times `(ds, du)`.
+    pub d_derivatives: State,
+    /// The Jacobian of the outputs times `(ds, du)`.
+    pub d_outputs: Outputs,
+}
+
+/// The state derivative `derivatives(p, s, u, motion)` and the outputs
+/// `outputs_in(p, s, u, motion)`, with their directional derivatives along
+/// the change `ds` of the state and `du` of the inputs (`du.gear` is
+/// ignored), in one forward pass on dual numbers.
+pub fn tangent(
+    p: &Parameters,
+    s: &State,
+    u: &Inputs,
+    motion: Motion,
+    ds: &State,
+    du: &Inputs,
+) -> Tangent {
+    let s = State {
+        x: Dual64::new(s.x, ds.x),
+        y: Dual64::new(s.y, ds.y),
+        v: Dual64::new(s.v, ds.v),
+        beta: Dual64::new(s.beta, ds.beta),
+        psi: Dual64::new(s.psi, ds.psi),
+        w_z: Dual64::new(s.w_z, ds.w_z),
+    };
+    let u = Inputs {
+        delta: Dual64::new(u.delta, du.delta),
+        F_B: Dual64::new(u.F_B, du.F_B),
+        phi: Dual64::new(u.phi, du.phi),
+        v_wind: Dual64::new(u.v_wind, du.v_wind),
+        gear: u.gear,
+    };
+    let held = HeldInputs::new(p, &u);
+    let (derivatives, evaluation) = evaluate_held(p, &held, &s, motion);
+    let outputs = outputs_of_in(p, &held, &evaluation, motion);
+    Tangent {
+        derivatives: derivatives.map(|x| x.re),
+        outputs: outputs.map(|x| x.re),
+        d_derivatives: derivatives.map(|x| x.eps),
+        d_outputs: outputs.map(|x| x.eps),
+    }
+}
+
+/// The directional derivatives of the state derivative
+/// `derivatives(p, s, u, motion)` and of the outputs
+/// `outputs_in(p, s, u, motion)` along `(ds, du)`: their Jacobians with
+/// respect to the state and the continuous inputs times that direction
+/// (`du.gear` is ignored). [`tangent`] gives the values too.
+pub fn directional_derivatives(
+    p: &Parameters,
+    s: &State,
+    u: &Inputs,
+    motion: Motion,
+    ds: &State,
+    du: &Inputs,
+) -> (State, Outputs) {
+    let t = tangent(p, s, u, motion, ds, du);
+    (t.d_derivatives, t.d_outputs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{TyreModel, derivatives, outputs, outputs_in};
+
+    /// The differentiated variables, in the order of a [`Point`]'s array:
+    /// the state, then the continuous inputs.
+    const NAMES: [&str; 10] = [
+        "x", "y", "v", "beta", "psi", "w_z", "delta", "F_B", "phi", "v_wind",
+    ];
+
+    /// One operating point: the state and the continuous inputs as one
+    /// array in the order of [`NAMES`], the gear and the mode.
+    #[derive(Clone, Copy, Debug)]
+    struct Point {
+        name: &'static str,
+        values: [f64; 10],
+        gear: i32,
+        motion: Motion,
+        /// The weights of the mixed direction's components.
+        mixed: [f64; 10],
+    }
+
+    /// A mixed direction that moves every variable at once.
+    const MIXED: [f64; 10] = [0.3, -0.2, 0.7, 0.5, -0.4, 0.6, -0.8, 0.9, 0.35, -0.45];
+
+    /// [`MIXED`] without a change of speed, for a car at rest: off `v = 0`
+    /// together with `beta`, `w_z` or `delta`, the slip angles jump from the
+    /// at-rest 0 to values of order 1 (their ratio of the contact
+    /// velocities), a discontinuity no finite difference resolves.
+    const MIXED_AT_REST: [f64; 10] = [0.3, -0.2, 0.0, 0.5, -0.4, 0.6, -0.8, 0.9, 0.35, -0.45];
+
+    fn points(p: &Parameters) -> Vec<Point> {
+        let point = |name, values, gear, motion| Point {
+            name,
+            values,
+            gear,
+            motion,
+            mixed: MIXED,
+        };
+        let v_blend = p.v_blend;
+        vec![
+            // x, y, v, beta, psi, w_z, delta, F_B, phi, v_wind
+            //
+            // Straight ahead no contact point moves sideways: the slip
+            // angles' case of exactly 0 across, which must still carry
+            // their derivatives.
+            point(
+                "cruising at 20 m/s",
+                [10.0, -3.0, 20.0, 0.0, 0.1, 0.0, 0.0, 0.0, 0.2, 0.0],
+                4,
+                Motion::Rolling,
+            ),
+            point(
+                "cornering at 30 m/s",
+                [50.0, 20.0, 30.0, 0.05, 0.8, 0.3, 0.04, 0.0, 0.5, 3.0],
+                4,
+                Motion::Rolling,
+            ),
+            point(
+                "braking",
+                [0.0, 0.0, 15.0, 0.01, -0.3, 0.05, 0.02, 9000.0, 0.0, -2.0],
+                3,
+                Motion::Rolling,
+            ),
+            point(
+                "full throttle in gear 1 at 5 m/s",
+                [0.0, 0.0, 5.0, -0.02, 0.0, 0.1, 0.05, 0.0, 1.0, 0.0],
+                1,
+                Motion::Rolling,
+            ),
+            point(
+                "spinning, tail first",
+                [0.0, 0.0, 20.0, 2.5, 1.0, 1.0, 0.1, 2000.0, 0.3, 1.0],
+                2,
+                Motion::Rolling,
+            ),
+            point(
+                "steering below v_blend",
+                [0.0, 0.0, 0.9 * v_blend, -0.05, 0.2, 0.1, 0.2, 0.0, 0.4, 0.0],
+                1,
+                Motion::Rolling,
+            ),
+            point(
+                "steering above v_blend",
+                [0.0, 0.0, 1.1 * v_blend, -0.05, 0.2, 0.1, 0.2, 0.0, 0.4, 0.0],
+                1,
+                Motion::Rolling,
+            ),
+            // Straight, so that along v every slip angle stays 0 on both
+            // sides of rest (with steering, alpha_f jumps from -delta to
+            // delta through its at-rest 0).
+            Point {
+                mixed: MIXED_AT_REST,
+                ..point(
+                    "stopped, braked",
+                    [5.0, 1.0, 0.0, 0.0, 0.3, 0.0, 0.0, 5000.0, 0.1, 0.0],
+                    1,
+                    Motion::Stopped,
+                )
+            },
+        ]
+    }
+
+    #[allow(non_snake_case)]
+    fn split(values: &[f64; 10], gear: i32) -> (State, Inputs) {
+        let [x, y, v, beta, psi, w_z, delta, F_B, phi, v_wind] = *values;
+        let state = State {
+            x,
+            y,
+            v,
+            beta,
+            psi,
+            w_z,
+        };
+        let inputs = Inputs {
+            delta,
+            F_B,
+            phi,
+            v_wind,
+            gear,
+        };
+        (state, inputs)
+    }
+
+    /// The state derivative and the outputs as one named list.
+    fn quantities(d: &State, o: &Outputs) -> [(&'static str, f64); 17] {
+        [
+            ("x'", d.x),
+            ("y'", d.y),
+            ("v'", d.v),
+            ("beta'", d.beta),
+            ("psi'", d.psi),
+            ("w_z'", d.w_z),
+            ("a_x", o.a_x),
+            ("a_y", o.a_y),
+            ("alpha_f", o.alpha_f),
+            ("alpha_r", o.alpha_r),
+            ("F_sf", o.F_sf),
+            ("F_sr", o.F_sr),
+            ("F_lf", o.F_lf),
+            ("F_lr", o.F_lr),
+            ("w_mot", o.w_mot),
+            ("M_mot", o.M_mot),
+            ("delta_w", o.delta_w),
+        ]
+    }
+
+    /// The f64 model at `values`: state derivative and outputs.
+    fn model_at(p: &Parameters, point: &Point, values: &[f64; 10]) -> [(&'static str, f64); 17] {
+        let (s, u) = split(values, point.gear);
+        quantities(
+            &derivatives(p, &s, &u, point.motion),
+            &outputs_in(p, &s, &u, point.motion),
+        )
+    }
+
+    /// The automatic derivative along `direction`.
+    fn ad(p: &Parameters, point: &Point, direction: &[f64; 10]) -> [(&'static str, f64); 17] {
+        let (s, u) = split(&point.values, point.gear);
+        let (ds, du) = split(direction, 0);
+        let (d, o) = directional_derivatives(p, &s, &u, point.motion, &ds, &du);
+        quantities(&d, &o)
+    }
+
+    /// The directions at a point: each variable alone, and the mixed one.
+    /// Each component is scaled by `max(|value|, 1)`, the variable's size,
+    /// so that the finite difference's step `STEP` along it is a relative
+    /// step of `1e-6` for a large variable and an absolute one for a small
+    /// one, such as an angle near 0.
+    fn directions(point: &Point) -> Vec<(String, [f64; 10])> {
+        let scale = point.values.map(|x| x.abs().max(1.0));
+        let mut all: Vec<_> = (0..10)
+            .map(|i| {
+                let mut d = [0.0; 10];
+                d[i] = scale[i];
+                (NAMES[i].to_owned(), d)
+            })
+            .collect();
+        let mixed = std::array::from_fn(|i| point.mixed[i] * scale[i]);
+        all.push(("mixed".to_owned(), mixed));
+        all
+    }
+
+    /// The step of the central finite differences along a scaled direction:
+    /// small enough that the truncation error, of order `STEP^2` times the
+    /// third derivative, is near 1e-12, large enough that the rounding error,
+    /// about `1e-16 * |f| / STEP`, is near 1e-10 of the quantity's size.
+    const STEP: f64 = 1e-6;
+
+    fn central_difference(
+        p: &Parameters,
+        point: &Point,
+        direction: &[f64; 10],
+    ) -> [(&'static str, f64); 17] {
+        let at = |t: f64| {
+            model_at(
+                p,
+                point,
+                &std::array::from_fn(|i| point.values[i] + t * direction[i]),
+            )
+        };
+        let (ahead, behind) = (at(STEP), at(-STEP));
+        std::array::from_fn(|k| (ahead[k].0, (ahead[k].1 - behind[k].1) / (2.0 * STEP)))
+    }
+
+    fn tyre_models() -> [Parameters; 2] {
+        [TyreModel::AT, TyreModel::Pacejka].map(|tyre_model| Parameters {
+            tyreModel: tyre_model,
+            ..Parameters::default()
+        })
+    }
+
+    /// The largest relative error of the automatic derivatives against
+    /// central finite differences over every point and direction, for `p`.
+    ///
+    /// An error counts relative to the larger of the derivative and the
+    /// quantity's own size (at least 1): along a direction that hardly
+    /// changes a quantity, the finite difference cannot resolve less than
+    /// its rounding error, a fixed fraction of the quantity itself.
+    fn largest_error_against_finite_differences(p: &Parameters) -> f64 {
+        let mut largest = 0.0f64;
+        for point in points(p) {
+            let values = model_at(p, &point, &point.values);
+            for (name, direction) in directions(&point) {
+                let automatic = ad(p, &point, &direction);
+                let finite = central_difference(p, &point, &direction);
+                for k in 0..17 {
+                    let (quantity, ad) = automatic[k];
+                    let fd = finite[k].1;
+                    let scale = values[k].1.abs().max(1.0);
+                    let error = (ad - fd).abs() / ad.abs().max(scale);
+                    assert!(
+                        error <= 1e-6,
+                        "{:?}, {}: d{quantity} along {name}: automatic {ad}, finite {fd}",
+                        p.tyreModel,
+                        point.name,
+                    );
+                    largest = largest.max(error);
+                }
+            }
+        }
+        largest
+    }
+
+    #[test]
+    fn directional_derivatives_agree_with_central_finite_differences() {
+        for p in tyre_models() {
+            let largest = largest_error_against_finite_differences(&p);
+            println!(
+                "{:?}: largest relative error against finite differences {largest:.2e}",
+                p.tyreModel
+            );
+        }
+    }
+
+    #[test]
+    fn directional_derivatives_are_linear_in_the_direction() {
+        for p in tyre_models() {
+            for point in points(&p) {
+                let all = directions(&point);
+                let (a, b) = (&all[3].1, &all[10].1); // beta alone, and the mixed one
+                let combinations: [(f64, [f64; 10]); 2] = [
+                    (1.0, std::array::from_fn(|i| a[i] + b[i])),
+                    (-2.5, std::array::from_fn(|i| a[i] - 2.5 * b[i])),
+                ];
+                let (ja, jb) = (ad(&p, &point, a), ad(&p, &point, b));
+                for (factor, combination) in combinations {
+                    let got = ad(&p, &point, &combination);
+                    for k in 0..17 {
+                        let expected = ja[k].1 + factor * jb[k].1;
+                        let size = ja[k].1.abs() + (factor * jb[k].1).abs();
+                        assert!(
+                            (got[k].1 - expected).abs() <= 1e-12 * size,
+                            "{}: d{} along a {factor:+} b: {} vs {expected}",
+                            point.name,
+                            ja[k].0,
+                            got[k].1,
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_values_of_the_tangent_are_the_f64_model_bit_for_bit() {
+        for p in tyre_models() {
+            for point in points(&p) {
+                let (s, u) = split(&point.values, point.gear);
+                let expected_derivatives = derivatives(&p, &s, &u, point.motion);
+                let expected_outputs = outputs_in(&p, &s, &u, point.motion);
+                for (name, direction) in directions(&point) {
+                    let (ds, du) = split(&direction, 0);
+                    let t = tangent(&p, &s, &u, point.motion, &ds, &du);
+                    assert_eq!(
+                        t.derivatives.map(f64::to_bits),
+                        expected_derivatives.map(f64::to_bits),
+                        "{}, along {name}",
+                        point.name
+                    );
+                    assert_eq!(
+                        t.outputs.map(f64::to_bits),
+                        expected_outputs.map(f64::to_bits),
+                        "{}, along {name}",
+                        point.name
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn outputs_are_those_in_the_mode_of_the_state() {
+        for p in tyre_models() {
+            for point in points(&p) {
+                let (s, u) = split(&point.values, point.gear);
+                let motion = Motion::of(&p, &s, &u);
+                assert_eq!(
+                    outputs(&p, &s, &u).map(f64::to_bits),
+                    outputs_in(&p, &s, &u, motion).map(f64::to_bits),
+                    "{}",
+                    point.name
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_gear_change_in_the_direction_is_ignored() {
+        let p = Parameters::default();
+        let point = points(&p)[3];
+        let (s, u) = split(&point.values, point.gear);
+        let (ds, du) = split(&directions(&point)[10].1, 0);
+        let shifted = Inputs { gear: 5, ..du };
+        assert_eq!(
+            directional_derivatives(&p, &s, &u, point.motion, &ds, &du),
+            directional_derivatives(&p, &s, &u, point.motion, &ds, &shifted)
+        );
+    }
+}
