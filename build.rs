@@ -3,8 +3,10 @@
 //! The model description is the single source of truth: this script reads it
 //! with quick-xml, checks it, and writes `$OUT_DIR/model_description.rs` with
 //! the GUID, the default experiment, one value-reference constant per variable
-//! (`vr::delta`), the variable table, the start values of the model's structs,
-//! and the accessors that map a value reference to a field. The field names are
+//! (`vr::delta`, `vr::der_v` for `der(v)`), the variable table, the continuous
+//! states and their derivatives in the order of `ModelStructure/Derivatives`,
+//! the start values of the model's structs, and the accessors that map a value
+//! reference to a field. The field names are
 //! the variable names, so a variable without a field (or the reverse) fails to
 //! compile, and a variable the code needs that the XML lacks fails here with a
 //! message naming it.
@@ -36,6 +38,11 @@ const REQUIRED: &[(&str, &str, &str)] = &[
     ("v_blend", "Real", "parameter"),
 ];
 
+/// The continuous states in the order of the model's state vector
+/// (`StateVector`): `ModelStructure/Derivatives` must list their derivatives,
+/// `der(x)` and so on, in this order, as Model Exchange exchanges them.
+const STATES: &[&str] = &["x", "y", "v", "beta", "psi", "w_z"];
+
 fn main() {
     println!("cargo:rerun-if-changed={DESCRIPTION}");
     println!("cargo:rerun-if-changed=build.rs");
@@ -60,7 +67,9 @@ fn main() {
 #[derive(Default)]
 struct ModelDescription {
     guid: String,
+    number_of_event_indicators: usize,
     model_identifier: String,
+    model_exchange_identifier: Option<String>,
     start_time: f64,
     stop_time: Option<f64>,
     tolerance: f64,
@@ -68,6 +77,8 @@ struct ModelDescription {
     /// Enumeration types by name: (min, max) item value.
     enumerations: BTreeMap<String, (i32, i32)>,
     variables: Vec<Variable>,
+    /// The 1-based `ModelVariables` indices of `ModelStructure/Derivatives`.
+    derivatives: Vec<usize>,
 }
 
 struct Variable {
@@ -82,6 +93,8 @@ struct Variable {
     min: Option<String>,
     max: Option<String>,
     nominal: Option<String>,
+    /// The 1-based index of the state this variable is the derivative of.
+    derivative: Option<usize>,
 }
 
 fn attributes(element: &BytesStart) -> Result<BTreeMap<String, String>, String> {
@@ -109,11 +122,22 @@ fn number(text: &str, what: &str) -> Result<f64, String> {
         .map_err(|_| format!("{what} = \"{text}\" is not a number"))
 }
 
+/// A 1-based `ModelVariables` index.
+fn index(text: &str) -> Result<usize, String> {
+    match text.trim().parse::<usize>() {
+        Ok(index) if index > 0 => Ok(index),
+        _ => Err(format!(
+            "index \"{text}\" is not a positive integer (indices count ModelVariables from 1)"
+        )),
+    }
+}
+
 fn parse(xml: &str) -> Result<ModelDescription, String> {
     let mut reader = Reader::from_str(xml);
     let mut md = ModelDescription::default();
     let mut current_enumeration: Option<(String, i32, i32)> = None;
     let mut current_simple_type: Option<String> = None;
+    let mut in_derivatives = false;
     loop {
         let event = reader
             .read_event()
@@ -124,10 +148,26 @@ fn parse(xml: &str) -> Result<ModelDescription, String> {
                 let tag = String::from_utf8_lossy(element.name().as_ref()).into_owned();
                 let attrs = attributes(&element)?;
                 match tag.as_str() {
-                    "fmiModelDescription" => md.guid = required(&attrs, "guid", &tag)?,
+                    "fmiModelDescription" => {
+                        md.guid = required(&attrs, "guid", &tag)?;
+                        let count = attrs.get("numberOfEventIndicators").map_or("0", |n| n);
+                        md.number_of_event_indicators = count.parse().map_err(|_| {
+                            format!(
+                                "numberOfEventIndicators \"{count}\" is not an unsigned integer"
+                            )
+                        })?;
+                    }
                     "CoSimulation" => {
                         md.model_identifier = required(&attrs, "modelIdentifier", &tag)?
                     }
+                    "ModelExchange" => {
+                        md.model_exchange_identifier =
+                            Some(required(&attrs, "modelIdentifier", &tag)?)
+                    }
+                    "Derivatives" => in_derivatives = true,
+                    "Unknown" if in_derivatives => md
+                        .derivatives
+                        .push(index(&required(&attrs, "index", &tag)?)?),
                     "DefaultExperiment" => {
                         let get = |key: &str| -> Result<Option<f64>, String> {
                             attrs.get(key).map(|t| number(t, key)).transpose()
@@ -174,6 +214,7 @@ fn parse(xml: &str) -> Result<ModelDescription, String> {
                         min: None,
                         max: None,
                         nominal: None,
+                        derivative: None,
                     }),
                     "Real" | "Integer" | "Boolean" | "String" | "Enumeration"
                         if current_simple_type.is_none() =>
@@ -187,6 +228,8 @@ fn parse(xml: &str) -> Result<ModelDescription, String> {
                             variable.min = attrs.get("min").cloned();
                             variable.max = attrs.get("max").cloned();
                             variable.nominal = attrs.get("nominal").cloned();
+                            variable.derivative =
+                                attrs.get("derivative").map(|i| index(i)).transpose()?;
                         }
                     }
                     _ => {}
@@ -194,6 +237,7 @@ fn parse(xml: &str) -> Result<ModelDescription, String> {
             }
             Event::End(element) => match element.name().as_ref() {
                 b"SimpleType" => current_simple_type = None,
+                b"Derivatives" => in_derivatives = false,
                 b"Enumeration" => {
                     if let Some((name, min, max)) = current_enumeration.take() {
                         md.enumerations.insert(name, (min, max));
@@ -214,6 +258,17 @@ fn check(md: &ModelDescription) -> Result<(), String> {
     if md.model_identifier.is_empty() {
         return Err("there is no <CoSimulation modelIdentifier=...>".into());
     }
+    match &md.model_exchange_identifier {
+        None => return Err("there is no <ModelExchange modelIdentifier=...>".into()),
+        Some(id) if *id != md.model_identifier => {
+            return Err(format!(
+                "<ModelExchange modelIdentifier=\"{id}\"> differs from <CoSimulation modelIdentifier=\"{}\">; one binary implements both",
+                md.model_identifier
+            ));
+        }
+        Some(_) => {}
+    }
+    check_derivatives(md)?;
     let mut references = HashSet::new();
     let mut names = HashSet::new();
     for variable in &md.variables {
@@ -277,14 +332,77 @@ fn check(md: &ModelDescription) -> Result<(), String> {
     Ok(())
 }
 
+/// Checks that the state derivatives are `der(x)`, ... of [`STATES`], in
+/// that order in `ModelStructure/Derivatives`, each pointing to its state.
+fn check_derivatives(md: &ModelDescription) -> Result<(), String> {
+    let at = |index: usize| md.variables.get(index - 1);
+    let listed: Vec<&str> = md
+        .derivatives
+        .iter()
+        .map(|&i| at(i).map_or("(no such variable)", |v| v.name.as_str()))
+        .collect();
+    let expected: Vec<String> = STATES.iter().map(|s| format!("der({s})")).collect();
+    if listed != expected {
+        return Err(format!(
+            "ModelStructure/Derivatives lists {listed:?}; the code's state vector needs {expected:?}, in this order"
+        ));
+    }
+    for (variable, state) in md.derivatives.iter().filter_map(|&i| at(i)).zip(STATES) {
+        let Some(state_variable) = variable.derivative.and_then(at) else {
+            return Err(format!(
+                "{} must have derivative=\"index of {state}\"",
+                variable.name
+            ));
+        };
+        if state_variable.name != *state || home(variable) != "derivatives" {
+            return Err(format!(
+                "{} must be a local Real with derivative=\"index of {state}\", not of {}",
+                variable.name, state_variable.name
+            ));
+        }
+        if home(state_variable) != "state" {
+            return Err(format!(
+                "the state {state} must be an output with initial=\"exact\""
+            ));
+        }
+    }
+    let stray = md
+        .variables
+        .iter()
+        .find(|v| v.derivative.is_some() && !expected.contains(&v.name));
+    if let Some(v) = stray {
+        return Err(format!(
+            "{} has a derivative attribute but is not in ModelStructure/Derivatives",
+            v.name
+        ));
+    }
+    Ok(())
+}
+
 /// Where the instance keeps a variable's value: the model struct it is a field of.
 fn home(variable: &Variable) -> &'static str {
     match (variable.causality.as_str(), variable.initial.as_deref()) {
         ("input", _) => "inputs",
         ("parameter", _) => "parameters",
         ("output", Some("exact")) => "state",
+        _ if variable.derivative.is_some() => "derivatives",
         _ => "outputs",
     }
+}
+
+/// The Rust name of a variable: its own, or `der_x` for `der(x)`.
+fn identifier(name: &str) -> String {
+    match name.strip_prefix("der(").and_then(|n| n.strip_suffix(')')) {
+        Some(state) => format!("der_{state}"),
+        None => name.to_owned(),
+    }
+}
+
+/// The field of the time derivative of the state that holds the variable `der(x)`.
+fn state_of_derivative(name: &str) -> &str {
+    name.strip_prefix("der(")
+        .and_then(|n| n.strip_suffix(')'))
+        .unwrap_or(name)
 }
 
 fn rust_f64(text: &str) -> String {
@@ -326,6 +444,52 @@ fn generate(md: &ModelDescription) -> String {
         md.model_identifier
     )
     .unwrap();
+    writeln!(
+        w,
+        "/// `numberOfEventIndicators`: the event indicators of Model Exchange."
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "pub const NUMBER_OF_EVENT_INDICATORS: usize = {};",
+        md.number_of_event_indicators
+    )
+    .unwrap();
+    let vr_at = |i: usize| md.variables[i - 1].value_reference;
+    let states: Vec<String> = md
+        .derivatives
+        .iter()
+        .map(|&i| vr_at(md.variables[i - 1].derivative.expect("checked")).to_string())
+        .collect();
+    let derivatives: Vec<String> = md
+        .derivatives
+        .iter()
+        .map(|&i| vr_at(i).to_string())
+        .collect();
+    writeln!(
+        w,
+        "/// The value references of the continuous states, in the order of `ModelStructure/Derivatives` and of `StateVector`."
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "pub const CONTINUOUS_STATES: [u32; {}] = [{}];",
+        states.len(),
+        states.join(", ")
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "/// The value references of the state derivatives, `der(x)` and so on, in the same order."
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "pub const STATE_DERIVATIVES: [u32; {}] = [{}];",
+        derivatives.len(),
+        derivatives.join(", ")
+    )
+    .unwrap();
     writeln!(w, "/// The `<DefaultExperiment>` of the model description.").unwrap();
     writeln!(
         w,
@@ -345,7 +509,13 @@ fn generate(md: &ModelDescription) -> String {
     .unwrap();
     for v in &variables {
         writeln!(w, "    /// `{}`", v.name).unwrap();
-        writeln!(w, "    pub const {}: u32 = {};", v.name, v.value_reference).unwrap();
+        writeln!(
+            w,
+            "    pub const {}: u32 = {};",
+            identifier(&v.name),
+            v.value_reference
+        )
+        .unwrap();
     }
     writeln!(w, "}}\n").unwrap();
 
@@ -438,7 +608,7 @@ fn generate_start_values(w: &mut String, variables: &[&Variable]) {
 fn generate_accessors(w: &mut String, variables: &[&Variable]) {
     let settable_reals = variables
         .iter()
-        .filter(|v| v.kind == "Real" && home(v) != "outputs");
+        .filter(|v| v.kind == "Real" && !matches!(home(v), "outputs" | "derivatives"));
     writeln!(w, "impl Variables {{").unwrap();
     writeln!(
         w,
@@ -541,6 +711,28 @@ fn generate_accessors(w: &mut String, variables: &[&Variable]) {
             w,
             "            {} => Some(self.{}),",
             v.value_reference, v.name
+        )
+        .unwrap();
+    }
+    writeln!(w, "            _ => None,\n        }}\n    }}\n}}\n").unwrap();
+
+    writeln!(w, "impl State {{").unwrap();
+    writeln!(
+        w,
+        "    /// The state derivative with this value reference, `self` being the time derivative of the state."
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "    pub fn derivative(&self, vr: u32) -> Option<f64> {{\n        match vr {{"
+    )
+    .unwrap();
+    for v in variables.iter().filter(|v| home(v) == "derivatives") {
+        writeln!(
+            w,
+            "            {} => Some(self.{}),",
+            v.value_reference,
+            state_of_derivative(&v.name)
         )
         .unwrap();
     }

@@ -7,7 +7,17 @@
   version="0.1.0"
   generationTool="SingleTrack xtask"
   variableNamingConvention="flat"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="1">
+
+  <ModelExchange
+    modelIdentifier="SingleTrack"
+    needsExecutionTool="false"
+    completedIntegratorStepNotNeeded="true"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="true"/>
 
   <CoSimulation
     modelIdentifier="SingleTrack"
@@ -20,7 +30,7 @@
     canNotUseMemoryManagementFunctions="true"
     canGetAndSetFMUstate="true"
     canSerializeFMUstate="true"
-    providesDirectionalDerivative="false"/>
+    providesDirectionalDerivative="true"/>
 
   <UnitDefinitions>
     <Unit name="1"><BaseUnit/></Unit>
@@ -30,6 +40,7 @@
     <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
     <Unit name="rad"><BaseUnit rad="1"/><DisplayUnit name="deg" factor="57.29577951308232"/></Unit>
     <Unit name="rad/s"><BaseUnit rad="1" s="-1"/><DisplayUnit name="deg/s" factor="57.29577951308232"/><DisplayUnit name="rpm" factor="9.549296585513721"/></Unit>
+    <Unit name="rad/s2"><BaseUnit rad="1" s="-2"/><DisplayUnit name="deg/s2" factor="57.29577951308232"/></Unit>
     <Unit name="kg"><BaseUnit kg="1"/></Unit>
     <Unit name="kg.m2"><BaseUnit kg="1" m="2"/></Unit>
     <Unit name="kg/m3"><BaseUnit kg="1" m="-3"/></Unit>
@@ -40,6 +51,7 @@
   <TypeDefinitions>
     <SimpleType name="Acceleration"><Real quantity="Acceleration" unit="m/s2"/></SimpleType>
     <SimpleType name="Angle"><Real quantity="Angle" unit="rad" displayUnit="deg"/></SimpleType>
+    <SimpleType name="AngularAcceleration"><Real quantity="AngularAcceleration" unit="rad/s2"/></SimpleType>
     <SimpleType name="AngularVelocity"><Real quantity="AngularVelocity" unit="rad/s"/></SimpleType>
     <SimpleType name="Area"><Real quantity="Area" unit="m2"/></SimpleType>
     <SimpleType name="Density"><Real quantity="Density" unit="kg/m3"/></SimpleType>
@@ -105,7 +117,27 @@
       <Real declaredType="AngularVelocity" start="0" nominal="0.1"/>
     </ScalarVariable>
 
-    <!-- Computed outputs: index 12 to 22 -->
+    <!-- Derivatives of the states, for Model Exchange: index 12 to 17 -->
+    <ScalarVariable name="der(x)" valueReference="40" causality="local" variability="continuous" initial="calculated" description="Velocity of the centre of gravity in the inertial frame, x: v*cos(psi - beta)">
+      <Real declaredType="Velocity" derivative="6"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(y)" valueReference="41" causality="local" variability="continuous" initial="calculated" description="Velocity of the centre of gravity in the inertial frame, y: v*sin(psi - beta)">
+      <Real declaredType="Velocity" derivative="7"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(v)" valueReference="42" causality="local" variability="continuous" initial="calculated" description="Rate of change of the speed along the path (not the body-frame a_x)">
+      <Real declaredType="Acceleration" derivative="8"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(beta)" valueReference="43" causality="local" variability="continuous" initial="calculated" description="Rate of change of the side slip angle">
+      <Real declaredType="AngularVelocity" derivative="9"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(psi)" valueReference="44" causality="local" variability="continuous" initial="calculated" description="Rate of change of the yaw angle: the yaw rate w_z">
+      <Real declaredType="AngularVelocity" derivative="10"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(w_z)" valueReference="45" causality="local" variability="continuous" initial="calculated" description="Yaw acceleration">
+      <Real declaredType="AngularAcceleration" derivative="11"/>
+    </ScalarVariable>
+
+    <!-- Computed outputs: index 18 to 28 -->
     <ScalarVariable name="a_x" valueReference="20" causality="output" variability="continuous" description="Longitudinal acceleration of the centre of gravity in the body frame">
       <Real declaredType="Acceleration"/>
     </ScalarVariable>
@@ -140,7 +172,7 @@
       <Real declaredType="Angle"/>
     </ScalarVariable>
 
-    <!-- Parameters: index 23 to 58 -->
+    <!-- Parameters: index 29 to 64 -->
     <ScalarVariable name="m" valueReference="100" causality="parameter" variability="fixed" description="Car mass">
       <Real declaredType="Mass" start="1239" min="1"/>
     </ScalarVariable>
@@ -253,36 +285,50 @@
 
   <ModelStructure>
     <Outputs>
-      <Unknown index="6" dependencies=""/>
-      <Unknown index="7" dependencies=""/>
-      <Unknown index="8" dependencies=""/>
-      <Unknown index="9" dependencies=""/>
-      <Unknown index="10" dependencies=""/>
-      <Unknown index="11" dependencies=""/>
-      <Unknown index="12" dependencies="1 2 3 5"/>
-      <Unknown index="13" dependencies="1 2 4"/>
-      <Unknown index="14" dependencies="1"/>
-      <Unknown index="15" dependencies=""/>
-      <Unknown index="16" dependencies="1"/>
-      <Unknown index="17" dependencies=""/>
-      <Unknown index="18" dependencies="2"/>
-      <Unknown index="19" dependencies="2 3 5"/>
-      <Unknown index="20" dependencies="5"/>
-      <Unknown index="21" dependencies="3 5"/>
-      <Unknown index="22" dependencies="1"/>
+      <Unknown index="6" dependencies="6"/>
+      <Unknown index="7" dependencies="7"/>
+      <Unknown index="8" dependencies="8"/>
+      <Unknown index="9" dependencies="9"/>
+      <Unknown index="10" dependencies="10"/>
+      <Unknown index="11" dependencies="11"/>
+      <Unknown index="18" dependencies="1 2 3 4 5 8 9 11"/>
+      <Unknown index="19" dependencies="1 2 3 4 5 8 9 11"/>
+      <Unknown index="20" dependencies="1 8 9 11"/>
+      <Unknown index="21" dependencies="8 9 11"/>
+      <Unknown index="22" dependencies="1 8 9 11"/>
+      <Unknown index="23" dependencies="8 9 11"/>
+      <Unknown index="24" dependencies="2 8 9"/>
+      <Unknown index="25" dependencies="2 3 5 8 9"/>
+      <Unknown index="26" dependencies="5 8"/>
+      <Unknown index="27" dependencies="3 5 8"/>
+      <Unknown index="28" dependencies="1"/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="12" dependencies="8 9 10"/>
+      <Unknown index="13" dependencies="8 9 10"/>
+      <Unknown index="14" dependencies="1 2 3 4 5 8 9 11"/>
+      <Unknown index="15" dependencies="1 2 3 4 5 8 9 11"/>
+      <Unknown index="16" dependencies="11"/>
+      <Unknown index="17" dependencies="1 2 3 4 5 8 9 11"/>
+    </Derivatives>
     <InitialUnknowns>
-      <Unknown index="12"/>
-      <Unknown index="13"/>
-      <Unknown index="14"/>
-      <Unknown index="15"/>
-      <Unknown index="16"/>
-      <Unknown index="17"/>
-      <Unknown index="18"/>
-      <Unknown index="19"/>
-      <Unknown index="20"/>
-      <Unknown index="21"/>
-      <Unknown index="22"/>
+      <Unknown index="12" dependencies="8 9 10"/>
+      <Unknown index="13" dependencies="8 9 10"/>
+      <Unknown index="14" dependencies="1 2 3 4 5 8 9 11 29 30 31 32 34 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64"/>
+      <Unknown index="15" dependencies="1 2 3 4 5 8 9 11 29 30 31 32 34 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64"/>
+      <Unknown index="16" dependencies="11"/>
+      <Unknown index="17" dependencies="1 2 3 4 5 8 9 11 29 30 31 32 33 34 35 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64"/>
+      <Unknown index="18" dependencies="1 2 3 4 5 8 9 11 29 30 31 32 34 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64"/>
+      <Unknown index="19" dependencies="1 2 3 4 5 8 9 11 29 30 31 32 34 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64"/>
+      <Unknown index="20" dependencies="1 8 9 11 31"/>
+      <Unknown index="21" dependencies="8 9 11 32"/>
+      <Unknown index="22" dependencies="1 8 9 11 31 47 48 49 50 55 56 63 64"/>
+      <Unknown index="23" dependencies="8 9 11 32 51 52 53 54 57 58 63 64"/>
+      <Unknown index="24" dependencies="2 8 9 29 30 31 32 59 60 61"/>
+      <Unknown index="25" dependencies="2 3 5 8 9 29 30 31 32 34 41 42 43 44 45 46 59 60 61 62"/>
+      <Unknown index="26" dependencies="5 8 34 41 42 43 44 45 46 62"/>
+      <Unknown index="27" dependencies="3 5 8 34 41 42 43 44 45 46 62"/>
+      <Unknown index="28" dependencies="1 36"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -72,6 +72,9 @@ pub enum Home {
     State,
     /// A field of [`Outputs`], computed from the others.
     Outputs,
+    /// A field of the time derivative of the [`State`], `der(x)` and so on,
+    /// computed from the others.
+    Derivatives,
 }
 
 /// One `<ScalarVariable>`.
@@ -213,13 +216,24 @@ mod tests {
     }
 
     #[test]
-    fn every_stored_real_has_an_accessor_and_every_output_a_value() {
+    fn every_stored_real_has_an_accessor_and_every_output_and_derivative_a_value() {
         let mut variables = Variables::default();
         let outputs =
             crate::model::outputs(&variables.parameters, &variables.state, &variables.inputs);
         for v in VARIABLES.iter().filter(|v| v.kind == Kind::Real) {
+            let derivatives = crate::model::derivatives(
+                &variables.parameters,
+                &variables.state,
+                &variables.inputs,
+                crate::model::Motion::Rolling,
+            );
             match v.home {
                 Home::Outputs => assert!(outputs.real(v.value_reference).is_some(), "{}", v.name),
+                Home::Derivatives => assert!(
+                    derivatives.derivative(v.value_reference).is_some(),
+                    "{}",
+                    v.name
+                ),
                 _ => {
                     assert_eq!(variables.real(v.value_reference), v.start, "{}", v.name);
                     assert!(

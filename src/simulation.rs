@@ -1,5 +1,7 @@
 //! One simulation of the model: its variables and time, advanced by the
-//! integrator. No FMI here: the FMI layer wraps this with its state machine.
+//! integrator (Co-Simulation) or by the importer's solver through the
+//! derivative, the event indicator and the event iteration (Model Exchange).
+//! No FMI here: the FMI layer wraps this with its state machines.
 
 use std::cell::Cell;
 use std::sync::LazyLock;
@@ -108,6 +110,11 @@ pub struct ModeChange {
     pub motion: Motion,
 }
 
+/// The time [s] that turns the acceleration at rest into the speed of the
+/// event indicator while rolling. Any positive time does; this one makes a
+/// pull-away at 1 m/s2 look, to the solver, like rolling at 1 m/s.
+pub const PULL_AWAY_TIME: f64 = 1.0;
+
 /// The most changes of mode in one call of [`Simulation::advance_to`]: with
 /// the inputs held, a car stops or pulls away once, and more means chattering.
 pub const MAX_MODE_CHANGES: u32 = 100;
@@ -120,16 +127,95 @@ pub struct Simulation {
     pub integrator: DormandPrince<STATES>,
     /// The last stage of the last step, for the next call.
     pub first_stage: FirstStage,
+    /// The mode as a discrete state, which only [`Simulation::update_mode`]
+    /// changes: Model Exchange's, from the end of its initialization on, so
+    /// that the importer's solver sees one smooth right-hand side between
+    /// events. `None` in Co-Simulation, where each step finds the mode itself.
+    pub discrete_motion: Option<Motion>,
+}
+
+/// What [`Simulation::update_mode`] changed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModeUpdate {
+    /// The new mode, if there was a mode before and it changed.
+    pub change: Option<ModeChange>,
+    /// Whether the state changed: a speed below 0 was set to 0.
+    pub state_changed: bool,
 }
 
 impl Simulation {
-    /// The outputs consistent with the current state and inputs.
+    /// The outputs consistent with the current state, inputs and mode.
     pub fn outputs(&self) -> Outputs {
         if let Some(outputs) = self.first_stage.outputs_for(&self.variables) {
             return outputs;
         }
         let v = &self.variables;
-        model::outputs(&v.parameters, &v.state, &v.inputs)
+        match self.discrete_motion {
+            Some(motion) => model::outputs_in(&v.parameters, &v.state, &v.inputs, motion),
+            None => model::outputs(&v.parameters, &v.state, &v.inputs),
+        }
+    }
+
+    /// The mode at the current time: the discrete state if there is one,
+    /// else the mode the state and inputs put the car in.
+    pub fn motion(&self) -> Motion {
+        let v = &self.variables;
+        self.discrete_motion
+            .unwrap_or_else(|| Motion::of(&v.parameters, &v.state, &v.inputs))
+    }
+
+    /// The time derivative of the state in the current mode.
+    pub fn derivatives(&self) -> State {
+        let v = &self.variables;
+        model::derivatives(&v.parameters, &v.state, &v.inputs, self.motion())
+    }
+
+    /// The event indicator of Model Exchange: positive while the car rolls,
+    /// at most 0 while it is held at rest, and continuous in time within
+    /// each mode, so that its zero crossings are the events.
+    ///
+    /// Stopped, it is the acceleration the drive would give the car at rest
+    /// [m/s2] ([`model::rest_acceleration`]), negative while brakes, rolling
+    /// resistance and engine drag hold it, and rising through 0 where it
+    /// pulls away. Rolling, it is `v + PULL_AWAY_TIME * max(that, 0)` [m/s]:
+    /// the speed, which falls through 0 where the car comes to rest, and
+    /// positive at rest too while the drive pulls it away, which is the rule
+    /// of [`Motion::of`] made continuous. So the indicator keeps its side of
+    /// 0 across both events (rolling to rest: from 0 to the negative force
+    /// at rest; pulling away: from 0 to just above it) and a solver that
+    /// restarts after an event sees no crossing there.
+    pub fn event_indicator(&self) -> f64 {
+        let v = &self.variables;
+        let at_rest = model::rest_acceleration(&v.parameters, &v.state, &v.inputs);
+        match self.motion() {
+            Motion::Rolling => v.state.v + PULL_AWAY_TIME * at_rest.max(0.0),
+            Motion::Stopped => at_rest,
+        }
+    }
+
+    /// The event iteration of Model Exchange, at an event or at the end of
+    /// initialization: a speed a solver overshot below 0 becomes 0, and the
+    /// mode becomes the one the state and inputs put the car in (the same
+    /// rule [`Simulation::advance_to`] applies at its events). One call
+    /// settles the mode: a second changes nothing.
+    pub fn update_mode(&mut self) -> ModeUpdate {
+        let before = self.discrete_motion;
+        let state = &mut self.variables.state;
+        let state_changed = state.v < 0.0;
+        if state_changed {
+            state.v = 0.0;
+        }
+        let v = &self.variables;
+        let motion = Motion::of(&v.parameters, &v.state, &v.inputs);
+        self.discrete_motion = Some(motion);
+        let change = before.is_some_and(|b| b != motion).then_some(ModeChange {
+            time: self.time,
+            motion,
+        });
+        ModeUpdate {
+            change,
+            state_changed,
+        }
     }
 
     /// Integrates to `t_end` with inputs held constant, stopping the car where
@@ -223,7 +309,7 @@ impl Simulation {
 
 /// The `nominal` of each state variable in the model description, as a
 /// state vector: looked up once, not at every communication step.
-static STATE_NOMINALS: LazyLock<StateVector> = LazyLock::new(state_nominals);
+pub static STATE_NOMINALS: LazyLock<StateVector> = LazyLock::new(state_nominals);
 
 /// The `nominal` of each state variable in the model description, as a state vector.
 fn state_nominals() -> StateVector {

@@ -1,4 +1,4 @@
-//! The exported FMI 2.0 functions: a thin C shim.
+//! The exported FMI 2.0 functions of both interfaces: a thin C shim.
 //!
 //! Each function converts the importer's pointers into Rust references and
 //! slices, checks them, checks the state machine, catches any panic, and
@@ -45,7 +45,7 @@ unsafe fn with_instance(
         return fmi2Error;
     };
     let instance = &mut component.instance;
-    if let Err(message) = call.check(instance.phase()) {
+    if let Err(message) = call.check(instance.interface, instance.phase()) {
         instance.logger.error(&message);
         return fmi2Error;
     }
@@ -640,6 +640,13 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
         with_instance(c, Call::DeSerializeFMUstate, |instance| {
             let bytes = slice(serializedState.cast::<u8>(), size, "serializedState")?;
             let episode = snapshot::deserialize(bytes)?;
+            if !instance.interface.phases().contains(episode.phase) {
+                return Err(format!(
+                    "the state was saved in the state {} by an instance of the other interface; \
+                     this instance is {}",
+                    episode.phase, instance.interface
+                ));
+            }
             store_state(instance, FMUstate, episode)
         })
     }
@@ -648,24 +655,30 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 // ---------------------------------------------------------------------------
 // Derivatives
 
-/// `fmi2GetDirectionalDerivative`: not provided (`providesDirectionalDerivative="false"`).
+/// `fmi2GetDirectionalDerivative`: exact, by automatic differentiation.
 ///
 /// # Safety
-/// `c` as for every function here.
+/// `c` as for every function here; `vUnknown_ref` and `dvUnknown` are null
+/// or hold `nUnknown` elements, `vKnown_ref` and `dvKnown` `nKnown`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     c: fmi2Component,
-    _vUnknown_ref: *const fmi2ValueReference,
-    _nUnknown: usize,
-    _vKnown_ref: *const fmi2ValueReference,
-    _nKnown: usize,
-    _dvKnown: *const fmi2Real,
-    _dvUnknown: *mut fmi2Real,
+    vUnknown_ref: *const fmi2ValueReference,
+    nUnknown: usize,
+    vKnown_ref: *const fmi2ValueReference,
+    nKnown: usize,
+    dvKnown: *const fmi2Real,
+    dvUnknown: *mut fmi2Real,
 ) -> fmi2Status {
-    // SAFETY: `c` as documented above.
+    // SAFETY: pointers as documented above.
     unsafe {
-        with_instance(c, Call::GetDirectionalDerivative, |_| {
-            Err("this FMU does not provide directional derivatives (providesDirectionalDerivative=\"false\")".into())
+        with_instance(c, Call::GetDirectionalDerivative, |instance| {
+            instance.get_directional_derivative(
+                slice(vUnknown_ref, nUnknown, "vUnknown_ref")?,
+                slice(vKnown_ref, nKnown, "vKnown_ref")?,
+                slice(dvKnown, nKnown, "dvKnown")?,
+                slice_mut(dvUnknown, nUnknown, "dvUnknown")?,
+            )
         })
     }
 }
@@ -854,6 +867,196 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
     unsafe {
         with_instance(c, Call::GetStringStatus, |instance| {
             not_available(instance, "fmi2GetStringStatus", s)
+        })
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Model Exchange
+
+/// `fmi2EnterEventMode`.
+///
+/// # Safety
+/// `c` as for every function here.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` as documented above.
+    unsafe { with_instance(c, Call::EnterEventMode, Instance::enter_event_mode) }
+}
+
+/// `fmi2NewDiscreteStates`.
+///
+/// # Safety
+/// `c` as for every function here; `fmi2eventInfo` is null or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2NewDiscreteStates(
+    c: fmi2Component,
+    fmi2eventInfo: *mut fmi2EventInfo,
+) -> fmi2Status {
+    // SAFETY: pointers as documented above.
+    unsafe {
+        with_instance(c, Call::NewDiscreteStates, |instance| {
+            // Checked before the event iteration changes anything.
+            check_pointer(fmi2eventInfo, "fmi2eventInfo", 1)?;
+            let info = instance.new_discrete_states()?;
+            let flag = |b: bool| if b { fmi2True } else { fmi2False };
+            write_out(
+                fmi2eventInfo,
+                fmi2EventInfo {
+                    newDiscreteStatesNeeded: flag(info.new_discrete_states_needed),
+                    terminateSimulation: flag(info.terminate_simulation),
+                    nominalsOfContinuousStatesChanged: flag(
+                        info.nominals_of_continuous_states_changed,
+                    ),
+                    valuesOfContinuousStatesChanged: flag(info.values_of_continuous_states_changed),
+                    nextEventTimeDefined: flag(info.next_event_time.is_some()),
+                    nextEventTime: info.next_event_time.unwrap_or(0.0),
+                },
+                "fmi2eventInfo",
+            )?;
+            Ok(fmi2OK)
+        })
+    }
+}
+
+/// `fmi2EnterContinuousTimeMode`.
+///
+/// # Safety
+/// `c` as for every function here.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` as documented above.
+    unsafe {
+        with_instance(
+            c,
+            Call::EnterContinuousTimeMode,
+            Instance::enter_continuous_time_mode,
+        )
+    }
+}
+
+/// `fmi2CompletedIntegratorStep`.
+///
+/// # Safety
+/// `c` as for every function here; `enterEventMode` and
+/// `terminateSimulation` are null or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+    c: fmi2Component,
+    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+    enterEventMode: *mut fmi2Boolean,
+    terminateSimulation: *mut fmi2Boolean,
+) -> fmi2Status {
+    // SAFETY: pointers as documented above.
+    unsafe {
+        with_instance(c, Call::CompletedIntegratorStep, |instance| {
+            check_pointer(enterEventMode, "enterEventMode", 1)?;
+            check_pointer(terminateSimulation, "terminateSimulation", 1)?;
+            let (event, terminate) = instance.completed_integrator_step()?;
+            let flag = |b: bool| if b { fmi2True } else { fmi2False };
+            write_out(enterEventMode, flag(event), "enterEventMode")?;
+            write_out(terminateSimulation, flag(terminate), "terminateSimulation")?;
+            Ok(fmi2OK)
+        })
+    }
+}
+
+/// `fmi2SetTime`.
+///
+/// # Safety
+/// `c` as for every function here.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+    // SAFETY: `c` as documented above.
+    unsafe { with_instance(c, Call::SetTime, |instance| instance.set_time(time)) }
+}
+
+/// `fmi2SetContinuousStates`.
+///
+/// # Safety
+/// `c` as for every function here; `x` is null or holds `nx` elements.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetContinuousStates(
+    c: fmi2Component,
+    x: *const fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    // SAFETY: pointers as documented above.
+    unsafe {
+        with_instance(c, Call::SetContinuousStates, |instance| {
+            instance.set_continuous_states(slice(x, nx, "x")?)
+        })
+    }
+}
+
+/// `fmi2GetDerivatives`.
+///
+/// # Safety
+/// `c` as for every function here; `derivatives` is null or holds `nx` elements.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetDerivatives(
+    c: fmi2Component,
+    derivatives: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    // SAFETY: pointers as documented above.
+    unsafe {
+        with_instance(c, Call::GetDerivatives, |instance| {
+            instance.get_derivatives(slice_mut(derivatives, nx, "derivatives")?)
+        })
+    }
+}
+
+/// `fmi2GetEventIndicators`.
+///
+/// # Safety
+/// `c` as for every function here; `eventIndicators` is null or holds `ni` elements.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetEventIndicators(
+    c: fmi2Component,
+    eventIndicators: *mut fmi2Real,
+    ni: usize,
+) -> fmi2Status {
+    // SAFETY: pointers as documented above.
+    unsafe {
+        with_instance(c, Call::GetEventIndicators, |instance| {
+            instance.get_event_indicators(slice_mut(eventIndicators, ni, "eventIndicators")?)
+        })
+    }
+}
+
+/// `fmi2GetContinuousStates`.
+///
+/// # Safety
+/// `c` as for every function here; `x` is null or holds `nx` elements.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetContinuousStates(
+    c: fmi2Component,
+    x: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    // SAFETY: pointers as documented above.
+    unsafe {
+        with_instance(c, Call::GetContinuousStates, |instance| {
+            instance.get_continuous_states(slice_mut(x, nx, "x")?)
+        })
+    }
+}
+
+/// `fmi2GetNominalsOfContinuousStates`.
+///
+/// # Safety
+/// `c` as for every function here; `x_nominal` is null or holds `nx` elements.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+    c: fmi2Component,
+    x_nominal: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    // SAFETY: pointers as documented above.
+    unsafe {
+        with_instance(c, Call::GetNominalsOfContinuousStates, |instance| {
+            instance.get_nominals_of_continuous_states(slice_mut(x_nominal, nx, "x_nominal")?)
         })
     }
 }

@@ -9,12 +9,13 @@ use std::fmt::Display;
 
 use crate::fmi2::logger::Logger;
 use crate::fmi2::snapshot::FmuStates;
-use crate::fmi2::state_machine::Phase;
+use crate::fmi2::state_machine::{Interface, Phase};
 use crate::fmi2::types::{fmi2CoSimulation, fmi2ModelExchange, fmi2Status, fmi2Type};
 use crate::interface::{
-    Causality, DEFAULT_EXPERIMENT, GUID, Home, Kind, VARIABLES, ValueReference, Variable,
+    Causality, DEFAULT_EXPERIMENT, GUID, Home, Kind, VARIABLES, ValueReference, Variability,
+    Variable,
 };
-use crate::model::{Motion, Outputs};
+use crate::model::{Motion, Outputs, State};
 use crate::simulation::Simulation;
 
 /// What a call that went through returns: `fmi2OK` or `fmi2Warning`; the
@@ -69,6 +70,8 @@ impl Default for Episode {
 /// One instance of the FMU.
 #[derive(Debug)]
 pub struct Instance {
+    /// What `fmi2Instantiate` was asked for; fixed for the instance's life.
+    pub interface: Interface,
     pub logger: Logger,
     pub episode: Episode,
     /// The FMU states handed out by `fmi2GetFMUstate` and `fmi2DeSerializeFMUstate`.
@@ -82,25 +85,24 @@ enum Admission {
 }
 
 impl Instance {
-    /// `fmi2Instantiate`: refuses anything but a Co-Simulation instance of this GUID.
+    /// `fmi2Instantiate`: an instance of either interface, of this GUID.
     pub fn instantiate(
         fmu_type: fmi2Type,
         guid: &str,
         logger: Logger,
     ) -> Result<Self, (Logger, String)> {
-        if fmu_type != fmi2CoSimulation {
-            let given = if fmu_type == fmi2ModelExchange {
-                "fmi2ModelExchange".to_owned()
-            } else {
-                format!("fmuType = {fmu_type}")
-            };
-            return Err((
-                logger,
-                format!(
-                    "this FMU implements Co-Simulation only; instantiate it with fmi2CoSimulation, not {given}"
-                ),
-            ));
-        }
+        let interface = match fmu_type {
+            t if t == fmi2ModelExchange => Interface::ModelExchange,
+            t if t == fmi2CoSimulation => Interface::CoSimulation,
+            other => {
+                return Err((
+                    logger,
+                    format!(
+                        "fmuType = {other} is no FMI 2.0 interface; use fmi2ModelExchange ({fmi2ModelExchange}) or fmi2CoSimulation ({fmi2CoSimulation})"
+                    ),
+                ));
+            }
+        };
         if guid != GUID {
             return Err((
                 logger,
@@ -110,11 +112,14 @@ impl Instance {
             ));
         }
         let instance = Self {
+            interface,
             logger,
             episode: Episode::default(),
             states: FmuStates::default(),
         };
-        instance.logger.event("instantiated");
+        instance
+            .logger
+            .event(&format!("instantiated for {interface}"));
         Ok(instance)
     }
 
@@ -173,13 +178,30 @@ impl Instance {
         OK
     }
 
-    /// `fmi2ExitInitializationMode`.
+    /// `fmi2ExitInitializationMode`: into step mode (Co-Simulation), or into
+    /// event mode with the mode of the initial state (Model Exchange).
     pub fn exit_initialization_mode(&mut self) -> Outcome {
-        self.episode.phase = Phase::StepComplete;
-        self.logger.event(&format!(
-            "initialized at t = {} s with relative tolerance {:e}",
-            self.episode.simulation.time, self.episode.experiment.tolerance
-        ));
+        let time = self.episode.simulation.time;
+        match self.interface {
+            Interface::CoSimulation => {
+                self.episode.phase = Phase::StepComplete;
+                self.logger.event(&format!(
+                    "initialized at t = {time} s with relative tolerance {:e}",
+                    self.episode.experiment.tolerance
+                ));
+            }
+            Interface::ModelExchange => {
+                self.episode.simulation.update_mode();
+                self.episode.phase = Phase::EventMode;
+                self.logger.event(&format!(
+                    "initialized at t = {time} s, {} (Model Exchange: the importer's solver integrates)",
+                    match self.episode.simulation.motion() {
+                        Motion::Rolling => "rolling",
+                        Motion::Stopped => "at rest",
+                    }
+                ));
+            }
+        }
         OK
     }
 
@@ -207,7 +229,8 @@ impl Instance {
             .map(|()| fmi2Status::fmi2OK)
     }
 
-    /// `fmi2GetReal`: stored variables as they are, outputs computed from them.
+    /// `fmi2GetReal`: stored variables as they are, outputs and state
+    /// derivatives computed from them.
     pub fn get_real(&self, vrs: &[ValueReference], values: &mut [f64]) -> Outcome {
         // The quick check of every call; the one that explains a refusal only
         // when it fails.
@@ -221,15 +244,23 @@ impl Instance {
         }
         let simulation = &self.episode.simulation;
         let mut outputs: Option<Outputs> = None;
+        let mut derivatives: Option<State> = None;
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
-            let stored = simulation.variables.real(vr);
-            *value = match stored {
-                Some(v) => v,
-                None => outputs
+            let computed = || {
+                outputs
                     .get_or_insert_with(|| simulation.outputs())
                     .real(vr)
-                    .ok_or_else(|| format!("value reference {vr} has no value"))?,
+                    .or_else(|| {
+                        derivatives
+                            .get_or_insert_with(|| simulation.derivatives())
+                            .derivative(vr)
+                    })
             };
+            *value = simulation
+                .variables
+                .real(vr)
+                .or_else(computed)
+                .ok_or_else(|| format!("value reference {vr} has no value"))?;
             if !value.is_finite() {
                 let name = Variable::find(vr).map_or("?", |v| v.name);
                 return Err(format!(
@@ -287,11 +318,17 @@ impl Instance {
     /// values that are no item are refused.
     pub fn set_integer(&mut self, vrs: &[ValueReference], values: &[i32]) -> Outcome {
         for (&vr, &value) in vrs.iter().zip(values) {
+            if self.keeps_discrete_input(vr, value) {
+                continue;
+            }
             let variable = self.settable(vr, Kind::Integer)?;
             self.admit_integer(variable, value)?;
         }
         let mut status = fmi2Status::fmi2OK;
         for (&vr, &value) in vrs.iter().zip(values) {
+            if self.keeps_discrete_input(vr, value) {
+                continue;
+            }
             let variable = self.settable(vr, Kind::Integer)?;
             let stored = self.admit_integer(variable, value)?;
             if stored != value {
@@ -305,6 +342,18 @@ impl Instance {
                 .ok_or_else(|| format!("{} = {stored} cannot be stored", variable.name))?;
         }
         Ok(status)
+    }
+
+    /// Whether `value` for the Integer `vr` is what a discrete input already
+    /// holds in continuous-time mode. The standard lets a discrete input
+    /// change only in event mode, but importers that set every input at
+    /// every solver call (fmpy's CVode does) set it to its unchanged value
+    /// there too; accepting that changes nothing, and a new value is still
+    /// refused.
+    fn keeps_discrete_input(&self, vr: ValueReference, value: i32) -> bool {
+        self.episode.phase == Phase::ContinuousTimeMode
+            && Variable::find(vr).is_some_and(|v| v.causality == Causality::Input)
+            && self.episode.simulation.variables.integer(vr) == Some(value)
     }
 
     /// `fmi2GetBoolean` and `fmi2GetString`: this FMU has no such variables, so
@@ -386,12 +435,39 @@ impl Instance {
         let variable = variable_of_kind(vr, kind)?;
         let phase = self.episode.phase;
         let name = variable.name;
-        if variable.home == Home::Outputs {
+        match variable.home {
+            Home::Outputs => {
+                return Err(format!(
+                    "{name} (value reference {vr}) is an output computed by the model; it cannot be set"
+                ));
+            }
+            Home::Derivatives => {
+                return Err(format!(
+                    "{name} (value reference {vr}) is a state derivative computed by the model; it cannot be set"
+                ));
+            }
+            _ => {}
+        }
+        let initialized = matches!(
+            phase,
+            Phase::StepComplete | Phase::EventMode | Phase::ContinuousTimeMode
+        );
+        if phase == Phase::ContinuousTimeMode
+            && variable.causality == Causality::Input
+            && variable.variability != Variability::Continuous
+        {
             return Err(format!(
-                "{name} (value reference {vr}) is an output computed by the model; it cannot be set"
+                "{name} (value reference {vr}) is a discrete input; it can change only at an event: \
+                 call fmi2EnterEventMode first (setting it to its current value is accepted)"
             ));
         }
-        if phase == Phase::StepComplete && variable.causality != Causality::Input {
+        if phase == Phase::ContinuousTimeMode && variable.home == Home::State {
+            return Err(format!(
+                "{name} (value reference {vr}) is a continuous state; in continuous-time mode \
+                 the solver sets it with fmi2SetContinuousStates"
+            ));
+        }
+        if initialized && variable.causality != Causality::Input {
             let what = if variable.home == Home::State {
                 "the initial value of a state"
             } else {

@@ -12,8 +12,9 @@
 //! ```
 //!
 //! all little-endian, the CRC-32 over everything before it. The payload holds
-//! the phase, the experiment, the time, the integrator's step size and every
-//! stored variable in the order of the model description. Deserializing checks
+//! the phase, the experiment, the time, the integrator's step size, the
+//! discrete mode of Model Exchange and every stored variable in the order of
+//! the model description. Deserializing checks
 //! every part, so truncated, corrupted or foreign bytes are refused, and a
 //! state that passes the checksum still has to hold admissible values.
 
@@ -22,9 +23,10 @@ use std::ffi::c_void;
 use crate::fmi2::instance::{Episode, Experiment, MIN_TOLERANCE};
 use crate::fmi2::state_machine::Phase;
 use crate::interface::{GUID, Home, Kind, VARIABLES, Variables};
+use crate::model::Motion;
 
 const MAGIC: &[u8; 4] = b"STFS";
-const FORMAT_VERSION: u16 = 1;
+const FORMAT_VERSION: u16 = 2;
 
 /// An `fmi2FMUstate` as the importer holds it: the address of a stored episode.
 pub type Handle = *mut c_void;
@@ -92,12 +94,14 @@ fn payload_size() -> usize {
         .map(|v| if v.kind == Kind::Real { 8 } else { 4 })
         .sum();
     // phase, tolerance, start time, stop flag, stop time, time, step size,
-    // the variables, one clamp flag per variable.
-    1 + 8 + 8 + 1 + 8 + 8 + 8 + variables + VARIABLES.len()
+    // discrete mode, the variables, one clamp flag per variable.
+    1 + 8 + 8 + 1 + 8 + 8 + 8 + 1 + variables + VARIABLES.len()
 }
 
 fn stored_variables() -> impl Iterator<Item = &'static crate::interface::Variable> {
-    VARIABLES.iter().filter(|v| v.home != Home::Outputs)
+    VARIABLES
+        .iter()
+        .filter(|v| !matches!(v.home, Home::Outputs | Home::Derivatives))
 }
 
 /// Writes `episode` into `out`, which must be [`serialized_size`] bytes long.
@@ -124,6 +128,7 @@ pub fn serialize(episode: &Episode, out: &mut [u8]) -> Result<(), String> {
     w.f64(episode.experiment.stop_time.unwrap_or(0.0));
     w.f64(simulation.time);
     w.f64(simulation.integrator.step_size);
+    w.bytes(&[motion_to_byte(simulation.discrete_motion)]);
     for variable in stored_variables() {
         let vr = variable.value_reference;
         match variable.kind {
@@ -192,6 +197,8 @@ fn read_payload(r: &mut Reader) -> Result<Episode, String> {
     let stop_time = r.f64()?;
     let time = r.f64()?;
     let step_size = r.f64()?;
+    let discrete_motion =
+        motion_from_byte(r.take(1)?[0]).ok_or("the state's discrete mode is unknown")?;
     let finite = [tolerance, start_time, stop_time, time, step_size];
     if finite.iter().any(|x| !x.is_finite()) || tolerance < MIN_TOLERANCE || step_size < 0.0 {
         return Err("the state's time, tolerance or step size is not admissible".into());
@@ -237,7 +244,26 @@ fn read_payload(r: &mut Reader) -> Result<Episode, String> {
     episode.simulation.variables = variables;
     episode.simulation.time = time;
     episode.simulation.integrator.step_size = step_size;
+    episode.simulation.discrete_motion = discrete_motion;
     Ok(episode)
+}
+
+fn motion_to_byte(motion: Option<Motion>) -> u8 {
+    match motion {
+        None => 0,
+        Some(Motion::Rolling) => 1,
+        Some(Motion::Stopped) => 2,
+    }
+}
+
+/// The mode from [`motion_to_byte`]; `None` for a byte that is none.
+fn motion_from_byte(byte: u8) -> Option<Option<Motion>> {
+    match byte {
+        0 => Some(None),
+        1 => Some(Some(Motion::Rolling)),
+        2 => Some(Some(Motion::Stopped)),
+        _ => None,
+    }
 }
 
 struct Writer<'a> {
@@ -333,6 +359,18 @@ mod tests {
             let mut flipped = bytes.clone();
             flipped[bit / 8] ^= 1 << (bit % 8);
             assert!(deserialize(&flipped).is_err(), "bit {bit} flipped");
+        }
+    }
+
+    #[test]
+    fn the_discrete_mode_of_model_exchange_survives_serialization() {
+        for motion in [Motion::Rolling, Motion::Stopped] {
+            let mut episode = Episode {
+                phase: Phase::ContinuousTimeMode,
+                ..Episode::default()
+            };
+            episode.simulation.discrete_motion = Some(motion);
+            assert_eq!(deserialize(&serialized(&episode)), Ok(episode));
         }
     }
 

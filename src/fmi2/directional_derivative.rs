@@ -1,0 +1,135 @@
+//! `fmi2GetDirectionalDerivative`: the Jacobian of the unknowns with respect to
+//! the knowns, times the importer's seed, exact to rounding (forward-mode
+//! automatic differentiation of the model, see [`crate::model::directional_derivatives`]).
+//!
+//! The knowns and unknowns are those of the standard (FMI 2.0.4, 2.1.9), at
+//! the instance's current time, state, inputs and mode:
+//!
+//! - Model Exchange: knowns are the continuous states and the Real inputs;
+//!   unknowns are the state derivatives and the outputs, the states among
+//!   them (whose derivative with respect to themselves is 1).
+//! - Co-Simulation: knowns are the Real inputs, unknowns the outputs, with
+//!   the state held: the direct feed-through of an input to an output at a
+//!   communication point. The states, outputs too, do not move with an
+//!   input at the same instant. The state derivatives, locals here, may be
+//!   asked for as well: their feed-through from the inputs.
+//!
+//! The discrete input `gear` and the parameters are no knowns: a gear has no
+//! derivative, and the parameters enter the model as constants.
+
+use crate::fmi2::instance::{Instance, Outcome};
+use crate::fmi2::state_machine::Interface;
+use crate::fmi2::types::fmi2Status;
+use crate::interface::{Home, Kind, ValueReference, Variable, Variables};
+use crate::model::{self, Inputs, State, StateVector};
+
+impl Instance {
+    /// `fmi2GetDirectionalDerivative`: `dv_unknown = J * dv_known`. Nothing is
+    /// written unless every value reference is admissible.
+    pub fn get_directional_derivative(
+        &self,
+        unknowns: &[ValueReference],
+        knowns: &[ValueReference],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Outcome {
+        let mut seed = zero_direction();
+        for (&vr, &dv) in knowns.iter().zip(dv_known) {
+            let variable = self.known(vr)?;
+            if !dv.is_finite() {
+                return Err(format!(
+                    "dvKnown for {} is {dv}; a seed must be a finite number",
+                    variable.name
+                ));
+            }
+            if let Some(slot) = seed.real_mut(vr) {
+                *slot += dv;
+            }
+        }
+        for &vr in unknowns {
+            unknown(vr)?;
+        }
+        let simulation = &self.episode.simulation;
+        let v = &simulation.variables;
+        let (d_derivatives, d_outputs) = model::directional_derivatives(
+            &v.parameters,
+            &v.state,
+            &v.inputs,
+            simulation.motion(),
+            &seed.state,
+            &seed.inputs,
+        );
+        for (&vr, value) in unknowns.iter().zip(dv_unknown.iter_mut()) {
+            let derivative = d_outputs
+                .real(vr)
+                .or_else(|| d_derivatives.derivative(vr))
+                .or_else(|| seed.real(vr))
+                .ok_or_else(|| format!("value reference {vr} has no directional derivative"))?;
+            if !derivative.is_finite() {
+                let name = Variable::find(vr).map_or("?", |v| v.name);
+                return Err(format!(
+                    "the directional derivative of {name} is {derivative}: the state, inputs \
+                     and parameters are beyond what f64 can evaluate the model at"
+                ));
+            }
+            *value = derivative;
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// The variable behind a known's value reference, if this interface
+    /// differentiates with respect to it.
+    fn known(&self, vr: ValueReference) -> Result<&'static Variable, String> {
+        let variable = Variable::find(vr)
+            .ok_or_else(|| format!("value reference {vr} is not a variable of this FMU"))?;
+        let name = variable.name;
+        let admissible = match (variable.home, self.interface) {
+            (Home::Inputs, _) => variable.kind == Kind::Real,
+            (Home::State, Interface::ModelExchange) => true,
+            _ => false,
+        };
+        if admissible {
+            return Ok(variable);
+        }
+        let knowns = match self.interface {
+            Interface::ModelExchange => "the continuous states and the Real inputs",
+            Interface::CoSimulation => "the Real inputs",
+        };
+        Err(format!(
+            "{name} (value reference {vr}) is no known of a directional derivative; \
+             in {} they are {knowns}",
+            self.interface
+        ))
+    }
+}
+
+/// The variable behind an unknown's value reference, if it is one: a state
+/// derivative, an output or a state.
+fn unknown(vr: ValueReference) -> Result<&'static Variable, String> {
+    let variable = Variable::find(vr)
+        .ok_or_else(|| format!("value reference {vr} is not a variable of this FMU"))?;
+    match variable.home {
+        Home::Outputs | Home::Derivatives | Home::State => Ok(variable),
+        Home::Inputs | Home::Parameters => Err(format!(
+            "{} (value reference {vr}) is no unknown of a directional derivative; \
+             the unknowns are the outputs and the state derivatives",
+            variable.name
+        )),
+    }
+}
+
+/// Variables whose state and inputs are all 0: a seed to add the importer's to.
+fn zero_direction() -> Variables {
+    let mut direction = Variables {
+        state: State::from_vector(&StateVector::zeros()),
+        ..Variables::default()
+    };
+    direction.inputs = Inputs {
+        delta: 0.0,
+        F_B: 0.0,
+        phi: 0.0,
+        v_wind: 0.0,
+        ..direction.inputs
+    };
+    direction
+}

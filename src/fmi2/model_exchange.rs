@@ -1,0 +1,196 @@
+//! What the Model Exchange functions do to an instance: the importer's solver
+//! sets the time and the continuous states and reads the derivatives and the
+//! event indicator; at an event, the event iteration settles the mode.
+//!
+//! The continuous states are `x, y, v, beta, psi, w_z`, in the order of
+//! `ModelStructure/Derivatives` ([`CONTINUOUS_STATES`]). The one discrete
+//! state is the longitudinal mode, rolling or stopped
+//! ([`crate::model::Motion`]): it changes only in event mode, so that between
+//! events the solver integrates one smooth right-hand side, and the event
+//! indicator ([`crate::simulation::Simulation::event_indicator`]) tells the
+//! solver where the car comes to rest or pulls away.
+
+use crate::fmi2::instance::{Instance, Outcome};
+use crate::fmi2::state_machine::Phase;
+use crate::fmi2::types::fmi2Status;
+use crate::interface::{CONTINUOUS_STATES, NUMBER_OF_EVENT_INDICATORS};
+use crate::model::{Motion, State, StateVector};
+use crate::simulation::{ModeChange, STATE_NOMINALS};
+
+const OK: Outcome = Ok(fmi2Status::fmi2OK);
+
+/// What `fmi2NewDiscreteStates` reports in its `fmi2EventInfo`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EventInfo {
+    pub new_discrete_states_needed: bool,
+    pub terminate_simulation: bool,
+    pub nominals_of_continuous_states_changed: bool,
+    pub values_of_continuous_states_changed: bool,
+    /// This model has no time events.
+    pub next_event_time: Option<f64>,
+}
+
+impl Instance {
+    /// `fmi2EnterEventMode`.
+    pub fn enter_event_mode(&mut self) -> Outcome {
+        self.episode.phase = Phase::EventMode;
+        OK
+    }
+
+    /// `fmi2NewDiscreteStates`: one iteration settles the mode, so it never
+    /// asks for another.
+    pub fn new_discrete_states(&mut self) -> Result<EventInfo, String> {
+        let update = self.episode.simulation.update_mode();
+        if let Some(change) = update.change {
+            self.log_mode_change(change);
+        }
+        Ok(EventInfo {
+            new_discrete_states_needed: false,
+            terminate_simulation: false,
+            nominals_of_continuous_states_changed: false,
+            values_of_continuous_states_changed: update.state_changed,
+            next_event_time: None,
+        })
+    }
+
+    fn log_mode_change(&self, change: ModeChange) {
+        self.logger.event_with(|| match change.motion {
+            Motion::Stopped => format!("the car came to rest at t = {} s", change.time),
+            Motion::Rolling => format!("the car pulled away at t = {} s", change.time),
+        });
+    }
+
+    /// `fmi2EnterContinuousTimeMode`.
+    pub fn enter_continuous_time_mode(&mut self) -> Outcome {
+        self.episode.phase = Phase::ContinuousTimeMode;
+        OK
+    }
+
+    /// `fmi2CompletedIntegratorStep`: the model has no step events
+    /// (`completedIntegratorStepNotNeeded="true"`), so it never asks for an
+    /// event and never to terminate.
+    pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), String> {
+        Ok((false, false))
+    }
+
+    /// `fmi2SetTime`. The model is autonomous: the time only counts, for
+    /// messages and `fmi2GetFMUstate`.
+    pub fn set_time(&mut self, time: f64) -> Outcome {
+        if !time.is_finite() {
+            return Err(format!("time = {time} must be a finite number"));
+        }
+        self.episode.simulation.time = time;
+        OK
+    }
+
+    /// `fmi2SetContinuousStates`: all or nothing.
+    pub fn set_continuous_states(&mut self, x: &[f64]) -> Outcome {
+        let x = state_vector(x, "nx")?;
+        if let Some(i) = x.iter().position(|value| !value.is_finite()) {
+            return Err(format!(
+                "x[{i}] = {} (value reference {}) is not a finite number; the states stay as they were",
+                x[i], CONTINUOUS_STATES[i]
+            ));
+        }
+        self.episode.simulation.variables.state = State::from_vector(&x);
+        OK
+    }
+
+    /// `fmi2GetContinuousStates`.
+    pub fn get_continuous_states(&self, x: &mut [f64]) -> Outcome {
+        check_length(x.len(), "nx")?;
+        x.copy_from_slice(
+            self.episode
+                .simulation
+                .variables
+                .state
+                .to_vector()
+                .as_slice(),
+        );
+        OK
+    }
+
+    /// `fmi2GetDerivatives`, in the current mode.
+    pub fn get_derivatives(&self, derivatives: &mut [f64]) -> Outcome {
+        check_length(derivatives.len(), "nx")?;
+        let d = self.episode.simulation.derivatives().to_vector();
+        if let Some(i) = d.iter().position(|value| !value.is_finite()) {
+            return Err(format!(
+                "the derivative of state {i} is {}: the state, inputs and parameters are beyond \
+                 what f64 can evaluate the model at; bring them back into a physical range",
+                d[i]
+            ));
+        }
+        derivatives.copy_from_slice(d.as_slice());
+        OK
+    }
+
+    /// `fmi2GetEventIndicators`.
+    pub fn get_event_indicators(&self, indicators: &mut [f64]) -> Outcome {
+        if indicators.len() != NUMBER_OF_EVENT_INDICATORS {
+            return Err(format!(
+                "ni = {} but this FMU has {NUMBER_OF_EVENT_INDICATORS} event indicator \
+                 (numberOfEventIndicators in the model description)",
+                indicators.len()
+            ));
+        }
+        let z = self.episode.simulation.event_indicator();
+        if !z.is_finite() {
+            return Err(format!(
+                "the event indicator is {z}: the state, inputs and parameters are beyond what \
+                 f64 can evaluate the model at"
+            ));
+        }
+        indicators[0] = z;
+        OK
+    }
+
+    /// `fmi2GetNominalsOfContinuousStates`: the states' `nominal` attributes.
+    pub fn get_nominals_of_continuous_states(&self, nominals: &mut [f64]) -> Outcome {
+        check_length(nominals.len(), "nx")?;
+        nominals.copy_from_slice(STATE_NOMINALS.as_slice());
+        OK
+    }
+}
+
+/// Refuses an array length that is not the number of continuous states.
+fn check_length(n: usize, name: &str) -> Result<(), String> {
+    if n == CONTINUOUS_STATES.len() {
+        Ok(())
+    } else {
+        Err(format!(
+            "{name} = {n} but this FMU has {} continuous states (x, y, v, beta, psi, w_z)",
+            CONTINUOUS_STATES.len()
+        ))
+    }
+}
+
+fn state_vector(x: &[f64], name: &str) -> Result<StateVector, String> {
+    check_length(x.len(), name)?;
+    Ok(StateVector::from_column_slice(x))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn continuous_states_are_the_state_vector_in_the_order_of_the_derivatives() {
+        use crate::interface::{STATE_DERIVATIVES, vr};
+        assert_eq!(
+            CONTINUOUS_STATES,
+            [vr::x, vr::y, vr::v, vr::beta, vr::psi, vr::w_z]
+        );
+        assert_eq!(
+            STATE_DERIVATIVES,
+            [
+                vr::der_x,
+                vr::der_y,
+                vr::der_v,
+                vr::der_beta,
+                vr::der_psi,
+                vr::der_w_z
+            ]
+        );
+    }
+}
