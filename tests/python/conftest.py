@@ -1,7 +1,8 @@
 """Fixtures shared by the Python test suite: where the FMU is, its parameter
 defaults (so that hand computations use the FMU's own start values), a
-simulation helper with piecewise-constant inputs, a helper that opens one
-instance through fmpy's low-level API, and a capture of the FMU's log.
+simulation helper with piecewise-constant inputs, helpers that open one
+Co-Simulation or Model Exchange instance through fmpy's low-level API, and a
+capture of the FMU's log.
 
 The FMU is built by `cargo xtask fmu` into `target/fmu/SingleTrack.fmu`;
 `SINGLETRACK_FMU` points the suite at another file.
@@ -17,7 +18,7 @@ import shutil
 import pytest
 
 import fmpy
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import FMU2Model, FMU2Slave
 
 import reference_model as ref
 from fmu_helpers import FIGURES, LOG, input_signals, result_as_dict, set_values
@@ -155,6 +156,52 @@ def open_instance(unzipdir, model_description, variables):
                 set_values(fmu, variables, start_values or {})
                 fmu.enterInitializationMode()
                 fmu.exitInitializationMode()
+            yield fmu
+        finally:
+            fmu.freeInstance()
+
+    return open_
+
+
+@pytest.fixture(scope="session")
+def open_model(unzipdir, model_description, variables):
+    """open_model(start_values, until="continuous-time mode", rtol=None)
+
+    A context manager yielding an fmpy FMU2Model (Model Exchange),
+    instantiated with logging on and start values set before
+    initialisation, in the phase `until`: "instantiated", "initialization
+    mode", or (the default) "continuous-time mode" at t = 0, after the event
+    iteration that settles the discrete state. The instance is freed on exit."""
+
+    phases = ("instantiated", "initialization mode", "continuous-time mode")
+
+    @contextlib.contextmanager
+    def open_(start_values=None, until="continuous-time mode", rtol=None):
+        if until not in phases:
+            raise ValueError(f"until = {until!r}: one of {phases}")
+        fmu = FMU2Model(
+            guid=model_description.guid,
+            unzipDirectory=unzipdir,
+            modelIdentifier=model_description.modelExchange.modelIdentifier,
+            instanceName="pytest",
+        )
+        try:
+            fmu.instantiate(loggingOn=True)
+        except Exception:
+            fmu.freeLibrary()
+            raise
+        try:
+            fmu.setDebugLogging(True, [])  # nCategories = 0: all categories
+            if until != "instantiated":
+                fmu.setupExperiment(tolerance=rtol, startTime=0.0)
+                set_values(fmu, variables, start_values or {})
+                fmu.enterInitializationMode()
+            if until == "continuous-time mode":
+                fmu.exitInitializationMode()
+                new_discrete_states_needed = True
+                while new_discrete_states_needed:
+                    new_discrete_states_needed = fmu.newDiscreteStates()[0]
+                fmu.enterContinuousTimeMode()
             yield fmu
         finally:
             fmu.freeInstance()
