@@ -48,9 +48,10 @@ Tasks:
           (median of N runs, default 5), and the scaling sweeps; print the table
           and write it to BENCHMARKS.md, the figure to benches/scaling.png
   memcheck [--cycles N]
-          Run N cycles (default 1000) of instantiate, initialise, step, FMU states,
-          refused calls, reset and free on the packaged FMU ($SINGLETRACK_FMU or
-          target/fmu/SingleTrack.fmu) under valgrind's memcheck, and fail on any
+          Run N cycles (default 1000) of instantiate, initialise, step (Co-Simulation)
+          or integrate through events (Model Exchange), directional derivatives, FMU
+          states, refused calls, reset and free on the packaged FMU ($SINGLETRACK_FMU
+          or target/fmu/SingleTrack.fmu) under valgrind's memcheck, and fail on any
           memory definitely or indirectly lost and on any memory error
   help    Show this message
 

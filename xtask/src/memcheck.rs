@@ -18,12 +18,12 @@ use crate::system_packages;
 use crate::workspace::Workspace;
 
 /// Cycles for `cargo xtask test` and the default of `cargo xtask memcheck`:
-/// about 7 s under valgrind (3 s of which load the FMU), and enough that a
+/// about 8 s under valgrind (2 s of which load the FMU), and enough that a
 /// leak of one cycle shows as a thousand blocks.
 pub const TEST_SUITE_CYCLES: u64 = 1000;
 
-/// Cycles for the long run documented in the README: about 5½ minutes
-/// (17.6 million allocations).
+/// Cycles for the long run documented in the README: about 10 minutes
+/// (35.7 million allocations).
 pub const LONG_RUN_CYCLES: u64 = 100_000;
 
 /// Valgrind's exit status when it found an error; the loop driver itself

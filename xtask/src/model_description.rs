@@ -1,6 +1,8 @@
-//! Reads `modelDescription.xml` into the facts that packaging and the
-//! generated documentation need: identity, units, types, variables, the
-//! default experiment, capability flags and log categories.
+//! Reads `modelDescription.xml` into the facts that packaging, the memcheck
+//! loop and the generated documentation need: identity, the two interfaces'
+//! capability flags, units, types, variables (with the state each derivative
+//! belongs to), the default experiment, log categories and the model
+//! structure (outputs, derivatives, initial unknowns).
 //!
 //! Numbers stay the strings the file spells them as, so the documentation
 //! shows exactly what an importer reads. This is not a validator: it checks
@@ -20,18 +22,28 @@ pub struct ModelDescription {
     pub description: Option<String>,
     pub version: Option<String>,
     pub generation_tool: Option<String>,
-    pub co_simulation: Option<CoSimulation>,
+    /// `numberOfEventIndicators`; 0 when the attribute is absent.
+    pub number_of_event_indicators: usize,
+    pub model_exchange: Option<Interface>,
+    pub co_simulation: Option<Interface>,
     pub units: Vec<Unit>,
     pub types: Vec<SimpleType>,
     pub log_categories: Vec<LogCategory>,
     pub default_experiment: Option<AttributeList>,
     pub variables: Vec<ScalarVariable>,
-    pub outputs: Vec<OutputUnknown>,
+    /// `<ModelStructure><Outputs>`.
+    pub outputs: Vec<Unknown>,
+    /// `<ModelStructure><Derivatives>`: their order is the order of the
+    /// continuous states in Model Exchange's arrays.
+    pub derivatives: Vec<Unknown>,
+    /// `<ModelStructure><InitialUnknowns>`.
+    pub initial_unknowns: Vec<Unknown>,
 }
 
-pub struct CoSimulation {
+/// `<ModelExchange>` or `<CoSimulation>`: one interface the binary implements.
+pub struct Interface {
     pub model_identifier: String,
-    /// Every other attribute of `<CoSimulation>`: the capability flags.
+    /// Every other attribute of the element: the capability flags.
     pub capabilities: AttributeList,
 }
 
@@ -91,14 +103,18 @@ pub struct ScalarVariable {
     pub kind: String,
     pub declared_type: Option<String>,
     pub start: Option<String>,
+    /// For a state derivative, the 1-based `ModelVariables` index of its
+    /// state (the `derivative` attribute of `<Real>`).
+    pub derivative: Option<usize>,
     pub attributes: TypeAttributes,
 }
 
-/// One `<Unknown>` of `<ModelStructure><Outputs>`.
-pub struct OutputUnknown {
+/// One `<Unknown>` of `<ModelStructure>`: of `<Outputs>`, `<Derivatives>` or
+/// `<InitialUnknowns>`.
+pub struct Unknown {
     /// 1-based index into `ModelVariables`.
     pub index: usize,
-    /// 1-based indices of the variables this output depends on directly;
+    /// 1-based indices of the variables this unknown depends on directly;
     /// `None` when the attribute is absent, which means "on everything".
     pub dependencies: Option<Vec<usize>>,
 }
@@ -113,8 +129,10 @@ impl ModelDescription {
                 let line = line_of(xml, reader.error_position());
                 format!("line {line}: the XML is not well-formed: {error}")
             })?;
-            let line = line_of(xml, reader.buffer_position());
-            let at_line = |message: String| format!("line {line}: {message}");
+            // Counted only for a message: counting every event's line would
+            // take time quadratic in the length of the file.
+            let position = reader.buffer_position();
+            let at_line = |message: String| format!("line {}: {message}", line_of(xml, position));
             match event {
                 Event::Start(element) => {
                     parser.open(&element, &reader).map_err(at_line)?;
@@ -156,12 +174,47 @@ impl ModelDescription {
         index.checked_sub(1).and_then(|i| self.variables.get(i))
     }
 
-    /// The `ModelStructure` entry of the variable at a 0-based position.
-    pub fn output_unknown(&self, position: usize) -> Option<&OutputUnknown> {
+    /// The `ModelStructure` entry, among the outputs and the derivatives, of
+    /// the variable at a 0-based position: what it depends on while the
+    /// model runs.
+    pub fn structure_unknown(&self, position: usize) -> Option<&Unknown> {
+        let index = position + 1;
         self.outputs
             .iter()
-            .find(|unknown| unknown.index == position + 1)
+            .chain(&self.derivatives)
+            .find(|unknown| unknown.index == index)
     }
+
+    /// The continuous states and their derivatives, in the order of
+    /// `ModelStructure/Derivatives`, which is the order of the arrays of
+    /// `fmi2GetContinuousStates` and `fmi2GetDerivatives`. A derivative whose
+    /// variable has no `derivative` attribute is left out.
+    pub fn continuous_states(&self) -> Vec<ContinuousState<'_>> {
+        self.derivatives
+            .iter()
+            .filter_map(|unknown| {
+                let derivative = self.variable_at(unknown.index)?;
+                let state = self.variable_at(derivative.derivative?)?;
+                Some(ContinuousState { state, derivative })
+            })
+            .collect()
+    }
+
+    /// The variables of a list of `ModelStructure` unknowns, in its order.
+    pub fn variables_of<'a>(
+        &'a self,
+        unknowns: &'a [Unknown],
+    ) -> impl Iterator<Item = &'a ScalarVariable> {
+        unknowns
+            .iter()
+            .filter_map(|unknown| self.variable_at(unknown.index))
+    }
+}
+
+/// A continuous state of Model Exchange and the variable of its derivative.
+pub struct ContinuousState<'a> {
+    pub state: &'a ScalarVariable,
+    pub derivative: &'a ScalarVariable,
 }
 
 impl TypeAttributes {
@@ -200,13 +253,16 @@ const TYPE_ELEMENTS: [&str; 5] = ["Real", "Integer", "Boolean", "String", "Enume
 struct Parser {
     parents: Vec<String>,
     header: Option<Attributes>,
-    co_simulation: Option<CoSimulation>,
+    model_exchange: Option<Interface>,
+    co_simulation: Option<Interface>,
     units: Vec<Unit>,
     types: Vec<SimpleType>,
     log_categories: Vec<LogCategory>,
     default_experiment: Option<AttributeList>,
     variables: Vec<ScalarVariable>,
-    outputs: Vec<OutputUnknown>,
+    outputs: Vec<Unknown>,
+    derivatives: Vec<Unknown>,
+    initial_unknowns: Vec<Unknown>,
 }
 
 impl Parser {
@@ -216,7 +272,12 @@ impl Parser {
         let parent = self.parents.last().map(String::as_str).unwrap_or("");
         match (parent, name.as_str()) {
             ("", "fmiModelDescription") => self.header = Some(attributes),
-            ("fmiModelDescription", "CoSimulation") => self.read_co_simulation(attributes)?,
+            ("fmiModelDescription", "ModelExchange") => {
+                self.model_exchange = Some(read_interface(attributes, &name)?);
+            }
+            ("fmiModelDescription", "CoSimulation") => {
+                self.co_simulation = Some(read_interface(attributes, &name)?);
+            }
             ("fmiModelDescription", "DefaultExperiment") => {
                 self.default_experiment = Some(attributes.into_list());
             }
@@ -273,21 +334,20 @@ impl Parser {
                     variable.kind = kind.to_string();
                     variable.declared_type = attributes.take("declaredType");
                     variable.start = attributes.take("start");
+                    variable.derivative = attributes
+                        .take("derivative")
+                        .map(|index| parse_derivative(&index, &variable.name))
+                        .transpose()?;
                     variable.attributes = TypeAttributes::from_element(&mut attributes);
                 }
             }
-            ("Outputs", "Unknown") => self.read_output_unknown(attributes)?,
+            ("Outputs", "Unknown") => self.outputs.push(read_unknown(attributes)?),
+            ("Derivatives", "Unknown") => self.derivatives.push(read_unknown(attributes)?),
+            ("InitialUnknowns", "Unknown") => {
+                self.initial_unknowns.push(read_unknown(attributes)?);
+            }
             _ => {}
         }
-        Ok(())
-    }
-
-    fn read_co_simulation(&mut self, mut attributes: Attributes) -> Result<(), String> {
-        let model_identifier = attributes.required("modelIdentifier", "CoSimulation")?;
-        self.co_simulation = Some(CoSimulation {
-            model_identifier,
-            capabilities: attributes.into_list(),
-        });
         Ok(())
     }
 
@@ -315,21 +375,8 @@ impl Parser {
             kind: String::new(),
             declared_type: None,
             start: None,
+            derivative: None,
             attributes: TypeAttributes::default(),
-        });
-        Ok(())
-    }
-
-    fn read_output_unknown(&mut self, mut attributes: Attributes) -> Result<(), String> {
-        let index = attributes.required("index", "Unknown")?;
-        let index = parse_index(&index)?;
-        let dependencies = attributes
-            .take("dependencies")
-            .map(|list| list.split_whitespace().map(parse_index).collect())
-            .transpose()?;
-        self.outputs.push(OutputUnknown {
-            index,
-            dependencies,
         });
         Ok(())
     }
@@ -346,6 +393,12 @@ impl Parser {
             description: header.take("description"),
             version: header.take("version"),
             generation_tool: header.take("generationTool"),
+            number_of_event_indicators: header
+                .take("numberOfEventIndicators")
+                .map(|text| parse_count(&text))
+                .transpose()?
+                .unwrap_or(0),
+            model_exchange: self.model_exchange,
             co_simulation: self.co_simulation,
             units: self.units,
             types: self.types,
@@ -353,8 +406,11 @@ impl Parser {
             default_experiment: self.default_experiment,
             variables: self.variables,
             outputs: self.outputs,
+            derivatives: self.derivatives,
+            initial_unknowns: self.initial_unknowns,
         };
         check_declared_types_exist(&description)?;
+        check_derivatives_name_variables(&description)?;
         Ok(description)
     }
 }
@@ -372,6 +428,62 @@ fn check_declared_types_exist(description: &ModelDescription) -> Result<(), Stri
         }
     }
     Ok(())
+}
+
+/// A `derivative` attribute must name a variable, so that the state of each
+/// derivative can be looked up.
+fn check_derivatives_name_variables(description: &ModelDescription) -> Result<(), String> {
+    let count = description.variables.len();
+    for variable in &description.variables {
+        if let Some(index) = variable.derivative
+            && index > count
+        {
+            return Err(format!(
+                "variable `{}` has derivative=\"{index}\", but ModelVariables has only {count} \
+                 variables",
+                variable.name
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `<ModelExchange>` or `<CoSimulation>`, whose `modelIdentifier` is required.
+fn read_interface(mut attributes: Attributes, element: &str) -> Result<Interface, String> {
+    let model_identifier = attributes.required("modelIdentifier", element)?;
+    Ok(Interface {
+        model_identifier,
+        capabilities: attributes.into_list(),
+    })
+}
+
+fn read_unknown(mut attributes: Attributes) -> Result<Unknown, String> {
+    let index = attributes.required("index", "Unknown")?;
+    let index = parse_index(&index)?;
+    let dependencies = attributes
+        .take("dependencies")
+        .map(|list| list.split_whitespace().map(parse_index).collect())
+        .transpose()?;
+    Ok(Unknown {
+        index,
+        dependencies,
+    })
+}
+
+fn parse_derivative(text: &str, variable: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(index) if index > 0 => Ok(index),
+        _ => Err(format!(
+            "variable `{variable}` has derivative=\"{text}\"; it must be the positive index \
+             of its state among the ScalarVariables, counted from 1"
+        )),
+    }
+}
+
+fn parse_count(text: &str) -> Result<usize, String> {
+    text.parse::<usize>().map_err(|_| {
+        format!("numberOfEventIndicators=\"{text}\" is not a non-negative whole number")
+    })
 }
 
 fn parse_index(text: &str) -> Result<usize, String> {
@@ -505,6 +617,136 @@ mod tests {
             description.outputs.len(),
             outputs,
             "every output is in ModelStructure"
+        );
+    }
+
+    /// Two states, listed in `Derivatives` in the opposite order of
+    /// `ModelVariables`, with one event indicator.
+    const MODEL_EXCHANGE: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="M" guid="{1}" numberOfEventIndicators="1">
+  <ModelExchange modelIdentifier="M" providesDirectionalDerivative="true"/>
+  <ModelVariables>
+    <ScalarVariable name="h" valueReference="1" causality="output" initial="exact">
+      <Real start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="v" valueReference="2" causality="output" initial="exact">
+      <Real start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(h)" valueReference="3"><Real derivative="1"/></ScalarVariable>
+    <ScalarVariable name="der(v)" valueReference="4"><Real derivative="2"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs><Unknown index="1" dependencies="1"/><Unknown index="2" dependencies="2"/></Outputs>
+    <Derivatives><Unknown index="4" dependencies=""/><Unknown index="3" dependencies="2"/></Derivatives>
+    <InitialUnknowns><Unknown index="3"/><Unknown index="4" dependencies=""/></InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>"#;
+
+    #[test]
+    fn model_exchange_capabilities_are_read_like_co_simulations() {
+        let description = ModelDescription::parse(MODEL_EXCHANGE).expect("valid XML");
+        assert!(description.co_simulation.is_none());
+        let model_exchange = description.model_exchange.expect("has ModelExchange");
+        assert_eq!(model_exchange.model_identifier, "M");
+        assert_eq!(
+            model_exchange.capabilities,
+            vec![(
+                "providesDirectionalDerivative".to_string(),
+                "true".to_string()
+            )]
+        );
+        assert_eq!(description.number_of_event_indicators, 1);
+    }
+
+    #[test]
+    fn without_the_attribute_there_is_no_event_indicator() {
+        let description = ModelDescription::parse(MINIMAL).expect("valid XML");
+        assert_eq!(description.number_of_event_indicators, 0);
+        let xml = MODEL_EXCHANGE.replace(
+            r#"numberOfEventIndicators="1""#,
+            r#"numberOfEventIndicators="one""#,
+        );
+        let error = ModelDescription::parse(&xml).err().expect("an error");
+        assert!(error.contains("numberOfEventIndicators=\"one\""), "{error}");
+    }
+
+    #[test]
+    fn continuous_states_follow_the_order_of_the_derivatives() {
+        let description = ModelDescription::parse(MODEL_EXCHANGE).expect("valid XML");
+        let states: Vec<(&str, &str)> = description
+            .continuous_states()
+            .iter()
+            .map(|pair| (pair.state.name.as_str(), pair.derivative.name.as_str()))
+            .collect();
+        assert_eq!(states, [("v", "der(v)"), ("h", "der(h)")]);
+        assert_eq!(description.variables[2].derivative, Some(1));
+        assert_eq!(description.variables[0].derivative, None);
+    }
+
+    #[test]
+    fn derivatives_and_initial_unknowns_keep_their_dependencies() {
+        let description = ModelDescription::parse(MODEL_EXCHANGE).expect("valid XML");
+        let dependencies = |unknowns: &[Unknown]| -> Vec<Option<Vec<usize>>> {
+            unknowns.iter().map(|u| u.dependencies.clone()).collect()
+        };
+        assert_eq!(
+            dependencies(&description.derivatives),
+            [Some(vec![]), Some(vec![2])]
+        );
+        assert_eq!(
+            dependencies(&description.initial_unknowns),
+            [None, Some(vec![])]
+        );
+        let der_h = description
+            .structure_unknown(2)
+            .expect("der(h) is a derivative");
+        assert_eq!(der_h.dependencies, Some(vec![2]));
+        let h = description.structure_unknown(0).expect("h is an output");
+        assert_eq!(h.dependencies, Some(vec![1]));
+    }
+
+    #[test]
+    fn a_derivative_of_no_variable_is_an_error() {
+        let xml = MODEL_EXCHANGE.replace(r#"derivative="2""#, r#"derivative="9""#);
+        let error = ModelDescription::parse(&xml).err().expect("an error");
+        assert!(error.contains("`der(v)` has derivative=\"9\""), "{error}");
+        let xml = MODEL_EXCHANGE.replace(r#"derivative="2""#, r#"derivative="0""#);
+        let error = ModelDescription::parse(&xml).err().expect("an error");
+        assert!(error.contains("counted from 1"), "{error}");
+    }
+
+    #[test]
+    fn the_project_declares_six_continuous_states_and_one_event_indicator() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../modelDescription/modelDescription.xml"
+        );
+        let xml = std::fs::read_to_string(path).expect("the model description is readable");
+        let description = ModelDescription::parse(&xml).expect("it parses");
+        assert!(description.model_exchange.is_some());
+        assert!(description.co_simulation.is_some());
+        assert_eq!(description.number_of_event_indicators, 1);
+        let states: Vec<&str> = description
+            .continuous_states()
+            .iter()
+            .map(|pair| pair.state.name.as_str())
+            .collect();
+        assert_eq!(states, ["x", "y", "v", "beta", "psi", "w_z"]);
+        for pair in description.continuous_states() {
+            assert_eq!(pair.derivative.name, format!("der({})", pair.state.name));
+        }
+        let derivatives = description
+            .variables
+            .iter()
+            .filter(|variable| variable.derivative.is_some())
+            .count();
+        assert_eq!(description.derivatives.len(), derivatives);
+        assert!(
+            description.derivatives.iter().all(|d| description
+                .initial_unknowns
+                .iter()
+                .any(|i| i.index == d.index)),
+            "every derivative is an initial unknown"
         );
     }
 }

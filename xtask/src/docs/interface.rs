@@ -1,27 +1,40 @@
 //! The interface half of the documentation page, generated from the model
 //! description so that it cannot drift from what the FMU declares: variables
-//! by role, enumerations, units, the default experiment, the co-simulation
-//! capabilities and the log categories.
+//! by role, enumerations, units, the default experiment, the capabilities of
+//! both interfaces and the log categories.
 
 use super::html::{Row, Table, code, escape, section};
-use crate::model_description::{ModelDescription, ScalarVariable, SimpleType, Unit};
+use crate::model_description::{Interface, ModelDescription, ScalarVariable, SimpleType, Unit};
 
 /// Which table a variable is listed in.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Role {
     Input,
-    /// An output with `initial="exact"`: a state of the equations of motion,
-    /// whose start value is the initial condition.
+    /// A state of the equations of motion: the variable a `derivative`
+    /// attribute names, or an output with `initial="exact"`, whose start
+    /// value is the initial condition.
     State,
+    /// A variable with a `derivative` attribute.
+    StateDerivative,
     Output,
     Parameter,
     Other,
 }
 
 impl Role {
-    fn of(variable: &ScalarVariable) -> Role {
+    fn of(description: &ModelDescription, position: usize, variable: &ScalarVariable) -> Role {
+        if variable.causality == "input" {
+            return Role::Input;
+        }
+        if variable.derivative.is_some() {
+            return Role::StateDerivative;
+        }
+        let is_state = description
+            .variables
+            .iter()
+            .any(|other| other.derivative == Some(position + 1));
         match (variable.causality.as_str(), variable.initial.as_deref()) {
-            ("input", _) => Role::Input,
+            _ if is_state => Role::State,
             ("output", Some("exact")) => Role::State,
             ("output", _) => Role::Output,
             ("parameter", _) => Role::Parameter,
@@ -31,13 +44,15 @@ impl Role {
 }
 
 /// The variable tables in page order: id, title, who they are, and the role.
-const VARIABLE_SECTIONS: [(&str, &str, &str, Role); 5] = [
+const VARIABLE_SECTIONS: [(&str, &str, &str, Role); 6] = [
     (
         "inputs",
         "Inputs",
-        "<p>Held constant over each communication step. A finite value outside \
-         [min, max] is clamped to the range and the call returns <code>fmi2Warning</code>; \
-         NaN or Inf is refused with <code>fmi2Error</code>.</p>",
+        "<p>Held constant over each communication step in Co-Simulation; in Model \
+         Exchange the importer sets them between the solver's steps (continuous ones at \
+         any time, discrete ones at events, see Model Exchange below). A finite value outside [min, max] is clamped to the range and \
+         the call returns <code>fmi2Warning</code>; NaN or Inf is refused with \
+         <code>fmi2Error</code>.</p>",
         Role::Input,
     ),
     (
@@ -45,16 +60,30 @@ const VARIABLE_SECTIONS: [(&str, &str, &str, Role); 5] = [
         "States",
         "<p>The states of the equations of motion, exposed as outputs with \
          <code>initial=\"exact\"</code>: their start values are the initial condition. \
-         The integrator's absolute tolerance for each is the relative tolerance times its \
-         nominal value.</p>",
+         In Model Exchange they are the continuous states, in the order of the \
+         state derivatives. The absolute tolerance of \
+         the Co-Simulation integrator for each is the relative tolerance times its \
+         nominal value, and the nominals are what \
+         <code>fmi2GetNominalsOfContinuousStates</code> returns.</p>",
         Role::State,
+    ),
+    (
+        "state-derivatives",
+        "State derivatives",
+        "<p>The time derivatives of the states (local variables with a \
+         <code>derivative</code> attribute), which <code>fmi2GetDerivatives</code> returns in \
+         this order, and <code>fmi2GetReal</code> returns by value reference in either \
+         interface. They are computed in the current mode: while the car is stopped, \
+         <code>der(v)</code> is 0. The last column lists the states and inputs each depends \
+         on directly, as declared in <code>ModelStructure/Derivatives</code>.</p>",
+        Role::StateDerivative,
     ),
     (
         "outputs",
         "Outputs",
         "<p>Computed from the state and the current inputs; the last column lists the \
-         inputs an output depends on directly (direct feedthrough), as declared in \
-         <code>ModelStructure</code>.</p>",
+         states and inputs an output depends on directly (an input there is direct \
+         feedthrough), as declared in <code>ModelStructure/Outputs</code>.</p>",
         Role::Output,
     ),
     (
@@ -72,9 +101,10 @@ const VARIABLE_SECTIONS: [(&str, &str, &str, Role); 5] = [
     ),
 ];
 
-const VARIABLE_HEADERS: [&str; 10] = [
+const VARIABLE_HEADERS: [&str; 11] = [
     "Name",
     "Value reference",
+    "Derivative of",
     "Type",
     "Description",
     "Unit",
@@ -87,22 +117,26 @@ const VARIABLE_HEADERS: [&str; 10] = [
 
 /// The table-of-contents entries of [`render`]'s sections, in page order.
 pub fn contents(description: &ModelDescription) -> Vec<(&'static str, &'static str)> {
-    let mut entries: Vec<_> = VARIABLE_SECTIONS
+    let entries: Vec<_> = VARIABLE_SECTIONS
         .iter()
         .filter(|(.., role)| has_variables(description, *role))
         .map(|&(id, title, ..)| (id, title))
         .collect();
-    entries.extend([
-        ("enumerations", "Enumerations"),
-        ("units", "Units"),
-        ("default-experiment", "Default experiment"),
-        ("co-simulation", "Co-simulation capabilities"),
-        ("log-categories", "Log categories"),
-    ]);
     entries
 }
 
-/// Every generated section of the interface.
+/// The table-of-contents entries of [`render_reference`]'s sections.
+pub fn reference_contents() -> Vec<(&'static str, &'static str)> {
+    vec![
+        ("enumerations", "Enumerations"),
+        ("units", "Units"),
+        ("default-experiment", "Default experiment"),
+        ("capabilities", "Capabilities"),
+        ("log-categories", "Log categories"),
+    ]
+}
+
+/// The variable tables, one per role.
 pub fn render(description: &ModelDescription) -> String {
     let mut html = String::new();
     for &(id, title, lead, role) in &VARIABLE_SECTIONS {
@@ -111,6 +145,13 @@ pub fn render(description: &ModelDescription) -> String {
             html.push_str(&section(id, title, &format!("{lead}\n{table}")));
         }
     }
+    html
+}
+
+/// Enumerations, units, the default experiment, the capabilities and the
+/// log categories.
+pub fn render_reference(description: &ModelDescription) -> String {
+    let mut html = String::new();
     html.push_str(&section(
         "enumerations",
         "Enumerations",
@@ -123,9 +164,9 @@ pub fn render(description: &ModelDescription) -> String {
         &default_experiment(description),
     ));
     html.push_str(&section(
-        "co-simulation",
-        "Co-simulation capabilities",
-        &co_simulation(description),
+        "capabilities",
+        "Capabilities",
+        &capabilities(description),
     ));
     html.push_str(&section(
         "log-categories",
@@ -139,13 +180,14 @@ fn has_variables(description: &ModelDescription, role: Role) -> bool {
     description
         .variables
         .iter()
-        .any(|variable| Role::of(variable) == role)
+        .enumerate()
+        .any(|(position, variable)| Role::of(description, position, variable) == role)
 }
 
 fn variable_table(description: &ModelDescription, role: Role) -> String {
     let mut table = Table::new("variables", &VARIABLE_HEADERS);
     for (position, variable) in description.variables.iter().enumerate() {
-        if Role::of(variable) == role {
+        if Role::of(description, position, variable) == role {
             table.push(variable_row(description, position, variable));
         }
     }
@@ -160,6 +202,7 @@ fn variable_row(description: &ModelDescription, position: usize, variable: &Scal
         cells: vec![
             code(&variable.name),
             escape(&variable.value_reference.to_string()),
+            state_cell(description, variable),
             type_cell(variable),
             optional(&variable.description),
             unit_cell(
@@ -173,6 +216,26 @@ fn variable_row(description: &ModelDescription, position: usize, variable: &Scal
             dependencies_cell(description, position),
         ],
     }
+}
+
+/// For a state derivative, a link to the row of its state.
+fn state_cell(description: &ModelDescription, variable: &ScalarVariable) -> String {
+    let Some(index) = variable.derivative else {
+        return String::new();
+    };
+    match description.variable_at(index) {
+        Some(state) => variable_link(state),
+        None => format!("index {index} (no such variable)"),
+    }
+}
+
+/// The variable's name, linked to its row in the variable tables.
+pub fn variable_link(variable: &ScalarVariable) -> String {
+    format!(
+        "<a href=\"#variable-{}\">{}</a>",
+        escape(&variable.name),
+        code(&variable.name)
+    )
 }
 
 /// The value type over its variability, e.g. "Integer" over "discrete".
@@ -214,9 +277,10 @@ fn start_cell(description: &ModelDescription, variable: &ScalarVariable) -> Stri
     }
 }
 
-/// For outputs, the variables `ModelStructure` says they depend on directly.
+/// For outputs and state derivatives, the variables `ModelStructure` says
+/// they depend on directly.
 fn dependencies_cell(description: &ModelDescription, position: usize) -> String {
-    let Some(unknown) = description.output_unknown(position) else {
+    let Some(unknown) = description.structure_unknown(position) else {
         return String::new();
     };
     let Some(dependencies) = &unknown.dependencies else {
@@ -332,17 +396,54 @@ fn default_experiment(description: &ModelDescription) -> String {
     }
 }
 
-fn co_simulation(description: &ModelDescription) -> String {
-    let Some(co_simulation) = &description.co_simulation else {
-        return "<p>The model description has no <code>CoSimulation</code> element.</p>\n"
+/// The attributes of `<ModelExchange>` and `<CoSimulation>` side by side, one
+/// row per attribute name in the order the elements give them.
+fn capabilities(description: &ModelDescription) -> String {
+    let interfaces = [&description.model_exchange, &description.co_simulation];
+    if interfaces.iter().all(|interface| interface.is_none()) {
+        return "<p>The model description has neither a <code>ModelExchange</code> nor a \
+                <code>CoSimulation</code> element.</p>\n"
             .to_string();
+    }
+    let value_of = |interface: &Option<Interface>, name: &str| -> Option<String> {
+        let interface = interface.as_ref()?;
+        if name == "modelIdentifier" {
+            return Some(interface.model_identifier.clone());
+        }
+        interface
+            .capabilities
+            .iter()
+            .find(|(key, _)| key == name)
+            .map(|(_, value)| value.clone())
     };
-    let mut attributes = vec![(
-        "modelIdentifier".to_string(),
-        co_simulation.model_identifier.clone(),
-    )];
-    attributes.extend(co_simulation.capabilities.iter().cloned());
-    attribute_table(&attributes)
+    let mut names = vec!["modelIdentifier".to_string()];
+    for interface in interfaces.iter().copied().flatten() {
+        for (name, _) in &interface.capabilities {
+            if !names.contains(name) {
+                names.push(name.clone());
+            }
+        }
+    }
+    let mut table = Table::new(
+        "capabilities",
+        &["Attribute", "Model Exchange", "Co-Simulation"],
+    );
+    for name in &names {
+        let mut cells = vec![code(name)];
+        for interface in interfaces {
+            cells.push(
+                value_of(interface, name)
+                    .map(|value| code(&value))
+                    .unwrap_or_default(),
+            );
+        }
+        table.push(Row { id: None, cells });
+    }
+    let lead = "<p>The attributes of the model description's <code>ModelExchange</code> and \
+                <code>CoSimulation</code> elements: one binary implements both interfaces, and \
+                <code>fmi2Instantiate</code>'s <code>fmuType</code> chooses between them. A cell \
+                is empty where the attribute does not belong to that interface.</p>\n";
+    format!("{lead}{}", table.render())
 }
 
 fn log_categories(description: &ModelDescription) -> String {

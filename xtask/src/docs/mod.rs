@@ -3,11 +3,15 @@
 //!
 //! The physics is authored text from `MODEL.md` ([`model`]); every table of
 //! the interface is generated from the model description ([`interface`]), so
-//! the page always matches the `modelDescription.xml` packed beside it.
+//! the page always matches the `modelDescription.xml` packed beside it. How
+//! the two FMI interfaces drive the model ([`model_exchange`],
+//! [`directional_derivatives`]) is authored text around lists read from it.
 
+mod directional_derivatives;
 mod html;
 mod interface;
 mod model;
+mod model_exchange;
 
 use crate::model_description::ModelDescription;
 use html::{code, escape, section};
@@ -20,11 +24,20 @@ pub const MODEL_ICON: &[u8] = include_bytes!("model.png");
 /// The whole page.
 pub fn render(description: &ModelDescription) -> String {
     let title = format!(
-        "{}: FMI {} Co-Simulation FMU",
-        description.model_name, description.fmi_version
+        "{}: FMI {} {} FMU",
+        description.model_name,
+        description.fmi_version,
+        interfaces(description)
     );
     let mut contents = model::contents();
     contents.extend(interface::contents(description));
+    if description.model_exchange.is_some() {
+        contents.push((model_exchange::ID, model_exchange::TITLE));
+    }
+    if directional_derivatives::provided(description) {
+        contents.push((directional_derivatives::ID, directional_derivatives::TITLE));
+    }
+    contents.extend(interface::reference_contents());
     contents.push(("usage", "Using it from fmpy"));
 
     let mut page = String::new();
@@ -34,11 +47,25 @@ pub fn render(description: &ModelDescription) -> String {
     page.push_str("<main>\n");
     page.push_str(&model::render(description));
     page.push_str(&interface::render(description));
+    page.push_str(&model_exchange::render(description));
+    page.push_str(&directional_derivatives::render(description));
+    page.push_str(&interface::render_reference(description));
     page.push_str(&usage(description));
     page.push_str("</main>\n");
     page.push_str(FOOTER);
     page.push_str("</body>\n</html>\n");
     page
+}
+
+/// The interfaces the model description declares, for the title:
+/// "Model Exchange and Co-Simulation".
+fn interfaces(description: &ModelDescription) -> &'static str {
+    match (&description.model_exchange, &description.co_simulation) {
+        (Some(_), Some(_)) => "Model Exchange and Co-Simulation",
+        (Some(_), None) => "Model Exchange",
+        (None, Some(_)) => "Co-Simulation",
+        (None, None) => "(no interface declared)",
+    }
 }
 
 fn head(title: &str) -> String {
@@ -91,15 +118,27 @@ fn table_of_contents(entries: &[(&str, &str)]) -> String {
 
 /// How to simulate the FMU with fmpy, with an input signal and start values.
 fn usage(description: &ModelDescription) -> String {
-    let archive = match &description.co_simulation {
-        Some(co_simulation) => format!("{}.fmu", co_simulation.model_identifier),
-        None => format!("{}.fmu", description.model_name),
-    };
+    let identifier = description
+        .co_simulation
+        .as_ref()
+        .or(description.model_exchange.as_ref())
+        .map_or(description.model_name.as_str(), |interface| {
+            interface.model_identifier.as_str()
+        });
+    let archive = format!("{identifier}.fmu");
     let example = FMPY_EXAMPLE.replace("{archive}", &archive);
-    let body = format!(
-        "{USAGE_LEAD}<pre class=\"code\">{}</pre>\n{USAGE_NOTES}",
+    let mut body = format!(
+        "{USAGE_LEAD}<pre class=\"code\">{}</pre>\n",
         escape(&example)
     );
+    if description.model_exchange.is_some() {
+        let example = FMPY_MODEL_EXCHANGE.replace("{archive}", &archive);
+        body.push_str(&format!(
+            "{USAGE_MODEL_EXCHANGE}<pre class=\"code\">{}</pre>\n",
+            escape(&example)
+        ));
+    }
+    body.push_str(USAGE_NOTES);
     section("usage", "Using it from fmpy", &body)
 }
 
@@ -131,6 +170,26 @@ result = simulate_fmu(
 )
 
 print(result["time"][-1], result["v"][-1], result["a_y"][-1])
+"#;
+
+const USAGE_MODEL_EXCHANGE: &str = r#"<p>fmpy simulates an FMU that has both interfaces
+in Co-Simulation unless told otherwise. With <code>fmi_type="ModelExchange"</code> its own
+solver integrates the model: CVode (the default, with the relative tolerance above) or a
+fixed-step Euler (<code>solver="Euler"</code>, with <code>step_size</code>), and fmpy handles
+the events where the car stops and pulls away.</p>
+"#;
+
+const FMPY_MODEL_EXCHANGE: &str = r#"# The same simulation, integrated by fmpy's CVode through Model Exchange.
+result = simulate_fmu(
+    "{archive}",
+    fmi_type="ModelExchange",
+    stop_time=10.0,
+    output_interval=0.01,
+    relative_tolerance=1e-8,
+    start_values={"v": 15.0, "gear": 2, "tyreModel": 1},
+    input=signals,
+    output=["x", "y", "v", "psi", "a_y"],
+)
 "#;
 
 const USAGE_NOTES: &str = r#"<p><code>fmpy.dump("file.fmu")</code> lists the same interface as

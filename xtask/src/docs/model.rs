@@ -19,19 +19,26 @@ struct Equations {
     formulas: &'static str,
 }
 
-const INTRODUCTION: &str = r#"
+const INTRODUCTION: &str = r##"
 <p>SingleTrack is a single track (bicycle) model of a passenger car after the lecture
 note <em>The single track model</em> by M. Gerdts (Universität Bayreuth, 2003). The two
 wheels of each axle are lumped into one; the car moves in the plane. It has a five-gear
 rear-wheel-drive powertrain, brakes on both axles, rolling resistance, air drag and side
 wind, and two selectable lateral tyre laws: the magic formula of Pacejka (the default) and
 an arctangent (AT) model with the same cornering stiffness.</p>
-<p>The FMU is an FMI 2.0 Co-Simulation FMU. Each <code>fmi2DoStep</code> integrates the
-equations of motion below with an adaptive, error-controlled integrator, holding the inputs
-constant over the step. The relative tolerance is the one given to
-<code>fmi2SetupExperiment</code>; the absolute tolerance of each state is that times the
-state's <em>nominal</em> value. Longitudinal tyre slip is neglected, as in the note.</p>
-"#;
+<p>One binary implements both interfaces of FMI 2.0; the <code>fmuType</code> argument of
+<code>fmi2Instantiate</code> chooses between them. In <strong>Co-Simulation</strong>, each
+<code>fmi2DoStep</code> integrates the equations of motion below with an adaptive,
+error-controlled integrator, holding the inputs constant over the step. The relative
+tolerance is the one given to <code>fmi2SetupExperiment</code>; the absolute tolerance of
+each state is that times the state's <em>nominal</em> value. In <strong>Model
+Exchange</strong>, the importer's own solver integrates them: the FMU evaluates the
+derivatives of the six continuous states and one event indicator, whose zero crossings are
+the instants at which the car comes to rest or pulls away (see
+<a href="#model-exchange">Model Exchange</a>). Both interfaces give exact
+<a href="#directional-derivatives">directional derivatives</a>, for a Jacobian or a
+linearisation. Longitudinal tyre slip is neglected, as in the note.</p>
+"##;
 
 const SIGN_CONVENTIONS: &str = r#"
 <ul>
@@ -197,7 +204,8 @@ with the longitudinal forces only. In the outputs, the tyre laws' lateral forces
 <li><strong>Stopping and standing.</strong> Brakes, rolling resistance and engine drag
 are friction: while the car rolls they act against the motion; at rest they hold it, up to
 their size. The integrator locates the instant at which <code>v</code> reaches 0, to the
-resolution of the time, and there the car stops: <code>v = 0</code> exactly, and it stays
+resolution of the time (in Model Exchange the importer's solver does, through the event
+indicator), and there the car stops: <code>v = 0</code> exactly, and it stays
 at rest as long as the force along its direction of travel, <code>a_rest</code>, is not
 positive. It pulls away at the instant <code>a_rest</code> turns positive (throttle
 pressed, brake released). So <code>v &gt;= 0</code> always, and no output is ever NaN or

@@ -247,3 +247,255 @@ fn the_linear_model_figures_follow_the_parameter_defaults() {
         understeer(1800.0)
     )));
 }
+
+/// The HTML of the section with `id`, up to its end.
+fn section_of<'page>(page: &'page str, id: &str) -> &'page str {
+    let start = page
+        .find(&format!("<section id=\"{id}\">"))
+        .unwrap_or_else(|| panic!("no section `{id}`"));
+    let length = page[start..].find("</section>").expect("the section ends");
+    &page[start..start + length]
+}
+
+/// The cells of the table row whose first cell is `<code>{name}</code>`.
+fn cells_of_row(html: &str, name: &str) -> Vec<String> {
+    let start = html
+        .find(&format!("<tr><td><code>{name}</code></td>"))
+        .unwrap_or_else(|| panic!("no row `{name}`"));
+    let row = &html[start..];
+    let row = &row[..row.find("</tr>").expect("the row ends")];
+    row.split("<td>")
+        .skip(1)
+        .map(|cell| cell.trim_end_matches("</td>").to_string())
+        .collect()
+}
+
+/// SMALL with a continuous state and Model Exchange instead of Co-Simulation.
+fn small_model_exchange_page() -> String {
+    let xml = SMALL
+        .replace(
+            r#"<CoSimulation modelIdentifier="Small"/>"#,
+            r#"<ModelExchange modelIdentifier="SmallME" providesDirectionalDerivative="true"/>"#,
+        )
+        .replace(
+            r#"<ScalarVariable name="hidden" valueReference="4" causality="local">
+      <Integer/>"#,
+            r#"<ScalarVariable name="der(rate)" valueReference="4" causality="local">
+      <Real derivative="2"/>"#,
+        )
+        .replace(
+            "</Outputs></ModelStructure>",
+            r#"</Outputs><Derivatives><Unknown index="4" dependencies="1 2"/></Derivatives></ModelStructure>"#,
+        );
+    render(&ModelDescription::parse(&xml).expect("the Model Exchange variant parses"))
+}
+
+#[test]
+fn the_title_names_the_interfaces_the_model_description_declares() {
+    let (_, description) = project_model_description();
+    let page = render(&description);
+    assert!(page.contains("<h1>SingleTrack: FMI 2.0 Model Exchange and Co-Simulation FMU</h1>"));
+    assert!(small_page().contains("<h1>Small: FMI 2.0 Co-Simulation FMU</h1>"));
+    assert!(small_model_exchange_page().contains("<h1>Small: FMI 2.0 Model Exchange FMU</h1>"));
+}
+
+#[test]
+fn state_derivatives_have_their_own_table_between_the_states_and_the_outputs() {
+    let (_, description) = project_model_description();
+    let page = render(&description);
+    let states = page.find("<section id=\"states\">").expect("states");
+    let derivatives = page
+        .find("<section id=\"state-derivatives\">")
+        .expect("a state derivatives section");
+    let outputs = page.find("<section id=\"outputs\">").expect("outputs");
+    assert!(states < derivatives && derivatives < outputs);
+    let section = section_of(&page, "state-derivatives");
+    for state in ["x", "y", "v", "beta", "psi", "w_z"] {
+        let row = row_of(&page, &format!("der({state})"));
+        assert!(
+            section.contains(row),
+            "der({state}) is listed as a state derivative"
+        );
+        assert!(
+            row.contains(&format!(
+                "<a href=\"#variable-{state}\"><code>{state}</code></a>"
+            )),
+            "{row}"
+        );
+    }
+    assert!(
+        !page.contains("id=\"other-variables\""),
+        "no variable is left over"
+    );
+}
+
+#[test]
+fn a_state_derivative_row_names_what_it_depends_on() {
+    let (_, description) = project_model_description();
+    let page = render(&description);
+    // psi' = w_z (MODEL.md, equations of motion I): one dependency.
+    let der_psi = row_of(&page, "der(psi)");
+    let dependencies = &der_psi[der_psi.rfind("<td>").expect("a last cell")..];
+    assert_eq!(dependencies, "<td><code>w_z</code></td>");
+    // v' depends on the steering, the brake and the throttle directly.
+    let der_v = row_of(&page, "der(v)");
+    for input in ["delta", "F_B", "phi"] {
+        assert!(der_v.contains(&format!("<code>{input}</code>")), "{der_v}");
+    }
+}
+
+#[test]
+fn the_capabilities_of_both_interfaces_are_side_by_side() {
+    let (_, description) = project_model_description();
+    let page = render(&description);
+    let section = section_of(&page, "capabilities");
+    assert!(section.contains("<th>Attribute</th><th>Model Exchange</th><th>Co-Simulation</th>"));
+    let cells = |name| cells_of_row(section, name);
+    assert_eq!(
+        cells("modelIdentifier")[1..],
+        ["<code>SingleTrack</code>", "<code>SingleTrack</code>"]
+    );
+    assert_eq!(
+        cells("completedIntegratorStepNotNeeded")[1..],
+        ["<code>true</code>", ""]
+    );
+    assert_eq!(
+        cells("canHandleVariableCommunicationStepSize")[1..],
+        ["", "<code>true</code>"]
+    );
+    assert_eq!(
+        cells("providesDirectionalDerivative")[1..],
+        ["<code>true</code>", "<code>true</code>"]
+    );
+}
+
+#[test]
+fn an_interface_the_model_description_lacks_gets_no_column_and_no_section() {
+    let page = small_page();
+    let section = section_of(&page, "capabilities");
+    assert!(!section.contains("Model Exchange"), "{section}");
+    assert!(!page.contains("<section id=\"model-exchange\">"));
+    assert!(!page.contains("<section id=\"directional-derivatives\">"));
+    let page = small_model_exchange_page();
+    let section = section_of(&page, "capabilities");
+    assert!(!section.contains("Co-Simulation"), "{section}");
+    assert!(page.contains("<section id=\"model-exchange\">"));
+    assert!(page.contains("<section id=\"directional-derivatives\">"));
+    assert!(
+        page.contains("SmallME.fmu"),
+        "the archive is named after the identifier"
+    );
+}
+
+#[test]
+fn the_model_exchange_section_gives_the_states_in_the_order_of_the_derivatives() {
+    let (_, description) = project_model_description();
+    let page = render(&description);
+    let section = section_of(&page, "model-exchange");
+    let table = &section[section
+        .find("<table class=\"continuous-states\">")
+        .expect("a table of the continuous states")..];
+    let table = &table[..table.find("</table>").expect("the table ends")];
+    for (index, state) in ["x", "y", "v", "beta", "psi", "w_z"].iter().enumerate() {
+        let row = format!(
+            "<tr><td>{index}</td><td><a href=\"#variable-{state}\"><code>{state}</code></a>"
+        );
+        assert!(table.contains(&row), "{row}");
+    }
+    assert!(section.contains("6 continuous states"));
+}
+
+#[test]
+fn the_model_exchange_section_gives_the_event_indicator_and_the_event_iteration() {
+    let (_, description) = project_model_description();
+    let page = render(&description);
+    let section = section_of(&page, "model-exchange");
+    let scale = singletrack::simulation::PULL_AWAY_TIME;
+    for needle in [
+        "numberOfEventIndicators=\"1\"",
+        &format!("z = v + {scale} s * max(a_rest, 0)"),
+        "z = a_rest",
+        "<code>z &gt; 0</code> exactly while the car rolls",
+        "valuesOfContinuousStatesChanged = fmi2True",
+        "newDiscreteStatesNeeded",
+        "completedIntegratorStepNotNeeded=\"true\"",
+        "nextEventTimeDefined",
+    ] {
+        assert!(section.contains(needle), "{needle}");
+    }
+}
+
+#[test]
+fn only_continuous_inputs_may_change_in_continuous_time_mode() {
+    let (_, description) = project_model_description();
+    let page = render(&description);
+    let section = section_of(&page, "model-exchange");
+    let link = |name: &str| format!("<a href=\"#variable-{name}\"><code>{name}</code></a>");
+    let continuous = section
+        .split("<p>")
+        .find(|paragraph| paragraph.starts_with("The continuous inputs"))
+        .expect("a paragraph on the continuous inputs");
+    for input in ["delta", "F_B", "phi", "v_wind"] {
+        assert!(continuous.contains(&link(input)), "{input}");
+    }
+    assert!(!continuous.contains(&link("gear")));
+    let discrete = section
+        .split("<p>")
+        .find(|paragraph| paragraph.starts_with("The discrete input"))
+        .expect("a paragraph on the discrete inputs");
+    assert!(discrete.starts_with(&format!(
+        "The discrete input {} changes only in event mode",
+        link("gear")
+    )));
+}
+
+#[test]
+fn directional_derivatives_name_the_knowns_and_unknowns_of_each_interface() {
+    let (_, description) = project_model_description();
+    let page = render(&description);
+    let section = section_of(&page, "directional-derivatives");
+    let row = |interface: &str| -> Vec<String> {
+        let start = section
+            .find(&format!("<tr><td>{interface}</td>"))
+            .unwrap_or_else(|| panic!("no row for {interface}"));
+        let row = &section[start..];
+        let row = &row[..row.find("</tr>").expect("the row ends")];
+        row.split("<td>").skip(2).map(str::to_string).collect()
+    };
+    let link = |name: &str| format!("href=\"#variable-{name}\"");
+    let model_exchange = row("Model Exchange");
+    let co_simulation = row("Co-Simulation");
+    for input in ["delta", "F_B", "phi", "v_wind"] {
+        assert!(model_exchange[0].contains(&link(input)), "{input}");
+        assert!(co_simulation[0].contains(&link(input)), "{input}");
+    }
+    for state in ["x", "y", "v", "beta", "psi", "w_z"] {
+        assert!(model_exchange[0].contains(&link(state)), "{state}");
+        assert!(!co_simulation[0].contains(&link(state)), "{state}");
+        assert!(
+            model_exchange[1].contains(&link(&format!("der({state})"))),
+            "{state}"
+        );
+    }
+    for not_known in ["gear", "m", "tyreModel"] {
+        assert!(!model_exchange[0].contains(&link(not_known)), "{not_known}");
+        assert!(!co_simulation[0].contains(&link(not_known)), "{not_known}");
+    }
+    for output in ["a_y", "F_sf", "delta_w"] {
+        assert!(model_exchange[1].contains(&link(output)), "{output}");
+        assert!(co_simulation[1].contains(&link(output)), "{output}");
+    }
+    assert!(section.contains("forward-mode automatic"));
+}
+
+#[test]
+fn the_usage_shows_model_exchange_with_fmpy() {
+    let (_, description) = project_model_description();
+    let page = render(&description);
+    let section = section_of(&page, "usage");
+    assert!(
+        section.contains("fmi_type=&quot;ModelExchange&quot;"),
+        "{section}"
+    );
+    assert!(!small_page().contains("fmi_type="));
+}
