@@ -17,9 +17,9 @@ use std::ptr::{null, null_mut};
 
 use raw::{
     Api, Instance, Log, Message, Variable, api, callbacks, fmi2CallbackFunctions, fmi2CoSimulation,
-    fmi2Component, fmi2Error, fmi2FMUstate, fmi2False, fmi2LastSuccessfulTime, fmi2ModelExchange,
-    fmi2OK, fmi2Status, fmi2String, fmi2Terminated, fmi2True, fmi2ValueReference, fmi2Warning,
-    model, vr,
+    fmi2Component, fmi2Error, fmi2EventInfo, fmi2FMUstate, fmi2False, fmi2LastSuccessfulTime,
+    fmi2ModelExchange, fmi2OK, fmi2Status, fmi2String, fmi2Terminated, fmi2True,
+    fmi2ValueReference, fmi2Warning, model, nx, vr,
 };
 
 const NON_FINITE: [f64; 3] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
@@ -337,6 +337,9 @@ fn a_null_component_is_an_error_for_every_function_and_freeing_it_does_nothing()
     let mut size = 0usize;
     let mut bytes = [0 as c_char; 16];
     let mut status = fmi2OK;
+    let mut event_info = fmi2EventInfo::default();
+    let mut flags = [fmi2False; 2];
+    let mut x = [0.0; 6];
     let category = c"logAll".as_ptr();
     macro_rules! with_null_component {
         ($($function:ident($($argument:expr),*);)*) => {
@@ -377,6 +380,16 @@ fn a_null_component_is_an_error_for_every_function_and_freeing_it_does_nothing()
             fmi2GetIntegerStatus(0, integer.as_mut_ptr());
             fmi2GetBooleanStatus(fmi2Terminated, boolean.as_mut_ptr());
             fmi2GetStringStatus(1, string.as_mut_ptr());
+            fmi2EnterEventMode();
+            fmi2NewDiscreteStates(&mut event_info);
+            fmi2EnterContinuousTimeMode();
+            fmi2CompletedIntegratorStep(fmi2True, &mut flags[0], &mut flags[1]);
+            fmi2SetTime(0.0);
+            fmi2SetContinuousStates(x.as_ptr(), x.len());
+            fmi2GetDerivatives(x.as_mut_ptr(), x.len());
+            fmi2GetEventIndicators(real.as_mut_ptr(), 1);
+            fmi2GetContinuousStates(x.as_mut_ptr(), x.len());
+            fmi2GetNominalsOfContinuousStates(x.as_mut_ptr(), x.len());
         }
     };
     for (function, status) in answers {
@@ -500,12 +513,12 @@ fn unknown_value_references_and_those_of_another_type_are_errors_and_change_noth
     steps_on(&fmu);
     let variables = model().variables.len();
     let (reals, integers) = (reals().len(), integers().len());
-    assert_eq!((variables, reals, integers), (58, 56, 2));
+    assert_eq!((variables, reals, integers), (64, 62, 2));
     // Unknown ones for all eight functions; Reals to the two Integer functions,
     // Integers to the two Real functions, everything to the four others.
     let expected = 8 * unknown.len() + 2 * reals + 2 * integers + 4 * variables + 2;
     tally.finish(expected);
-    assert_eq!(expected, 438);
+    assert_eq!(expected, 474);
 }
 
 #[test]
@@ -981,7 +994,7 @@ fn instantiate_refuses_arguments_that_describe_no_instance_of_this_fmu() {
         Option<&'a CStr>,
         &'a [&'a str],
     );
-    let cases: [Case; 8] = [
+    let cases: [Case; 9] = [
         (
             "a wrong GUID",
             Some(c"name"),
@@ -1018,25 +1031,32 @@ fn instantiate_refuses_arguments_that_describe_no_instance_of_this_fmu() {
             &["instanceName"],
         ),
         (
-            "fmi2ModelExchange",
-            Some(c"name"),
-            fmi2ModelExchange,
-            ours,
-            &["Co-Simulation"],
-        ),
-        (
             "fmuType = 2",
             Some(c"name"),
             2,
             ours,
-            &["Co-Simulation", "2"],
+            &["fmuType", "2", "fmi2ModelExchange", "fmi2CoSimulation"],
         ),
         (
             "fmuType = -1",
             Some(c"name"),
             -1,
             ours,
-            &["Co-Simulation", "-1"],
+            &["fmuType", "-1", "fmi2ModelExchange", "fmi2CoSimulation"],
+        ),
+        (
+            "fmuType = i32::MAX",
+            Some(c"name"),
+            c_int::MAX,
+            ours,
+            &["fmuType", "2147483647"],
+        ),
+        (
+            "a wrong GUID for Model Exchange",
+            Some(c"name"),
+            fmi2ModelExchange,
+            Some(other_guid),
+            &["GUID", "{00000000-0000"],
         ),
     ];
     for (what, name, fmu_type, guid, mentions) in cases {
@@ -1445,4 +1465,229 @@ fn status_queries_with_a_null_value_pointer_are_errors() {
     assert_eq!(time(&fmu), 0.1);
     steps_on(&fmu);
     tally.finish(2);
+}
+
+// --- Model Exchange --------------------------------------------------------------------------
+
+#[test]
+fn instantiate_for_model_exchange_gives_a_working_instance_of_that_interface() {
+    let guid = guid();
+    let log = Box::new(Log::default());
+    let functions = callbacks(&log);
+    let fmu = adopt(
+        instantiate(
+            Some(c"exchange"),
+            fmi2ModelExchange,
+            Some(guid.as_c_str()),
+            Some(c"file:///tmp"),
+            Some(&functions),
+        ),
+        log,
+        "fmi2ModelExchange",
+    );
+    assert_eq!(complaints(&fmu.log), Vec::<Message>::new());
+    assert_eq!(fmu.setup_experiment(None, 0.0, None), fmi2OK);
+    assert_eq!(fmu.enter_initialization_mode(), fmi2OK);
+    assert_eq!(fmu.exit_initialization_mode(), fmi2OK);
+    assert_eq!(fmu.new_discrete_states().0, fmi2OK);
+    assert_eq!(fmu.enter_continuous_time_mode(), fmi2OK);
+    let (status, dx) = fmu.get_derivatives(nx());
+    assert_eq!(status, fmi2OK);
+    assert_eq!(
+        dx[0], 20.0,
+        "dx/dt = v cos(psi - beta) = 20 m/s at the start"
+    );
+    // A Co-Simulation function on it is refused, and says why.
+    fmu.log.clear();
+    assert_eq!(fmu.do_step(0.0, 0.1), fmi2Error);
+    let message = only_message(&fmu.log, fmi2Error, "fmi2DoStep on Model Exchange");
+    assert!(
+        message.text.contains("fmi2DoStep") && message.text.contains("Co-Simulation"),
+        "{message:?}"
+    );
+}
+
+/// A Model Exchange instance in continuous-time mode at t = 0, its event
+/// iteration done, all categories logged.
+fn continuous_time(name: &str) -> Instance {
+    let fmu = Instance::initialized_model_exchange(name, None, &[("delta", 0.05)]);
+    let (status, info) = fmu.new_discrete_states();
+    assert_eq!((status, info.newDiscreteStatesNeeded), (fmi2OK, fmi2False));
+    assert_eq!(fmu.enter_continuous_time_mode(), fmi2OK);
+    fmu
+}
+
+/// The continuous states as bits.
+fn continuous_states(fmu: &Instance) -> Vec<u64> {
+    let (status, x) = fmu.get_continuous_states(nx());
+    assert_eq!(status, fmi2OK, "fmi2GetContinuousStates");
+    x.into_iter().map(f64::to_bits).collect()
+}
+
+/// The Model Exchange instance, integrated one explicit Euler step of 1 ms
+/// from `t`, is unharmed: every call succeeds and the states stay finite.
+fn integrates_on(fmu: &Instance, t: f64) {
+    fmu.log.clear();
+    let (status, dx) = fmu.get_derivatives(nx());
+    assert_eq!(status, fmi2OK, "fmi2GetDerivatives after the bad inputs");
+    let (status, mut x) = fmu.get_continuous_states(nx());
+    assert_eq!(status, fmi2OK);
+    for (x, dx) in x.iter_mut().zip(&dx) {
+        *x += 1e-3 * dx;
+    }
+    assert_eq!(fmu.set_time(t + 1e-3), fmi2OK);
+    assert_eq!(fmu.set_continuous_states(&x), fmi2OK);
+    let (status, enter_event_mode, terminate) = fmu.completed_integrator_step();
+    assert_eq!(
+        (status, enter_event_mode, terminate),
+        (fmi2OK, fmi2False, fmi2False)
+    );
+    assert!(x.iter().all(|x| x.is_finite()), "{x:?}");
+    assert_eq!(complaints(&fmu.log), Vec::<Message>::new());
+}
+
+#[test]
+fn model_exchange_arrays_of_the_wrong_length_null_or_non_finite_are_errors_and_change_nothing() {
+    let mut tally = Tally::new("Model Exchange arrays");
+    let fmu = continuous_time("ME arrays");
+    let (api, c) = (fmu.api, fmu.c);
+    let n = nx();
+    assert_eq!(n, 6, "x, y, v, beta, psi, w_z");
+    let before = continuous_states(&fmu);
+    let (status, good) = fmu.get_continuous_states(n);
+    assert_eq!(status, fmi2OK);
+
+    // Wrong lengths: one fewer, one more, none.
+    for wrong in [n - 1, n + 1, 0] {
+        let what = format!("nx = {wrong}");
+        let mentions = ["nx", "6"];
+        let mut x = good.clone();
+        x.resize(wrong, 1.0);
+        tally.refused(&fmu, "fmi2SetContinuousStates", &what, &mentions, || {
+            fmu.set_continuous_states(&x)
+        });
+        tally.refused(&fmu, "fmi2GetContinuousStates", &what, &mentions, || {
+            fmu.get_continuous_states(wrong).0
+        });
+        tally.refused(&fmu, "fmi2GetDerivatives", &what, &mentions, || {
+            fmu.get_derivatives(wrong).0
+        });
+        tally.refused(
+            &fmu,
+            "fmi2GetNominalsOfContinuousStates",
+            &what,
+            &mentions,
+            || fmu.get_nominals_of_continuous_states(wrong).0,
+        );
+    }
+    for wrong in [0, 2] {
+        tally.refused(
+            &fmu,
+            "fmi2GetEventIndicators",
+            &format!("ni = {wrong}"),
+            &["ni", "numberOfEventIndicators"],
+            || fmu.get_event_indicators(wrong).0,
+        );
+    }
+
+    // Null arrays with elements announced.
+    fmu.log.clear();
+    // SAFETY: a live instance; the FMU checks each null pointer before use.
+    let null_arrays = unsafe {
+        [
+            (
+                "fmi2SetContinuousStates",
+                (api.fmi2SetContinuousStates)(c, null(), n),
+            ),
+            (
+                "fmi2GetContinuousStates",
+                (api.fmi2GetContinuousStates)(c, null_mut(), n),
+            ),
+            (
+                "fmi2GetDerivatives",
+                (api.fmi2GetDerivatives)(c, null_mut(), n),
+            ),
+            (
+                "fmi2GetNominalsOfContinuousStates",
+                (api.fmi2GetNominalsOfContinuousStates)(c, null_mut(), n),
+            ),
+            (
+                "fmi2GetEventIndicators",
+                (api.fmi2GetEventIndicators)(c, null_mut(), 1),
+            ),
+        ]
+    };
+    for (function, status) in null_arrays {
+        tally.tried();
+        assert_eq!(status, fmi2Error, "{function} with a null array");
+    }
+    let errors = fmu.log.errors();
+    assert_eq!(errors.len(), null_arrays.len(), "{errors:?}");
+    for ((function, _), error) in null_arrays.iter().zip(&errors) {
+        assert!(
+            error.contains(function) && error.contains("null"),
+            "{function}: {error:?}"
+        );
+    }
+
+    // Non-finite states and times.
+    for (i, bad) in [(2, f64::NAN), (0, f64::INFINITY), (5, f64::NEG_INFINITY)] {
+        let mut x = good.clone();
+        x[i] = bad;
+        let index = format!("x[{i}]");
+        tally.refused(
+            &fmu,
+            "fmi2SetContinuousStates",
+            &format!("{index} = {bad}"),
+            &[&index, &bad.to_string()],
+            || fmu.set_continuous_states(&x),
+        );
+    }
+    for bad in NON_FINITE {
+        tally.refused(
+            &fmu,
+            "fmi2SetTime",
+            &format!("time = {bad}"),
+            &["time"],
+            || fmu.set_time(bad),
+        );
+    }
+    assert_eq!(continuous_states(&fmu), before, "no state was changed");
+
+    // Null places for the flags of fmi2CompletedIntegratorStep.
+    let mut flag = fmi2False;
+    for (what, enter, terminate) in [
+        ("enterEventMode = NULL", null_mut(), &raw mut flag),
+        ("terminateSimulation = NULL", &raw mut flag, null_mut()),
+    ] {
+        let mention = what.split(' ').next().expect("a name");
+        tally.refused(
+            &fmu,
+            "fmi2CompletedIntegratorStep",
+            what,
+            &[mention, "null"],
+            || {
+                // SAFETY: a live instance; one pointer is null, the other writable.
+                unsafe { (api.fmi2CompletedIntegratorStep)(c, fmi2True, enter, terminate) }
+            },
+        );
+    }
+    integrates_on(&fmu, 0.0);
+
+    // In event mode: a null event info is refused before anything changes.
+    assert_eq!(fmu.enter_event_mode(), fmi2OK);
+    tally.refused(
+        &fmu,
+        "fmi2NewDiscreteStates",
+        "fmi2eventInfo = NULL",
+        &["fmi2eventInfo", "null"],
+        || {
+            // SAFETY: a live instance; the FMU checks the null pointer.
+            unsafe { (api.fmi2NewDiscreteStates)(c, null_mut()) }
+        },
+    );
+    assert_eq!(fmu.new_discrete_states().0, fmi2OK);
+    assert_eq!(fmu.enter_continuous_time_mode(), fmi2OK);
+    integrates_on(&fmu, 1e-3);
+    tally.finish(3 * 4 + 2 + 5 + 3 + 3 + 2 + 1);
 }

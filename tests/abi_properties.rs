@@ -10,9 +10,10 @@
 //!   kept as plain tests);
 //! - no finite value, however far beyond physics, makes `fmi2GetReal` report
 //!   a non-finite value with `fmi2OK`;
-//! - random sequences of all 34 functions with random, often wrong, arguments
-//!   never crash the process, only return valid statuses, log every
-//!   `fmi2Error`, refuse what is plainly wrong, and never report a
+//! - random sequences of all 44 functions with random, often wrong, arguments,
+//!   on a Co-Simulation or a Model Exchange instance, never crash the process,
+//!   only return valid statuses, log every `fmi2Error`, refuse what is plainly
+//!   wrong (the other interface's functions among it), and never report a
 //!   non-finite Real with `fmi2OK`.
 //!
 //! The property tests use proptest without failure persistence, so that
@@ -32,9 +33,9 @@ use proptest::sample::Index;
 use proptest::test_runner::{Config, TestCaseError, TestRunner};
 
 use raw::{
-    Instance, Log, STATUSES, Variable, callbacks, fmi2CoSimulation, fmi2Error, fmi2FMUstate,
-    fmi2False, fmi2LastSuccessfulTime, fmi2ModelExchange, fmi2OK, fmi2Status, fmi2String,
-    fmi2Terminated, fmi2True, fmi2Warning, model, text,
+    Instance, Log, STATUSES, Variable, callbacks, fmi2CoSimulation, fmi2Error, fmi2EventInfo,
+    fmi2FMUstate, fmi2False, fmi2LastSuccessfulTime, fmi2ModelExchange, fmi2OK, fmi2Status,
+    fmi2String, fmi2Terminated, fmi2True, fmi2Warning, model, ni, nx, text,
 };
 
 // --- Shared helpers ------------------------------------------------------------------
@@ -600,6 +601,18 @@ fn real_input_vrs() -> &'static [u32] {
     })
 }
 
+/// The value references of the continuous states, in the order of the state vector.
+fn continuous_state_vrs() -> &'static [u32] {
+    static VRS: OnceLock<Vec<u32>> = OnceLock::new();
+    VRS.get_or_init(|| {
+        model()
+            .continuous_states()
+            .iter()
+            .map(|v| v.value_reference)
+            .collect()
+    })
+}
+
 fn value_reference() -> impl Strategy<Value = Vr> {
     prop_oneof![
         4 => any::<Index>().prop_map(Vr::Real),
@@ -916,7 +929,7 @@ fn categories() -> impl Strategy<Value = Categories> {
 /// An `fmi2Instantiate` that must be refused, next to the instance under test.
 #[derive(Clone, Copy, Debug)]
 enum Refused {
-    ModelExchange,
+    /// An `fmi2Type` that is neither `fmi2ModelExchange` nor `fmi2CoSimulation`.
     OtherType(c_int),
     WrongGuid,
     NullGuid,
@@ -927,13 +940,85 @@ enum Refused {
 
 fn refused() -> impl Strategy<Value = Refused> {
     prop_oneof![
-        Just(Refused::ModelExchange),
         prop_oneof![Just(-1), Just(2), any::<c_int>()].prop_map(Refused::OtherType),
         Just(Refused::WrongGuid),
         Just(Refused::NullGuid),
         Just(Refused::NullName),
         Just(Refused::EmptyName),
         Just(Refused::NullFunctions),
+    ]
+}
+
+/// The interface an instance is instantiated for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Interface {
+    CoSimulation,
+    ModelExchange,
+}
+
+impl Interface {
+    fn fmu_type(self) -> c_int {
+        match self {
+            Interface::CoSimulation => fmi2CoSimulation,
+            Interface::ModelExchange => fmi2ModelExchange,
+        }
+    }
+}
+
+fn interface() -> impl Strategy<Value = Interface> {
+    prop_oneof![
+        Just(Interface::CoSimulation),
+        Just(Interface::ModelExchange)
+    ]
+}
+
+/// The length announced with an array of a Model Exchange function (`nx` or
+/// `ni`), and whether the array is null.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Length {
+    Right,
+    /// The right length plus this (never 0), at least 0.
+    Off(i8),
+    /// The right length, and a null array.
+    Null,
+}
+
+fn length() -> impl Strategy<Value = Length> {
+    prop_oneof![
+        8 => Just(Length::Right),
+        1 => prop_oneof![-7..=-1i8, 1..=3i8].prop_map(Length::Off),
+        1 => Just(Length::Null),
+    ]
+}
+
+impl Length {
+    /// The length announced when `n` is right.
+    fn of(self, n: usize) -> usize {
+        match self {
+            Length::Right | Length::Null => n,
+            Length::Off(k) => usize::try_from(n as i64 + i64::from(k)).unwrap_or(0),
+        }
+    }
+
+    /// Whether the call must be refused for it.
+    fn is_wrong(self, n: usize) -> bool {
+        self.of(n) != n || (self == Length::Null && n > 0)
+    }
+}
+
+/// Which out-pointer of `fmi2CompletedIntegratorStep` is null, if any.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum NullFlag {
+    Neither,
+    EnterEventMode,
+    TerminateSimulation,
+}
+
+fn null_flag() -> impl Strategy<Value = NullFlag> {
+    prop_oneof![
+        6 => Just(NullFlag::Neither),
+        1 => Just(NullFlag::EnterEventMode),
+        1 => Just(NullFlag::TerminateSimulation),
     ]
 }
 
@@ -944,6 +1029,9 @@ enum Call {
     GetVersion,
     SetDebugLogging(bool, Categories),
     Instantiate(Refused),
+    /// A right `fmi2Instantiate` of either interface next to the instance
+    /// under test, freed at once.
+    InstantiateAndFree(Interface),
     FreeInstanceNull,
     SetupExperiment(Option<f64>, f64, Option<f64>),
     EnterInitializationMode,
@@ -975,6 +1063,44 @@ enum Call {
     GetIntegerStatus(c_int, bool),
     GetBooleanStatus(c_int, bool),
     GetStringStatus(c_int, bool),
+    EnterEventMode,
+    NewDiscreteStates(bool),
+    EnterContinuousTimeMode,
+    CompletedIntegratorStep(NullFlag),
+    SetTime(f64),
+    SetContinuousStates(Vec<RealArg>, Length),
+    GetDerivatives(Length),
+    GetEventIndicators(Length),
+    GetContinuousStates(Length),
+    GetNominalsOfContinuousStates(Length),
+}
+
+impl Call {
+    /// The interface whose function this is, `None` for the common ones.
+    fn interface(&self) -> Option<Interface> {
+        match self {
+            Call::SetRealInputDerivatives(..)
+            | Call::GetRealOutputDerivatives(..)
+            | Call::DoStep(..)
+            | Call::CancelStep
+            | Call::GetStatus(..)
+            | Call::GetRealStatus(..)
+            | Call::GetIntegerStatus(..)
+            | Call::GetBooleanStatus(..)
+            | Call::GetStringStatus(..) => Some(Interface::CoSimulation),
+            Call::EnterEventMode
+            | Call::NewDiscreteStates(_)
+            | Call::EnterContinuousTimeMode
+            | Call::CompletedIntegratorStep(_)
+            | Call::SetTime(_)
+            | Call::SetContinuousStates(..)
+            | Call::GetDerivatives(_)
+            | Call::GetEventIndicators(_)
+            | Call::GetContinuousStates(_)
+            | Call::GetNominalsOfContinuousStates(_) => Some(Interface::ModelExchange),
+            _ => None,
+        }
+    }
 }
 
 fn vrs() -> impl Strategy<Value = Vec<Vr>> {
@@ -996,6 +1122,7 @@ fn call() -> impl Strategy<Value = Call> {
         1 => Just(Call::GetVersion),
         1 => (any::<bool>(), categories()).prop_map(|(on, c)| Call::SetDebugLogging(on, c)),
         1 => refused().prop_map(Call::Instantiate),
+        1 => interface().prop_map(Call::InstantiateAndFree),
         1 => Just(Call::FreeInstanceNull),
         2 => (prop::option::of(experiment_number()), experiment_number(), prop::option::of(experiment_number()))
             .prop_map(|(tolerance, start, stop)| Call::SetupExperiment(tolerance, start, stop)),
@@ -1031,6 +1158,17 @@ fn call() -> impl Strategy<Value = Call> {
         1 => (status_kind(), null_out()).prop_map(|(k, n)| Call::GetIntegerStatus(k, n)),
         1 => (status_kind(), null_out()).prop_map(|(k, n)| Call::GetBooleanStatus(k, n)),
         1 => (status_kind(), null_out()).prop_map(|(k, n)| Call::GetStringStatus(k, n)),
+        3 => Just(Call::EnterEventMode),
+        3 => null_out().prop_map(Call::NewDiscreteStates),
+        3 => Just(Call::EnterContinuousTimeMode),
+        2 => null_flag().prop_map(Call::CompletedIntegratorStep),
+        3 => experiment_number().prop_map(Call::SetTime),
+        5 => (prop::collection::vec(real_arg(), nx()), length())
+            .prop_map(|(x, n)| Call::SetContinuousStates(x, n)),
+        5 => length().prop_map(Call::GetDerivatives),
+        2 => length().prop_map(Call::GetEventIndicators),
+        2 => length().prop_map(Call::GetContinuousStates),
+        1 => length().prop_map(Call::GetNominalsOfContinuousStates),
     ]
 }
 
@@ -1058,6 +1196,7 @@ fn start() -> impl Strategy<Value = Start> {
 /// calls (each on the live instance or on null).
 #[derive(Clone, Debug)]
 struct Sequence {
+    interface: Interface,
     logging_on: bool,
     visible: bool,
     start: Start,
@@ -1067,12 +1206,14 @@ struct Sequence {
 fn sequence() -> impl Strategy<Value = Sequence> {
     let target = prop_oneof![19 => Just(Target::Live), 1 => Just(Target::Null)];
     (
+        interface(),
         any::<bool>(),
         any::<bool>(),
         start(),
         prop::collection::vec((target, call()), 1..=40),
     )
-        .prop_map(|(logging_on, visible, start, calls)| Sequence {
+        .prop_map(|(interface, logging_on, visible, start, calls)| Sequence {
+            interface,
             logging_on,
             visible,
             start,
@@ -1110,6 +1251,7 @@ fn instantiate(
 
 /// What one sequence works with besides the instance under test.
 struct Fixture {
+    interface: Interface,
     fmu: Instance,
     /// Another live instance, whose state is foreign to the one under test.
     other: Instance,
@@ -1150,7 +1292,7 @@ impl Fixture {
         let log = Box::new(Log::default());
         let c = instantiate(
             Some("sequence"),
-            fmi2CoSimulation,
+            sequence.interface.fmu_type(),
             Some(&model().guid),
             Some(&log),
             sequence.visible,
@@ -1175,6 +1317,7 @@ impl Fixture {
             "other instance's serialized state".into()
         })?;
         let mut fixture = Fixture {
+            interface: sequence.interface,
             fmu,
             other,
             foreign_state,
@@ -1196,9 +1339,16 @@ impl Fixture {
             Start::InitializationMode => calls.push(Call::EnterInitializationMode),
             Start::Stepping(steps) => {
                 calls.extend([Call::EnterInitializationMode, Call::ExitInitializationMode]);
-                calls.extend(
-                    (0..steps).map(|_| Call::DoStep(TimeArg::Current, StepArg::Small(0.01), true)),
-                );
+                match self.interface {
+                    Interface::CoSimulation => calls.extend(
+                        (0..steps)
+                            .map(|_| Call::DoStep(TimeArg::Current, StepArg::Small(0.01), true)),
+                    ),
+                    Interface::ModelExchange => calls.extend([
+                        Call::NewDiscreteStates(false),
+                        Call::EnterContinuousTimeMode,
+                    ]),
+                }
             }
             Start::Terminated => {
                 calls.extend([
@@ -1217,7 +1367,34 @@ impl Fixture {
                 )
             })?;
         }
+        if let (Start::Stepping(steps), Interface::ModelExchange) = (start, self.interface) {
+            for step in 1..=steps {
+                self.euler_step(f64::from(step) * 0.01, 0.01)?;
+            }
+        }
         Ok(())
+    }
+
+    /// One explicit Euler step of `h` to `t` of the Model Exchange instance
+    /// in continuous-time mode, every call checked.
+    fn euler_step(&self, t: f64, h: f64) -> Result<(), TestCaseError> {
+        let fmu = &self.fmu;
+        let (status, dx) = counted(|| fmu.get_derivatives(nx()));
+        require(status == fmi2OK, || format!("fmi2GetDerivatives: {status}"))?;
+        let (status, mut x) = counted(|| fmu.get_continuous_states(nx()));
+        require(status == fmi2OK, || {
+            format!("fmi2GetContinuousStates: {status}")
+        })?;
+        for (x, dx) in x.iter_mut().zip(&dx) {
+            *x += h * dx;
+        }
+        require(counted(|| fmu.set_time(t)) == fmi2OK, || {
+            "fmi2SetTime".into()
+        })?;
+        let status = counted(|| fmu.set_continuous_states(&x));
+        require(status == fmi2OK, || {
+            format!("fmi2SetContinuousStates: {status}")
+        })
     }
 
     fn c(&self, target: Target) -> raw::fmi2Component {
@@ -1277,9 +1454,15 @@ impl Fixture {
     fn make(&mut self, target: Target, call: &Call) -> Result<fmi2Status, TestCaseError> {
         let mut must_fail = Refusal::default();
         must_fail.because(target == Target::Null, "the component is null");
+        must_fail.because(
+            call.interface().is_some_and(|own| own != self.interface),
+            "a function of the other interface",
+        );
         let c = self.c(target);
         let mut probe = None;
-        if let Call::DoStep(TimeArg::Current | TimeArg::RoundOff(_) | TimeArg::Off(_), ..) = call {
+        if let Call::DoStep(TimeArg::Current | TimeArg::RoundOff(_) | TimeArg::Off(_), ..) = call
+            && self.interface == Interface::CoSimulation
+        {
             probe = self.time();
         }
         self.fmu.log.clear();
@@ -1287,6 +1470,7 @@ impl Fixture {
             Call::GetTypesPlatform
             | Call::GetVersion
             | Call::Instantiate(_)
+            | Call::InstantiateAndFree(_)
             | Call::FreeInstanceNull => {
                 return self.without_instance(call);
             }
@@ -1311,6 +1495,18 @@ impl Fixture {
             | Call::SerializedFMUstateSize(..)
             | Call::SerializeFMUstate(..)
             | Call::DeSerializeFMUstate(..) => self.fmu_states(c, call, &mut must_fail)?,
+            Call::EnterEventMode
+            | Call::NewDiscreteStates(_)
+            | Call::EnterContinuousTimeMode
+            | Call::CompletedIntegratorStep(_)
+            | Call::SetTime(_)
+            | Call::SetContinuousStates(..)
+            | Call::GetDerivatives(_)
+            | Call::GetEventIndicators(_)
+            | Call::GetContinuousStates(_)
+            | Call::GetNominalsOfContinuousStates(_) => {
+                self.model_exchange(c, call, &mut must_fail)?
+            }
             _ => self.stepping(c, call, probe, &mut must_fail)?,
         };
         require(STATUSES.contains(&status), || {
@@ -1355,10 +1551,7 @@ impl Fixture {
                 let log = Box::new(Log::default());
                 let guid = model().guid.as_str();
                 let (name, fmu_type, guid, functions) = match refused {
-                    Refused::ModelExchange => {
-                        (Some("refused"), fmi2ModelExchange, Some(guid), true)
-                    }
-                    Refused::OtherType(t) if *t == fmi2CoSimulation => {
+                    Refused::OtherType(t) if [fmi2ModelExchange, fmi2CoSimulation].contains(t) => {
                         (Some("refused"), 7, Some(guid), true)
                     }
                     Refused::OtherType(t) => (Some("refused"), *t, Some(guid), true),
@@ -1390,6 +1583,26 @@ impl Fixture {
                 }
                 require(!functions || !log.errors().is_empty(), || {
                     format!("{refused:?} refused without a message")
+                })?;
+                Ok(fmi2OK)
+            }
+            Call::InstantiateAndFree(interface) => {
+                let log = Box::new(Log::default());
+                let instance = instantiate(
+                    Some("next to it"),
+                    interface.fmu_type(),
+                    Some(&model().guid),
+                    Some(&log),
+                    false,
+                    true,
+                );
+                require(!instance.is_null(), || {
+                    format!("{interface:?} was refused: {:?}", log.messages())
+                })?;
+                // SAFETY: the instance just returned, freed once.
+                counted(|| unsafe { (api.fmi2FreeInstance)(instance) });
+                require(log.errors().is_empty(), || {
+                    format!("{interface:?}: {:?}", log.errors())
                 })?;
                 Ok(fmi2OK)
             }
@@ -1714,27 +1927,34 @@ impl Fixture {
                 status
             }
             Call::DeSerializeFMUstate(bytes, slot) => {
+                // The other instance is a Co-Simulation one in step complete,
+                // a state no Model Exchange instance can be in.
+                let other_interface = self.interface != Interface::CoSimulation;
                 let (data, corrupt): (Option<Vec<u8>>, bool) = match bytes {
                     Bytes::Earlier(i) if !self.serialized.is_empty() => (
                         Some(self.serialized[i.index(self.serialized.len())].clone()),
                         false,
                     ),
                     Bytes::Earlier(_) | Bytes::OtherInstance => {
-                        (Some(self.foreign_bytes.clone()), false)
+                        (Some(self.foreign_bytes.clone()), other_interface)
                     }
                     Bytes::Corrupted(i, corruption) => {
                         let mut all = self.serialized.clone();
                         all.push(self.foreign_bytes.clone());
                         let original = &all[i.index(all.len())];
                         let corrupted = corruption.apply(original);
-                        let corrupt = &corrupted != original;
+                        let corrupt = &corrupted != original
+                            || (other_interface && *original == self.foreign_bytes);
                         (Some(corrupted), corrupt)
                     }
                     Bytes::Random(random) => (Some(random.clone()), true),
                     Bytes::Null(_) => (None, true),
                 };
                 let (content, invalid) = self.slot(slot);
-                must_fail.because(corrupt, "corrupted or foreign bytes");
+                must_fail.because(
+                    corrupt,
+                    "corrupted bytes, or a state of the other interface",
+                );
                 must_fail.because(invalid, "no place for a state of this instance");
                 let size = match (bytes, &data) {
                     (Bytes::Null(n), _) => *n,
@@ -1778,9 +1998,25 @@ impl Fixture {
                 let seed = vec![1.0; knowns.len()];
                 let mut out = vec![f64::NAN; unknowns.len()];
                 let valid = *arrays == Arrays::Valid;
-                must_fail.because(true, "providesDirectionalDerivative is false");
+                must_fail.because(
+                    !valid && (!unknowns.is_empty() || !knowns.is_empty()),
+                    "a null array",
+                );
+                // FMI 2.0.4, 2.1.9: the unknowns are outputs and state
+                // derivatives (this FMU's states are outputs); the knowns are
+                // Real inputs and, in Model Exchange, the continuous states.
+                let is_unknown = |vr: &u32| {
+                    variable(*vr).is_some_and(|v| v.causality == "output" || v.derivative.is_some())
+                };
+                let is_state = |vr: &u32| continuous_state_vrs().contains(vr);
+                let is_known = |vr: &u32| {
+                    variable(*vr).is_some_and(|v| v.causality == "input" && v.kind == "Real")
+                        || (self.interface == Interface::ModelExchange && is_state(vr))
+                };
+                must_fail.because(!unknowns.iter().all(is_unknown), "no unknown");
+                must_fail.because(!knowns.iter().all(is_known), "no known");
                 // SAFETY: arrays of their announced lengths, or null.
-                counted(|| unsafe {
+                let status = counted(|| unsafe {
                     (api.fmi2GetDirectionalDerivative)(
                         c,
                         if valid { unknowns.as_ptr() } else { null() },
@@ -1790,7 +2026,12 @@ impl Fixture {
                         if valid { seed.as_ptr() } else { null() },
                         if valid { out.as_mut_ptr() } else { null_mut() },
                     )
-                })
+                });
+                require(
+                    status != fmi2OK || out.iter().all(|d| d.is_finite()),
+                    || format!("fmi2GetDirectionalDerivative gave {out:?} with fmi2OK"),
+                )?;
+                status
             }
             Call::SetRealInputDerivatives(vrs, arrays)
             | Call::GetRealOutputDerivatives(vrs, arrays) => {
@@ -1904,6 +2145,110 @@ impl Fixture {
                 let pointer: *mut fmi2String = if *null_value { null_mut() } else { &mut value };
                 // SAFETY: a writable value or null.
                 counted(|| unsafe { (api.fmi2GetStringStatus)(c, *kind, pointer) })
+            }
+            _ => unreachable!("{call:?} is not handled here"),
+        })
+    }
+
+    /// The Model Exchange functions; values they return with `fmi2OK` must be finite.
+    fn model_exchange(
+        &mut self,
+        c: raw::fmi2Component,
+        call: &Call,
+        must_fail: &mut Refusal,
+    ) -> Result<fmi2Status, TestCaseError> {
+        let api = self.fmu.api;
+        Ok(match call {
+            Call::EnterEventMode | Call::EnterContinuousTimeMode => {
+                let function = match call {
+                    Call::EnterEventMode => api.fmi2EnterEventMode,
+                    _ => api.fmi2EnterContinuousTimeMode,
+                };
+                // SAFETY: `c` is the live instance or null.
+                counted(|| unsafe { function(c) })
+            }
+            Call::NewDiscreteStates(null_info) => {
+                must_fail.because(*null_info, "a null event info");
+                let mut info = fmi2EventInfo::default();
+                let pointer: *mut fmi2EventInfo = if *null_info { null_mut() } else { &mut info };
+                // SAFETY: a writable event info, or null.
+                let status = counted(|| unsafe { (api.fmi2NewDiscreteStates)(c, pointer) });
+                // One event iteration settles the mode of this model.
+                require(
+                    status != fmi2OK || info.newDiscreteStatesNeeded == fmi2False,
+                    || format!("fmi2NewDiscreteStates asked for another iteration: {info:?}"),
+                )?;
+                status
+            }
+            Call::CompletedIntegratorStep(null_flag) => {
+                must_fail.because(*null_flag != NullFlag::Neither, "a null flag pointer");
+                let (mut enter, mut terminate) = (fmi2False, fmi2False);
+                let enter_pointer: *mut c_int = match null_flag {
+                    NullFlag::EnterEventMode => null_mut(),
+                    _ => &mut enter,
+                };
+                let terminate_pointer: *mut c_int = match null_flag {
+                    NullFlag::TerminateSimulation => null_mut(),
+                    _ => &mut terminate,
+                };
+                // SAFETY: writable flags, or null.
+                counted(|| unsafe {
+                    (api.fmi2CompletedIntegratorStep)(c, fmi2True, enter_pointer, terminate_pointer)
+                })
+            }
+            Call::SetTime(time) => {
+                must_fail.because(!time.is_finite(), "a non-finite time");
+                // SAFETY: a plain value.
+                counted(|| unsafe { (api.fmi2SetTime)(c, *time) })
+            }
+            Call::SetContinuousStates(values, length) => {
+                let states = continuous_state_vrs();
+                let x: Vec<f64> = values
+                    .iter()
+                    .zip(states)
+                    .map(|(a, vr)| a.resolve(variable(*vr)))
+                    .collect();
+                let n = length.of(x.len());
+                must_fail.because(length.is_wrong(x.len()), "a null array or a wrong nx");
+                must_fail.because(
+                    n == x.len() && values.iter().any(|a| !a.is_finite()),
+                    "a non-finite state",
+                );
+                let mut padded = x.clone();
+                padded.resize(n.max(1), 0.0);
+                let pointer = if *length == Length::Null {
+                    null()
+                } else {
+                    padded.as_ptr()
+                };
+                // SAFETY: an array of at least `n` elements, or null.
+                counted(|| unsafe { (api.fmi2SetContinuousStates)(c, pointer, n) })
+            }
+            Call::GetDerivatives(length)
+            | Call::GetEventIndicators(length)
+            | Call::GetContinuousStates(length)
+            | Call::GetNominalsOfContinuousStates(length) => {
+                let (function, right) = match call {
+                    Call::GetDerivatives(_) => (api.fmi2GetDerivatives, nx()),
+                    Call::GetEventIndicators(_) => (api.fmi2GetEventIndicators, ni()),
+                    Call::GetContinuousStates(_) => (api.fmi2GetContinuousStates, nx()),
+                    _ => (api.fmi2GetNominalsOfContinuousStates, nx()),
+                };
+                let n = length.of(right);
+                must_fail.because(length.is_wrong(right), "a null array or a wrong length");
+                let mut values = vec![f64::NAN; n.max(1)];
+                let pointer = if *length == Length::Null {
+                    null_mut()
+                } else {
+                    values.as_mut_ptr()
+                };
+                // SAFETY: an array of at least `n` elements, or null.
+                let status = counted(|| unsafe { function(c, pointer, n) });
+                require(
+                    status != fmi2OK || values[..n].iter().all(|v| v.is_finite()),
+                    || format!("{call:?} gave {values:?} with fmi2OK"),
+                )?;
+                status
             }
             _ => unreachable!("{call:?} is not handled here"),
         })

@@ -1,14 +1,18 @@
 //! The FMI 2.0 Co-Simulation state machine as a table, checked against the
-//! packaged binary through its raw C symbols.
+//! packaged binary through its raw C symbols. (`abi_state_machine_me.rs` does
+//! the same for Model Exchange.)
 //!
-//! For every one of the 34 exported functions and every state an instance of
-//! this FMU can reach, a fresh instance is brought to that state and the
-//! function is called once with valid arguments. A call the table allows must
-//! not fail (it returns the status stated in [`expected`]); a call it forbids
-//! must return `fmi2Error` and log, with status `fmi2Error`, a message that
-//! names the function or the state. Either way the instance must still be
-//! usable afterwards: `fmi2Reset` (allowed in every state) and a whole
-//! initialise-and-step cycle succeed, and `fmi2FreeInstance` frees it.
+//! For every one of the 34 functions of the Co-Simulation table and every
+//! state a Co-Simulation instance of this FMU can reach, a fresh instance is
+//! brought to that state and the function is called once with valid
+//! arguments. A call the table allows must not fail (it returns the status
+//! stated in [`expected`]); a call it forbids must return `fmi2Error` and log,
+//! with status `fmi2Error`, a message that names the function or the state.
+//! The FMU exports 10 more functions, those of Model Exchange only; on a
+//! Co-Simulation instance each is refused in every state, with a message that
+//! names it and says it belongs to Model Exchange. Either way the instance
+//! must still be usable afterwards: `fmi2Reset` (allowed in every state) and
+//! a whole initialise-and-step cycle succeed, and `fmi2FreeInstance` frees it.
 //!
 //! Reachable here are instantiated, initializationMode, stepComplete (right
 //! after `fmi2ExitInitializationMode`, and again after an `fmi2DoStep`),
@@ -39,68 +43,58 @@
 mod raw;
 
 use std::cell::Cell;
-use std::mem::ManuallyDrop;
-use std::ptr::read;
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
+use raw::state_machine::{
+    self, Answer, Interface, OwnState, Refusal, UNINTEGRABLE, assert_no_failures,
+    assert_reached_with_errors, interface_attribute, own_state, refused, release, serialized,
+    since, the_cycle_logged_no_errors,
+};
 use raw::{
-    FUNCTIONS, Instance, Log, Message, archive_file, fmi2Boolean, fmi2Discard, fmi2DoStepStatus,
-    fmi2Error, fmi2FMUstate, fmi2False, fmi2Integer, fmi2LastSuccessfulTime, fmi2OK,
-    fmi2PendingStatus, fmi2Real, fmi2Status, fmi2String, fmi2Terminated, fmi2ValueReference, model,
-    text, vr,
+    FUNCTIONS, Instance, MODEL_EXCHANGE_FUNCTIONS, fmi2Boolean, fmi2Discard, fmi2Error, fmi2False,
+    fmi2LastSuccessfulTime, fmi2OK, fmi2Status, fmi2Terminated, ni, nx, vr,
 };
 
 // --- The table ------------------------------------------------------------------
 
-/// The columns of the standard's table: the states of a Co-Simulation slave.
+/// The states of a Co-Simulation slave only: the columns of the table
+/// between initializationMode and terminated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum State {
-    StartEnd,
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    StepInProgress,
-    StepFailed,
-    StepCanceled,
-    Terminated,
-    Error,
-    Fatal,
+enum Step {
+    Complete,
+    InProgress,
+    Failed,
+    Canceled,
 }
+
+impl OwnState for Step {
+    fn spellings(self) -> &'static [&'static str] {
+        match self {
+            Step::Complete => &["stepcomplete", "step complete"],
+            Step::InProgress => &["stepinprogress", "step in progress"],
+            Step::Failed => &["stepfailed", "step failed"],
+            Step::Canceled => &["stepcanceled", "step canceled"],
+        }
+    }
+}
+
+/// The columns of the standard's table: the states of a Co-Simulation slave.
+type State = state_machine::State<Step>;
 
 /// The columns in the order of the table's rows below.
 const COLUMNS: [State; 10] = [
     State::StartEnd,
     State::Instantiated,
     State::InitializationMode,
-    State::StepComplete,
-    State::StepInProgress,
-    State::StepFailed,
-    State::StepCanceled,
+    State::Own(Step::Complete),
+    State::Own(Step::InProgress),
+    State::Own(Step::Failed),
+    State::Own(Step::Canceled),
     State::Terminated,
     State::Error,
     State::Fatal,
 ];
-
-impl State {
-    /// How a log message may name the state: the standard's name, or in words.
-    fn spellings(self) -> &'static [&'static str] {
-        match self {
-            State::StartEnd => &["start", "end"],
-            State::Instantiated => &["instantiated"],
-            State::InitializationMode => &["initializationmode", "initialization mode"],
-            State::StepComplete => &["stepcomplete", "step complete"],
-            State::StepInProgress => &["stepinprogress", "step in progress"],
-            State::StepFailed => &["stepfailed", "step failed"],
-            State::StepCanceled => &["stepcanceled", "step canceled"],
-            State::Terminated => &["terminated"],
-            // "error" alone appears in every error message; the state is named
-            // only in a phrase that says it is one.
-            State::Error => &["error state", "state error"],
-            State::Fatal => &["fatal"],
-        }
-    }
-}
 
 /// FMI 2.0, section 4.2.4 "State Machine of Calling Sequence from Master to
 /// Slave": the table of the functions that may be called in each state. The
@@ -170,41 +164,14 @@ const TABLE: [(&str, &str); 34] = [
 
 /// Whether the table allows `function` in `state`.
 fn allowed(function: &str, state: State) -> bool {
-    let (_, row) = TABLE
-        .iter()
-        .find(|(name, _)| *name == function)
-        .unwrap_or_else(|| panic!("{function} is not in the table"));
-    let marks: Vec<char> = row.chars().filter(|c| !c.is_whitespace()).collect();
-    assert_eq!(marks.len(), COLUMNS.len(), "the row of {function}");
-    let column = COLUMNS.iter().position(|s| *s == state).expect("a column");
-    match marks[column] {
-        'x' => true,
-        '.' => false,
-        other => panic!("the row of {function} has the mark {other:?}"),
-    }
+    state_machine::allowed(&TABLE, &COLUMNS, function, state)
 }
 
 // --- What the FMU declares about itself ---------------------------------------------
 
 /// An attribute of the `<CoSimulation>` element of the archive's model description.
 fn co_simulation_attribute(name: &str) -> Option<String> {
-    use quick_xml::events::Event;
-    static XML: OnceLock<String> = OnceLock::new();
-    let xml =
-        XML.get_or_init(|| String::from_utf8(archive_file("modelDescription.xml")).expect("UTF-8"));
-    let mut reader = quick_xml::Reader::from_str(xml);
-    loop {
-        match reader.read_event().expect("well-formed XML") {
-            Event::Start(e) | Event::Empty(e) if e.name().as_ref() == b"CoSimulation" => {
-                return e
-                    .try_get_attribute(name)
-                    .expect("a valid attribute")
-                    .map(|a| a.unescape_value().expect("text").into_owned());
-            }
-            Event::Eof => panic!("the model description has no <CoSimulation> element"),
-            _ => {}
-        }
-    }
+    interface_attribute("CoSimulation", name)
 }
 
 /// Whether a Boolean capability flag is declared true (its default is false).
@@ -225,18 +192,17 @@ enum Expected {
     /// Not allowed in this state: `fmi2Error`, and a logged error that names
     /// the function or the state.
     Forbidden,
+    /// A function of Model Exchange only, in any state: `fmi2Error`, and a
+    /// logged error that names the function and says it is one of Model Exchange.
+    OtherInterface,
 }
 
 /// What `function` should answer in `state` (a reachable one).
 fn expected(function: &str, state: State) -> Expected {
-    // fmi2Instantiate is checked for the instance it creates, which starts out
-    // in "start, end" whatever state another instance is in.
-    let column = if function == "fmi2Instantiate" {
-        State::StartEnd
-    } else {
-        state
-    };
-    if !allowed(function, column) {
+    if MODEL_EXCHANGE_FUNCTIONS.contains(&function) {
+        return Expected::OtherInterface;
+    }
+    if !allowed(function, state.column_for(function)) {
         return Expected::Forbidden;
     }
     match function {
@@ -266,6 +232,48 @@ fn expected(function: &str, state: State) -> Expected {
     }
 }
 
+/// Whether what `function` answered in `state` is what `expected` says.
+fn judge(function: &str, state: State, expected: Expected, answer: Answer) -> Result<(), String> {
+    let Answer { status, messages } = answer;
+    let errors = answer.errors();
+    match expected {
+        Expected::Status(want) => {
+            if status != want {
+                return Err(format!("returned {status}, not {want}; log: {messages:?}"));
+            }
+            if !errors.is_empty() {
+                return Err(format!("returned {status} but logged errors {errors:?}"));
+            }
+            // FMI 2.0, 2.1.3: with fmi2Discard "function logger was called".
+            if want == fmi2Discard && !messages.iter().any(|m| m.status == fmi2Discard) {
+                return Err(format!(
+                    "returned fmi2Discard without logging why: {messages:?}"
+                ));
+            }
+        }
+        Expected::Unsupported(flag) => {
+            if status != fmi2Error {
+                return Err(format!(
+                    "returned {status}, but {flag} says it is not provided"
+                ));
+            }
+            if !errors
+                .iter()
+                .any(|e| e.contains(function) && e.contains(flag))
+            {
+                return Err(format!(
+                    "logged no error naming {function} and {flag}: {messages:?}"
+                ));
+            }
+        }
+        Expected::Forbidden => refused(function, Refusal::Forbidden(state.spellings()), answer)?,
+        Expected::OtherInterface => {
+            refused(function, Refusal::OtherInterface("Model Exchange"), answer)?
+        }
+    }
+    Ok(())
+}
+
 // --- Reaching a state -----------------------------------------------------------
 
 thread_local! {
@@ -286,26 +294,6 @@ fn do_step(fmu: &Instance, t: f64, h: f64) -> fmi2Status {
     );
     status
 }
-
-/// A car the integrator cannot follow: 1 kg and 1 kg m² (the declared
-/// minima of `m` and `I_zz`) on Pacejka tyres with stiffness factor 1e8 and
-/// peak force 1e9 N (both only bounded below), steered by 0.1 rad. Its
-/// cornering stiffness B*C*D is about 1.3e17 N/rad, so the lateral motion
-/// relaxes at a rate of order 1e16 1/s at 20 m/s: an explicit integrator would
-/// need steps of order 1e-16 s, the round-off of a time of order 1 s, so it
-/// gives up within its first steps instead of grinding through a step limit.
-/// All values are admissible: every one lies within its declared range. FMU.md:
-/// "A numerical failure inside fmi2DoStep returns fmi2Error with a message and
-/// leaves the instance at the last good communication point."
-const UNINTEGRABLE: [(&str, f64); 7] = [
-    ("m", 1.0),
-    ("I_zz", 1.0),
-    ("B_f", 1e8),
-    ("B_r", 1e8),
-    ("D_f", 1e9),
-    ("D_r", 1e9),
-    ("delta", 0.1),
-];
 
 /// How a fresh instance is brought into a reachable state.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -331,18 +319,14 @@ const ROUTES: [Route; 6] = [
 ];
 
 /// A fresh instance in the state of its route, and its time.
-struct Reached {
-    fmu: Instance,
-    time: f64,
-    state: State,
-}
+type Reached = state_machine::Reached<State>;
 
 impl Route {
     fn state(self) -> State {
         match self {
             Route::Instantiated => State::Instantiated,
             Route::InitializationMode => State::InitializationMode,
-            Route::Initialized | Route::Stepped => State::StepComplete,
+            Route::Initialized | Route::Stepped => State::Own(Step::Complete),
             Route::Terminated => State::Terminated,
             Route::FailedStep => State::Error,
         }
@@ -385,15 +369,12 @@ impl Route {
         if self == Route::Terminated {
             assert_eq!(fmu.terminate(), fmi2OK);
         }
-        assert!(
-            fmu.log.errors().len() == usize::from(self == Route::FailedStep),
-            "reaching {}: {:?}",
-            self.describe(),
-            fmu.log.messages()
-        );
+        let errors = usize::from(self == Route::FailedStep);
+        assert_reached_with_errors(&fmu, errors, self.describe());
         Reached {
             fmu,
             time,
+            states: (),
             state: self.state(),
         }
     }
@@ -404,165 +385,17 @@ impl Route {
 /// A serialized FMU state of another instance, at t = 0.1 s.
 fn serialized_state() -> &'static [u8] {
     static BYTES: OnceLock<Vec<u8>> = OnceLock::new();
-    BYTES.get_or_init(|| {
-        let donor = Route::Stepped.reach().fmu;
-        let (status, mut state) = donor.get_state();
-        assert_eq!(status, fmi2OK);
-        let (status, bytes) = donor.serialize(state);
-        assert_eq!(status, fmi2OK);
-        assert_eq!(donor.free_state(&mut state), fmi2OK);
-        bytes
-    })
-}
-
-/// An FMU state of `fmu` as it is now, for the functions that take one.
-fn own_state(fmu: &Instance) -> Result<fmi2FMUstate, String> {
-    let (status, state) = fmu.get_state();
-    if status == fmi2OK && !state.is_null() {
-        Ok(state)
-    } else {
-        Err(format!(
-            "fmi2GetFMUstate, needed for the argument, returned {status}"
-        ))
-    }
-}
-
-/// Frees a state handed out for an argument.
-fn release(fmu: &Instance, mut state: fmi2FMUstate) -> Result<(), String> {
-    let status = fmu.free_state(&mut state);
-    if status == fmi2OK {
-        Ok(())
-    } else {
-        Err(format!(
-            "freeing the argument's FMU state returned {status}"
-        ))
-    }
+    BYTES.get_or_init(|| serialized(&Route::Stepped.reach().fmu))
 }
 
 /// Calls `function` once on the instance of `at` with valid arguments for its
 /// state, and returns the status, or what was wrong with the answer besides
-/// the status. The instance-free functions answer `fmi2OK` when right.
+/// the status. The functions called alike in both interfaces' checks are
+/// called by [`Interface::call`].
 fn call(function: &str, at: &Reached) -> Result<fmi2Status, String> {
     let fmu = &at.fmu;
     let (api, c) = (fmu.api, fmu.c);
-    let before_initialization = matches!(at.state, State::Instantiated | State::InitializationMode);
-    // Empty arrays for the variable types this FMU has none of.
-    let no_vrs: [fmi2ValueReference; 0] = [];
     let status = match function {
-        "fmi2GetTypesPlatform" | "fmi2GetVersion" => {
-            // SAFETY: both take nothing and return a static string.
-            let (answer, right) = unsafe {
-                if function == "fmi2GetTypesPlatform" {
-                    ((api.fmi2GetTypesPlatform)(), "default")
-                } else {
-                    ((api.fmi2GetVersion)(), "2.0")
-                }
-            };
-            let answer = text(answer);
-            if answer.as_deref() != Some(right) {
-                return Err(format!("answered {answer:?}, not {right:?}"));
-            }
-            fmi2OK
-        }
-        "fmi2SetDebugLogging" => fmu.set_debug_logging(true, &[]),
-        "fmi2Instantiate" => {
-            match Instance::with("second", raw::fmi2CoSimulation, &model().guid, true) {
-                Ok(second) => {
-                    cycle(&second).map_err(|e| format!("the second instance: {e}"))?;
-                    fmi2OK
-                }
-                Err(log) => return Err(format!("fmi2Instantiate returned null: {log:?}")),
-            }
-        }
-        "fmi2SetupExperiment" => fmu.setup_experiment(None, 0.0, None),
-        "fmi2EnterInitializationMode" => fmu.enter_initialization_mode(),
-        "fmi2ExitInitializationMode" => fmu.exit_initialization_mode(),
-        "fmi2Terminate" => fmu.terminate(),
-        "fmi2Reset" => fmu.reset(),
-        "fmi2GetReal" => {
-            // Footnote (2): in initializationMode, outputs and states only;
-            // `v` is both, `a_y` an output.
-            let (status, values) = fmu.get_reals(&[vr("v"), vr("a_y")]);
-            if status == fmi2OK && !values.iter().all(|v| v.is_finite()) {
-                return Err(format!("fmi2GetReal gave {values:?}"));
-            }
-            status
-        }
-        "fmi2GetInteger" => {
-            // Footnote (2) admits no Integer variable of this FMU (an input and
-            // a parameter) in initializationMode: there the call reads none.
-            let vrs = if at.state == State::InitializationMode {
-                vec![]
-            } else {
-                vec![vr("gear")]
-            };
-            let (status, values) = fmu.get_integers(&vrs);
-            if status == fmi2OK && values.iter().any(|&gear| gear != 3) {
-                return Err(format!("the gear is {values:?}, not its start value 3"));
-            }
-            status
-        }
-        "fmi2GetBoolean" => {
-            let mut values: [fmi2Boolean; 0] = [];
-            // SAFETY: a live instance; both arrays hold the 0 elements announced.
-            unsafe { (api.fmi2GetBoolean)(c, no_vrs.as_ptr(), 0, values.as_mut_ptr()) }
-        }
-        "fmi2GetString" => {
-            let mut values: [fmi2String; 0] = [];
-            // SAFETY: a live instance; both arrays hold the 0 elements announced.
-            unsafe { (api.fmi2GetString)(c, no_vrs.as_ptr(), 0, values.as_mut_ptr()) }
-        }
-        // Footnotes (1) and (3): before initialisation ends, a fixed parameter
-        // (initial = exact); (6) afterwards, an input.
-        "fmi2SetReal" if before_initialization => fmu.set_reals(&[vr("m")], &[1500.0]),
-        "fmi2SetReal" => fmu.set_reals(&[vr("delta")], &[0.05]),
-        "fmi2SetInteger" if before_initialization => fmu.set_integers(&[vr("tyreModel")], &[1]),
-        "fmi2SetInteger" => fmu.set_integers(&[vr("gear")], &[2]),
-        "fmi2SetBoolean" => {
-            let values: [fmi2Boolean; 0] = [];
-            // SAFETY: a live instance; both arrays hold the 0 elements announced.
-            unsafe { (api.fmi2SetBoolean)(c, no_vrs.as_ptr(), 0, values.as_ptr()) }
-        }
-        "fmi2SetString" => {
-            let values: [fmi2String; 0] = [];
-            // SAFETY: a live instance; both arrays hold the 0 elements announced.
-            unsafe { (api.fmi2SetString)(c, no_vrs.as_ptr(), 0, values.as_ptr()) }
-        }
-        "fmi2GetFMUstate" => {
-            let (status, state) = fmu.get_state();
-            if status == fmi2OK {
-                if state.is_null() {
-                    return Err("fmi2GetFMUstate gave a null state".into());
-                }
-                release(fmu, state)?;
-            }
-            status
-        }
-        "fmi2SetFMUstate" => {
-            let state = own_state(fmu)?;
-            let status = fmu.set_state(state);
-            release(fmu, state)?;
-            status
-        }
-        "fmi2FreeFMUstate" => {
-            let mut state = own_state(fmu)?;
-            let status = fmu.free_state(&mut state);
-            if status == fmi2OK && !state.is_null() {
-                return Err("fmi2FreeFMUstate left the handle non-null".into());
-            }
-            status
-        }
-        "fmi2SerializedFMUstateSize" => {
-            let state = own_state(fmu)?;
-            let mut size = 0usize;
-            // SAFETY: a live instance, one of its states and a place for the size.
-            let status = unsafe { (api.fmi2SerializedFMUstateSize)(c, state, &mut size) };
-            release(fmu, state)?;
-            if status == fmi2OK && size == 0 {
-                return Err("the serialized size is 0".into());
-            }
-            status
-        }
         "fmi2SerializeFMUstate" => {
             let state = own_state(fmu)?;
             let mut size = 0usize;
@@ -578,22 +411,12 @@ fn call(function: &str, at: &Reached) -> Result<fmi2Status, String> {
             release(fmu, state)?;
             status
         }
-        "fmi2DeSerializeFMUstate" => {
-            let (status, state) = fmu.deserialize(serialized_state());
-            if status == fmi2OK {
-                if state.is_null() {
-                    return Err("fmi2DeSerializeFMUstate gave a null state".into());
-                }
-                release(fmu, state)?;
-            }
-            status
-        }
         "fmi2GetDirectionalDerivative" => {
             // The derivative of an output by an input it depends on.
             let (unknown, known, seed) = ([vr("a_y")], [vr("delta")], [1.0]);
             let mut derivative = [f64::NAN];
             // SAFETY: a live instance; every array holds the elements announced.
-            unsafe {
+            let status = unsafe {
                 (api.fmi2GetDirectionalDerivative)(
                     c,
                     unknown.as_ptr(),
@@ -603,43 +426,13 @@ fn call(function: &str, at: &Reached) -> Result<fmi2Status, String> {
                     seed.as_ptr(),
                     derivative.as_mut_ptr(),
                 )
+            };
+            if status == fmi2OK && !derivative[0].is_finite() {
+                return Err(format!("d a_y / d delta = {}", derivative[0]));
             }
-        }
-        "fmi2SetRealInputDerivatives" => {
-            let (vrs, order, value) = ([vr("delta")], [1 as fmi2Integer], [0.1 as fmi2Real]);
-            // SAFETY: a live instance; every array holds the 1 element announced.
-            unsafe {
-                (api.fmi2SetRealInputDerivatives)(
-                    c,
-                    vrs.as_ptr(),
-                    1,
-                    order.as_ptr(),
-                    value.as_ptr(),
-                )
-            }
-        }
-        "fmi2GetRealOutputDerivatives" => {
-            let (vrs, order) = ([vr("a_y")], [1 as fmi2Integer]);
-            let mut value = [f64::NAN];
-            // SAFETY: a live instance; every array holds the 1 element announced.
-            unsafe {
-                (api.fmi2GetRealOutputDerivatives)(
-                    c,
-                    vrs.as_ptr(),
-                    1,
-                    order.as_ptr(),
-                    value.as_mut_ptr(),
-                )
-            }
+            status
         }
         "fmi2DoStep" => do_step(fmu, at.time, 0.1),
-        // SAFETY: a live instance.
-        "fmi2CancelStep" => unsafe { (api.fmi2CancelStep)(c) },
-        "fmi2GetStatus" => {
-            let mut value = fmi2OK;
-            // SAFETY: a live instance and a place for the status.
-            unsafe { (api.fmi2GetStatus)(c, fmi2DoStepStatus, &mut value) }
-        }
         "fmi2GetRealStatus" => {
             let mut value = f64::NAN;
             // SAFETY: a live instance and a place for the time.
@@ -652,11 +445,6 @@ fn call(function: &str, at: &Reached) -> Result<fmi2Status, String> {
             }
             status
         }
-        "fmi2GetIntegerStatus" => {
-            let mut value: fmi2Integer = -1;
-            // SAFETY: a live instance and a place for the value.
-            unsafe { (api.fmi2GetIntegerStatus)(c, fmi2DoStepStatus, &mut value) }
-        }
         "fmi2GetBooleanStatus" => {
             let mut value: fmi2Boolean = -1;
             // SAFETY: a live instance and a place for the value.
@@ -668,90 +456,24 @@ fn call(function: &str, at: &Reached) -> Result<fmi2Status, String> {
             }
             status
         }
-        "fmi2GetStringStatus" => {
-            let mut value: fmi2String = std::ptr::null();
-            // SAFETY: a live instance and a place for the string.
-            unsafe { (api.fmi2GetStringStatus)(c, fmi2PendingStatus, &mut value) }
-        }
-        other => panic!("no call is written for {other}"),
+        // The Model Exchange functions, with arguments valid for a Model
+        // Exchange instance of this FMU.
+        "fmi2EnterEventMode" => fmu.enter_event_mode(),
+        "fmi2NewDiscreteStates" => fmu.new_discrete_states().0,
+        "fmi2EnterContinuousTimeMode" => fmu.enter_continuous_time_mode(),
+        "fmi2CompletedIntegratorStep" => fmu.completed_integrator_step().0,
+        "fmi2SetTime" => fmu.set_time(at.time),
+        "fmi2SetContinuousStates" => fmu.set_continuous_states(&[0.0, 0.0, 20.0, 0.0, 0.0, 0.0]),
+        "fmi2GetDerivatives" => fmu.get_derivatives(nx()).0,
+        "fmi2GetEventIndicators" => fmu.get_event_indicators(ni()).0,
+        "fmi2GetContinuousStates" => fmu.get_continuous_states(nx()).0,
+        "fmi2GetNominalsOfContinuousStates" => fmu.get_nominals_of_continuous_states(nx()).0,
+        _ => INTERFACE.call(function, fmu, at.state)?,
     };
     Ok(status)
 }
 
 // --- Checking the answer ----------------------------------------------------------
-
-/// The messages `log` received after its first `seen`.
-fn since(log: &Log, seen: usize) -> Vec<Message> {
-    log.messages().into_iter().skip(seen).collect()
-}
-
-/// Whether `text` names `function` or `state`.
-fn names_function_or_state(text: &str, function: &str, state: State) -> bool {
-    let text = text.to_lowercase();
-    text.contains(&function.to_lowercase()) || state.spellings().iter().any(|s| text.contains(s))
-}
-
-/// Whether `status` and the new `messages` are what `expected` says.
-fn judge(
-    function: &str,
-    state: State,
-    expected: Expected,
-    status: fmi2Status,
-    messages: &[Message],
-) -> Result<(), String> {
-    let errors: Vec<&str> = messages
-        .iter()
-        .filter(|m| m.status == fmi2Error)
-        .map(|m| m.text.as_str())
-        .collect();
-    match expected {
-        Expected::Status(want) => {
-            if status != want {
-                return Err(format!("returned {status}, not {want}; log: {messages:?}"));
-            }
-            if !errors.is_empty() {
-                return Err(format!("returned {status} but logged errors {errors:?}"));
-            }
-            // FMI 2.0, 2.1.3: with fmi2Discard "function logger was called".
-            if want == fmi2Discard && !messages.iter().any(|m| m.status == fmi2Discard) {
-                return Err(format!(
-                    "returned fmi2Discard without logging why: {messages:?}"
-                ));
-            }
-        }
-        Expected::Unsupported(flag) => {
-            if status != fmi2Error {
-                return Err(format!(
-                    "returned {status}, but {flag} says it is not provided"
-                ));
-            }
-            if !errors
-                .iter()
-                .any(|e| e.contains(function) && e.contains(flag))
-            {
-                return Err(format!(
-                    "logged no error naming {function} and {flag}: {messages:?}"
-                ));
-            }
-        }
-        Expected::Forbidden => {
-            if status != fmi2Error {
-                return Err(format!(
-                    "returned {status}, not fmi2Error; log: {messages:?}"
-                ));
-            }
-            if !errors
-                .iter()
-                .any(|e| names_function_or_state(e, function, state))
-            {
-                return Err(format!(
-                    "logged no error naming {function} or the state: {messages:?}"
-                ));
-            }
-        }
-    }
-    Ok(())
-}
 
 /// A whole episode on `fmu` from its current state: `fmi2Reset` (allowed in
 /// every state), initialisation with the default experiment, one step of
@@ -783,59 +505,29 @@ fn cycle(fmu: &Instance) -> Result<(), String> {
             "after a step of 0.1 s, fmi2GetReal(x) gave {status}, {x:?}"
         ));
     }
-    let errors: Vec<Message> = since(&fmu.log, seen)
-        .into_iter()
-        .filter(|m| m.status == fmi2Error)
-        .collect();
-    if errors.is_empty() {
-        Ok(())
-    } else {
-        Err(format!("the cycle logged errors: {errors:?}"))
-    }
+    the_cycle_logged_no_errors(&fmu.log, seen)
 }
 
-/// `fmi2FreeInstance` on the instance of `at`; what it logged.
-fn free(at: Reached) -> Vec<Message> {
-    let fmu = ManuallyDrop::new(at.fmu);
-    let seen = fmu.log.messages().len();
-    // SAFETY: a live instance, freed once here: `fmu` is never dropped.
-    unsafe { (fmu.api.fmi2FreeInstance)(fmu.c) };
-    // SAFETY: `fmu` is never dropped, so its log is moved out exactly once;
-    // the freed instance no longer calls the logger that points to it.
-    let log = unsafe { read(&fmu.log) };
-    since(&log, seen)
-}
+/// What the shared checks use of this file: its interface's cycle and
+/// serialized state.
+const INTERFACE: Interface = Interface {
+    fmu_type: raw::fmi2CoSimulation,
+    cycle,
+    serialized_state,
+};
 
 /// One function in one reachable state: `Err` says what was wrong.
 fn check(function: &str, route: Route) -> Result<Expected, String> {
-    let at = route.reach();
-    let expected = expected(function, at.state);
-    if function == "fmi2FreeInstance" {
-        let messages = free(at);
-        judge(function, route.state(), expected, fmi2OK, &messages)?;
-        cycle(&Instance::new("after fmi2FreeInstance"))
-            .map_err(|e| format!("a new instance after fmi2FreeInstance: {e}"))?;
-        return Ok(expected);
-    }
-    let seen = at.fmu.log.messages().len();
-    let status = call(function, &at)?;
-    judge(
-        function,
-        at.state,
-        expected,
-        status,
-        &since(&at.fmu.log, seen),
-    )?;
-    cycle(&at.fmu).map_err(|e| format!("afterwards the instance is not usable: {e}"))?;
-    Ok(expected)
+    INTERFACE.check(function, route.reach(), expected, call, judge)
 }
 
 // --- The tests -------------------------------------------------------------------
 
 #[test]
-fn the_table_has_one_row_for_each_of_the_34_exported_functions() {
-    assert_eq!(FUNCTIONS.len(), 34);
+fn the_table_has_one_row_for_each_exported_function_but_those_of_model_exchange_only() {
+    assert_eq!(FUNCTIONS.len(), 44);
     let mut in_table: Vec<&str> = TABLE.iter().map(|(name, _)| *name).collect();
+    in_table.extend(MODEL_EXCHANGE_FUNCTIONS);
     let mut exported: Vec<&str> = FUNCTIONS.to_vec();
     in_table.sort_unstable();
     exported.sort_unstable();
@@ -866,6 +558,7 @@ fn every_function_in_every_reachable_state_answers_as_the_fmi_2_table_says() {
                     unsupported += 1;
                 }
                 Ok(Expected::Forbidden) => forbidden += 1,
+                Ok(Expected::OtherInterface) => unreachable!("{function} is in the table"),
                 Err(e) => failures.push(format!("{function} in {}: {e}", route.describe())),
             }
         }
@@ -881,23 +574,36 @@ fn every_function_in_every_reachable_state_answers_as_the_fmi_2_table_says() {
         DO_STEPS.get() - steps_before,
         started.elapsed()
     );
-    assert!(
-        failures.is_empty(),
-        "{} failures:\n{}",
-        failures.len(),
-        failures.join("\n")
-    );
+    assert_no_failures(&failures);
     // Counted from the table by hand, per reachable state: allowed in
     // instantiated 19, initializationMode 23, stepComplete 30 (twice),
     // terminated 23, error 18; of 34 functions each.
     assert_eq!(checked, 6 * 34);
     assert_eq!(allowed, 19 + 23 + 30 + 30 + 23 + 18);
     assert_eq!(forbidden, 15 + 11 + 4 + 4 + 11 + 16);
-    // fmi2GetDirectionalDerivative in 5, fmi2SetRealInputDerivatives in 4,
-    // fmi2GetRealOutputDerivatives in 4 of the 6 routes.
-    assert_eq!(unsupported, 5 + 4 + 4);
+    // fmi2SetRealInputDerivatives in 4, fmi2GetRealOutputDerivatives in 4 of
+    // the 6 routes (fmi2GetDirectionalDerivative is provided:
+    // providesDirectionalDerivative="true").
+    assert_eq!(unsupported, 4 + 4);
     // Three status inquiries in stepComplete (twice) and terminated.
     assert_eq!(discard, 3 * 3);
+}
+
+#[test]
+fn every_model_exchange_function_is_refused_in_every_reachable_state_as_the_other_interfaces() {
+    let mut failures = Vec::new();
+    let mut refused = 0;
+    for route in ROUTES {
+        for function in MODEL_EXCHANGE_FUNCTIONS {
+            match check(function, route) {
+                Ok(Expected::OtherInterface) => refused += 1,
+                Ok(other) => panic!("{function} is expected to answer {other:?}"),
+                Err(e) => failures.push(format!("{function} in {}: {e}", route.describe())),
+            }
+        }
+    }
+    assert_no_failures(&failures);
+    assert_eq!(refused, 10 * ROUTES.len());
 }
 
 #[test]

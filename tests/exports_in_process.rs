@@ -201,7 +201,7 @@ fn every_function_refuses_a_null_instance() {
 }
 
 #[test]
-fn instantiation_refuses_a_wrong_guid_model_exchange_and_null_arguments() {
+fn instantiation_refuses_a_wrong_guid_an_unknown_fmu_type_and_null_arguments() {
     let log = Log::default();
     let functions = callbacks(&log);
     let guid = std::ffi::CString::new(GUID).unwrap();
@@ -217,16 +217,10 @@ fn instantiation_refuses_a_wrong_guid_model_exchange_and_null_arguments() {
             0,
         );
         assert!(wrong.is_null());
-        let exchange = fmi2Instantiate(
-            c"b".as_ptr(),
-            fmi2ModelExchange,
-            guid.as_ptr(),
-            null(),
-            &functions,
-            0,
-            0,
-        );
-        assert!(exchange.is_null());
+        // fmi2Type has two values, fmi2ModelExchange (0) and fmi2CoSimulation (1).
+        let unknown_type =
+            fmi2Instantiate(c"b".as_ptr(), 2, guid.as_ptr(), null(), &functions, 0, 0);
+        assert!(unknown_type.is_null());
         let unnamed = fmi2Instantiate(
             null(),
             fmi2CoSimulation,
@@ -251,12 +245,62 @@ fn instantiation_refuses_a_wrong_guid_model_exchange_and_null_arguments() {
     let messages = log.lock().unwrap().clone();
     assert_eq!(messages.len(), 3, "{messages:?}");
     assert!(messages[0].3.contains("{not-it}") && messages[0].3.contains(GUID));
-    assert!(messages[1].3.contains("Co-Simulation only"));
+    assert!(
+        messages[1].3.contains("fmuType = 2")
+            && messages[1].3.contains("fmi2ModelExchange")
+            && messages[1].3.contains("fmi2CoSimulation"),
+        "{:?}",
+        messages[1]
+    );
     assert!(messages[2].3.contains("instanceName"));
     assert!(
         messages
             .iter()
             .all(|m| m.0 == fmi2Error as c_int && m.1 == "logStatusError")
+    );
+}
+
+#[test]
+fn instantiation_for_model_exchange_gives_an_instance_that_refuses_co_simulation_calls() {
+    let log = Log::default();
+    let functions = callbacks(&log);
+    let guid = std::ffi::CString::new(GUID).unwrap();
+    // SAFETY: valid strings and callbacks that outlive the instance, which is
+    // freed at the end.
+    unsafe {
+        let c = fmi2Instantiate(
+            c"exchange".as_ptr(),
+            fmi2ModelExchange,
+            guid.as_ptr(),
+            null(),
+            &functions,
+            0,
+            0,
+        );
+        assert!(!c.is_null());
+        assert_eq!(
+            fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0),
+            fmi2OK
+        );
+        assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
+        assert_eq!(fmi2DoStep(c, 0.0, 0.1, fmi2True), fmi2Error);
+        let mut info = std::mem::MaybeUninit::<fmi2EventInfo>::zeroed();
+        assert_eq!(fmi2NewDiscreteStates(c, info.as_mut_ptr()), fmi2OK);
+        assert_eq!(info.assume_init().newDiscreteStatesNeeded, fmi2False);
+        fmi2FreeInstance(c);
+    }
+    let messages = log.lock().unwrap().clone();
+    let errors: Vec<&String> = messages
+        .iter()
+        .filter(|m| m.0 == fmi2Error as c_int)
+        .map(|m| &m.3)
+        .collect();
+    assert_eq!(errors.len(), 1, "{messages:?}");
+    assert!(
+        errors[0].contains("fmi2DoStep is a Co-Simulation function"),
+        "{}",
+        errors[0]
     );
 }
 
@@ -615,11 +659,6 @@ fn unsupported_functions_answer_with_an_error_and_a_reason() {
     // SAFETY: a live instance; the arrays are not read.
     unsafe {
         assert_eq!(
-            fmi2GetDirectionalDerivative(fmu.c, &vr::a_y, 1, &vr::delta, 1, &1.0, &mut value),
-            fmi2Error
-        );
-        assert!(fmu.last_error().contains("providesDirectionalDerivative"));
-        assert_eq!(
             fmi2SetRealInputDerivatives(fmu.c, &vr::delta, 1, &order, &1.0),
             fmi2Error
         );
@@ -642,6 +681,33 @@ fn unsupported_functions_answer_with_an_error_and_a_reason() {
         );
         assert_eq!(terminated, fmi2False);
     }
+}
+
+#[test]
+fn the_directional_derivative_of_an_output_by_an_input_is_the_slope_of_the_output() {
+    let fmu = Fmu::initialized();
+    assert_eq!(fmu.set_real(vr::delta, 0.02), fmi2OK);
+    let mut derivative = f64::NAN;
+    // SAFETY: a live instance; one element in each array.
+    let status = unsafe {
+        fmi2GetDirectionalDerivative(fmu.c, &vr::a_y, 1, &vr::delta, 1, &1.0, &mut derivative)
+    };
+    assert_eq!(status, fmi2OK, "{}", fmu.last_error());
+    // Central difference with a step of 1e-6 rad: its truncation error (of
+    // order h^2 times the third derivative) and its round-off (1e-16 a_y / h)
+    // are both far below 1e-6 of the slope.
+    let h = 1e-6;
+    let a_y_at = |delta| {
+        assert_eq!(fmu.set_real(vr::delta, delta), fmi2OK);
+        fmu.real(vr::a_y)
+    };
+    let slope = (a_y_at(0.02 + h) - a_y_at(0.02 - h)) / (2.0 * h);
+    assert!(
+        (derivative - slope).abs() <= 1e-6 * slope.abs(),
+        "d a_y / d delta = {derivative}, the slope is {slope}"
+    );
+    // Steering left pushes the car left, by several m/s2 per 0.1 rad.
+    assert!(derivative > 10.0, "{derivative}");
 }
 
 #[test]

@@ -6,7 +6,7 @@
 mod common;
 
 use common::reference::{self, Inputs, MODEL_TABLE, State, TyreModel};
-use common::{STATES, Slave, Status, assert_bitwise_equal, assert_close, output_names};
+use common::{CORNERING, STATES, Slave, Status, assert_bitwise_equal, assert_close, output_names};
 
 /// The nominal of each state (FMU.md): the scale of its absolute tolerance.
 const NOMINALS: [f64; 6] = [1.0, 1.0, 10.0, 0.1, 0.1, 0.1];
@@ -133,15 +133,7 @@ fn default_experiment_coasts_in_third_gear_from_20_to_about_12_m_per_s() {
     assert_close("w_mot(10 s)", w_mot, v * p.i_g[2] * p.i_t / p.R, 1e-12, 0.0);
 }
 
-/// A state away from straight running and inputs that use every force.
-const CORNERING: State = State {
-    x: 3.0,
-    y: -2.0,
-    v: 15.0,
-    beta: 0.02,
-    psi: 0.3,
-    w_z: 0.1,
-};
+/// Inputs that use every force, for [`CORNERING`].
 const ALL_INPUTS: Inputs = Inputs {
     delta: 0.05,
     F_B: 1200.0,

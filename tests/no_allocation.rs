@@ -2,7 +2,10 @@
 //! `fmi2SetReal` and `fmi2GetFMUstate` into a state that exists already, in
 //! every regime (cruising, cornering at the grip limit, creeping below
 //! `v_blend`, coming to rest and pulling away), with an importer's logger
-//! installed and debug logging off.
+//! installed and debug logging off. Nor does the loop of a Model Exchange
+//! importer's solver: `fmi2SetTime`, `fmi2SetContinuousStates`,
+//! `fmi2GetDerivatives`, `fmi2GetEventIndicators`,
+//! `fmi2CompletedIntegratorStep`, and the event iteration at the stop.
 //!
 //! A counting global allocator of this test binary counts the allocations of
 //! the thread that asks for it; the exported functions are called in-process.
@@ -99,6 +102,12 @@ struct Fmu {
 
 impl Fmu {
     fn initialized(start: &[(fmi2ValueReference, f64)]) -> Self {
+        Self::initialized_as(fmi2CoSimulation, start)
+    }
+
+    /// Initialised as an instance of `fmu_type`: a Model Exchange one is then
+    /// in event mode.
+    fn initialized_as(fmu_type: fmi2Type, start: &[(fmi2ValueReference, f64)]) -> Self {
         type Fixed = extern "C" fn(
             fmi2ComponentEnvironment,
             fmi2String,
@@ -123,7 +132,7 @@ impl Fmu {
         let c = unsafe {
             fmi2Instantiate(
                 c"no allocation".as_ptr(),
-                fmi2CoSimulation,
+                fmu_type,
                 guid.as_ptr(),
                 null(),
                 &callbacks,
@@ -243,6 +252,67 @@ fn stopping_and_pulling_away_allocate_nothing() {
     ok(unsafe { fmi2GetReal(fmu.c, &vr::v, 1, &mut v) });
     assert!(v > 0.5, "the car has pulled away: v = {v}");
     assert_eq!((braking, pulling_away), (0, 0));
+}
+
+#[test]
+fn a_model_exchange_solver_loop_through_a_stop_allocates_nothing() {
+    // Braking from 3 m/s: explicit Euler steps of 1 ms, the stop found by
+    // the event indicator and settled by the event iteration, then held.
+    let fmu = Fmu::initialized_as(fmi2ModelExchange, &[(vr::v, 3.0), (vr::F_B, 8000.0)]);
+    let c = fmu.c;
+    let mut info = std::mem::MaybeUninit::<fmi2EventInfo>::zeroed();
+    // SAFETY: a live instance and a place for the event info.
+    unsafe {
+        ok(fmi2NewDiscreteStates(c, info.as_mut_ptr()));
+        ok(fmi2EnterContinuousTimeMode(c));
+    }
+    let references = outputs();
+    let mut values = vec![0.0; references.len()];
+    let (mut x, mut dx, mut z) = ([0.0; 6], [0.0; 6], [0.0; 1]);
+    let (mut enter_event_mode, mut terminate) = (fmi2False, fmi2False);
+    let mut saved: fmi2FMUstate = null_mut();
+    // SAFETY: a live instance and a null state: the first save allocates it.
+    ok(unsafe { fmi2GetFMUstate(c, &mut saved) });
+    let mut events = 0;
+    let allocations = allocations_of(|| {
+        for step in 1..=1000 {
+            // SAFETY: a live instance; every array holds its announced length.
+            unsafe {
+                ok(fmi2GetContinuousStates(c, x.as_mut_ptr(), x.len()));
+                ok(fmi2GetDerivatives(c, dx.as_mut_ptr(), dx.len()));
+                for (x, dx) in x.iter_mut().zip(&dx) {
+                    *x += 1e-3 * dx;
+                }
+                ok(fmi2SetTime(c, f64::from(step) * 1e-3));
+                ok(fmi2SetContinuousStates(c, x.as_ptr(), x.len()));
+                ok(fmi2CompletedIntegratorStep(
+                    c,
+                    fmi2True,
+                    &mut enter_event_mode,
+                    &mut terminate,
+                ));
+                ok(fmi2GetEventIndicators(c, z.as_mut_ptr(), z.len()));
+                if z[0] <= 0.0 && events == 0 {
+                    events += 1;
+                    ok(fmi2EnterEventMode(c));
+                    ok(fmi2NewDiscreteStates(c, info.as_mut_ptr()));
+                    ok(fmi2EnterContinuousTimeMode(c));
+                }
+                ok(fmi2GetReal(
+                    c,
+                    references.as_ptr(),
+                    references.len(),
+                    values.as_mut_ptr(),
+                ));
+                ok(fmi2GetFMUstate(c, &mut saved));
+            }
+        }
+    });
+    assert_eq!(events, 1, "the car stopped once");
+    // SAFETY: a live instance and an array of six.
+    ok(unsafe { fmi2GetContinuousStates(c, x.as_mut_ptr(), x.len()) });
+    assert_eq!(x[2], 0.0, "and stays at rest");
+    assert_eq!(allocations, 0);
 }
 
 #[test]

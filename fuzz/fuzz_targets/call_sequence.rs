@@ -1,15 +1,18 @@
 //! Sequences of FMI calls with arbitrary arguments, decoded from the fuzz
-//! input, against one live instance, in-process.
+//! input, against one live instance, in-process, of either interface
+//! (Co-Simulation or Model Exchange, as the input chooses).
 //!
-//! Every call of the 34 is drawn (`fmi2Instantiate` and `fmi2FreeInstance`
+//! Every call of the 44 is drawn (`fmi2Instantiate` and `fmi2FreeInstance`
 //! with wrong arguments, on null, or at the start and end), with value
 //! references right, wrong and of other types, any doubles (NaN, infinities,
-//! out of range), communication points and step sizes right and wrong, FMU
-//! states handed out earlier, freed, foreign or null, and serialized states
-//! right and corrupted. What must hold after each call: the status is one of
-//! the six, every `fmi2Error` on the instance was logged with status
-//! `fmi2Error`, a call on a null component is `fmi2Error`, and
-//! `fmi2GetReal` returns non-finite values never with `fmi2OK`.
+//! out of range), communication points and step sizes right and wrong, state
+//! vectors and array lengths right and wrong, FMU states handed out earlier,
+//! freed, foreign or null, and serialized states right and corrupted. What
+//! must hold after each call: the status is one of the six, every
+//! `fmi2Error` on the instance was logged with status `fmi2Error`, a call on
+//! a null component or of the other interface's functions is `fmi2Error`,
+//! and `fmi2GetReal`, `fmi2GetDerivatives`, `fmi2GetContinuousStates` and
+//! `fmi2GetEventIndicators` return non-finite values never with `fmi2OK`.
 
 #![no_main]
 
@@ -22,7 +25,7 @@ use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
 use singletrack::fmi2::exports::*;
 use singletrack::fmi2::types::*;
-use singletrack::interface::{GUID, VARIABLES};
+use singletrack::interface::{CONTINUOUS_STATES, GUID, NUMBER_OF_EVENT_INDICATORS, VARIABLES};
 
 use common::{Fmu, assert_valid, callbacks, real_vrs};
 use fmi2Status::{fmi2Error, fmi2OK};
@@ -175,18 +178,72 @@ enum Call {
     GetIntegerStatus(c_int, bool),
     GetBooleanStatus(c_int, bool),
     GetStringStatus(c_int, bool),
+    EnterEventMode,
+    /// With a null event info if true.
+    NewDiscreteStates(bool),
+    EnterContinuousTimeMode,
+    /// Bit 0 and 1: a null `enterEventMode`, a null `terminateSimulation`.
+    CompletedIntegratorStep(u8),
+    SetTime(f64),
+    /// As many states as given, `Real`s placed by each state's range.
+    SetContinuousStates(Vec<Real>, bool),
+    /// The array length, as off the right one, and a null array if true.
+    GetDerivatives(i8, bool),
+    GetEventIndicators(i8, bool),
+    GetContinuousStates(i8, bool),
+    GetNominalsOfContinuousStates(i8, bool),
+}
+
+impl Call {
+    /// Whether this is a function of the other interface than `model_exchange` says.
+    fn is_of_the_other_interface(&self, model_exchange: bool) -> bool {
+        let co_simulation_only = matches!(
+            self,
+            Call::SetRealInputDerivatives(..)
+                | Call::GetRealOutputDerivatives(..)
+                | Call::DoStep(..)
+                | Call::CancelStep
+                | Call::GetStatus(..)
+                | Call::GetRealStatus(..)
+                | Call::GetIntegerStatus(..)
+                | Call::GetBooleanStatus(..)
+                | Call::GetStringStatus(..)
+        );
+        let model_exchange_only = matches!(
+            self,
+            Call::EnterEventMode
+                | Call::NewDiscreteStates(_)
+                | Call::EnterContinuousTimeMode
+                | Call::CompletedIntegratorStep(_)
+                | Call::SetTime(_)
+                | Call::SetContinuousStates(..)
+                | Call::GetDerivatives(..)
+                | Call::GetEventIndicators(..)
+                | Call::GetContinuousStates(..)
+                | Call::GetNominalsOfContinuousStates(..)
+        );
+        if model_exchange {
+            co_simulation_only
+        } else {
+            model_exchange_only
+        }
+    }
 }
 
 #[derive(Arbitrary, Debug)]
 struct Input {
     logging_on: bool,
-    /// Right calls first: 0 instantiated, 1 initialization mode, 2 stepping.
+    /// The instance under test is one of Model Exchange if true.
+    model_exchange: bool,
+    /// Right calls first: 0 instantiated, 1 initialization mode, 2 stepping
+    /// (Model Exchange: continuous-time mode).
     start: u8,
     calls: Vec<(bool, Call)>,
 }
 
 /// The instance under test and what the sequence has collected.
 struct Run {
+    model_exchange: bool,
     fmu: Fmu,
     other: Fmu,
     foreign: fmi2FMUstate,
@@ -237,6 +294,12 @@ impl Run {
             assert_eq!(status, fmi2Error, "{call:?} on a null component");
         } else {
             self.fmu.check(call, status);
+            if call.is_of_the_other_interface(self.model_exchange) {
+                assert_eq!(
+                    status, fmi2Error,
+                    "{call:?}: the other interface's function"
+                );
+            }
         }
     }
 
@@ -298,7 +361,9 @@ impl Run {
                         fmi2False,
                         fmi2False,
                     );
-                    let valid = *fmu_type == fmi2CoSimulation && *right_guid && *with_logger;
+                    let valid = [fmi2ModelExchange, fmi2CoSimulation].contains(fmu_type)
+                        && *right_guid
+                        && *with_logger;
                     assert_eq!(
                         other.is_null(),
                         !valid,
@@ -570,6 +635,82 @@ impl Run {
                     let mut value = null();
                     fmi2GetStringStatus(c, *kind, if *null_value { null_mut() } else { &mut value })
                 }
+                Call::EnterEventMode => fmi2EnterEventMode(c),
+                Call::NewDiscreteStates(null_info) => {
+                    let mut info = std::mem::MaybeUninit::<fmi2EventInfo>::zeroed();
+                    fmi2NewDiscreteStates(
+                        c,
+                        if *null_info {
+                            null_mut()
+                        } else {
+                            info.as_mut_ptr()
+                        },
+                    )
+                }
+                Call::EnterContinuousTimeMode => fmi2EnterContinuousTimeMode(c),
+                Call::CompletedIntegratorStep(nulls) => {
+                    let (mut enter, mut terminate) = (fmi2False, fmi2False);
+                    fmi2CompletedIntegratorStep(
+                        c,
+                        fmi2True,
+                        if nulls & 1 != 0 {
+                            null_mut()
+                        } else {
+                            &mut enter
+                        },
+                        if nulls & 2 != 0 {
+                            null_mut()
+                        } else {
+                            &mut terminate
+                        },
+                    )
+                }
+                Call::SetTime(t) => fmi2SetTime(c, *t),
+                Call::SetContinuousStates(values, null_array) => {
+                    let x: Vec<f64> = values
+                        .iter()
+                        .zip(CONTINUOUS_STATES.iter().cycle())
+                        .map(|(x, vr)| x.resolve(*vr))
+                        .collect();
+                    fmi2SetContinuousStates(
+                        c,
+                        if *null_array { null() } else { x.as_ptr() },
+                        x.len(),
+                    )
+                }
+                Call::GetDerivatives(off, null_array)
+                | Call::GetEventIndicators(off, null_array)
+                | Call::GetContinuousStates(off, null_array)
+                | Call::GetNominalsOfContinuousStates(off, null_array) => {
+                    let (function, right): (
+                        unsafe extern "C" fn(fmi2Component, *mut fmi2Real, usize) -> fmi2Status,
+                        usize,
+                    ) = match call {
+                        Call::GetDerivatives(..) => (fmi2GetDerivatives, CONTINUOUS_STATES.len()),
+                        Call::GetEventIndicators(..) => {
+                            (fmi2GetEventIndicators, NUMBER_OF_EVENT_INDICATORS)
+                        }
+                        Call::GetContinuousStates(..) => {
+                            (fmi2GetContinuousStates, CONTINUOUS_STATES.len())
+                        }
+                        _ => (fmi2GetNominalsOfContinuousStates, CONTINUOUS_STATES.len()),
+                    };
+                    let n = right.saturating_add_signed(isize::from(*off));
+                    let mut values = vec![f64::NAN; n];
+                    let out = if *null_array {
+                        null_mut()
+                    } else {
+                        values.as_mut_ptr()
+                    };
+                    let status = function(c, out, n);
+                    if status == fmi2OK && !out.is_null() {
+                        assert!(
+                            values.iter().all(|x| x.is_finite()),
+                            "{call:?} gave {values:?} with fmi2OK"
+                        );
+                    }
+                    status
+                }
             })
         }
     }
@@ -597,8 +738,14 @@ fuzz_target!(|input: Input| {
     let mut foreign = null_mut();
     // SAFETY: a live instance and a place for the state.
     assert_eq!(unsafe { fmi2GetFMUstate(other.c, &mut foreign) }, fmi2OK);
+    let fmu_type = if input.model_exchange {
+        fmi2ModelExchange
+    } else {
+        fmi2CoSimulation
+    };
     let mut run = Run {
-        fmu: Fmu::instantiate(input.logging_on),
+        model_exchange: input.model_exchange,
+        fmu: Fmu::instantiate_as(fmu_type, input.logging_on),
         other,
         foreign,
         foreign_bytes,
@@ -606,10 +753,16 @@ fuzz_target!(|input: Input| {
         serialized: Vec::new(),
         bogus: Box::new([0x5354_4154_4542_4f47; 4]),
     };
-    let start: &[Call] = match input.start % 3 {
-        0 => &[],
-        1 => &[Call::EnterInitializationMode],
-        _ => &[Call::EnterInitializationMode, Call::ExitInitializationMode],
+    let start: &[Call] = match (input.start % 3, input.model_exchange) {
+        (0, _) => &[],
+        (1, _) => &[Call::EnterInitializationMode],
+        (_, false) => &[Call::EnterInitializationMode, Call::ExitInitializationMode],
+        (_, true) => &[
+            Call::EnterInitializationMode,
+            Call::ExitInitializationMode,
+            Call::NewDiscreteStates(false),
+            Call::EnterContinuousTimeMode,
+        ],
     };
     for call in start {
         run.make(false, call);

@@ -102,6 +102,12 @@ pub struct Fmu {
 impl Fmu {
     /// A Co-Simulation instance of this FMU's GUID.
     pub fn instantiate(logging_on: bool) -> Fmu {
+        Fmu::instantiate_as(fmi2CoSimulation, logging_on)
+    }
+
+    /// An instance of this FMU's GUID for `fmu_type`, `fmi2ModelExchange` or
+    /// `fmi2CoSimulation`.
+    pub fn instantiate_as(fmu_type: fmi2Type, logging_on: bool) -> Fmu {
         let log = Box::new(Log::default());
         let functions = callbacks(&log);
         let guid = std::ffi::CString::new(GUID).unwrap();
@@ -109,7 +115,7 @@ impl Fmu {
         let c = unsafe {
             fmi2Instantiate(
                 c"fuzz".as_ptr(),
-                fmi2CoSimulation,
+                fmu_type,
                 guid.as_ptr(),
                 null(),
                 &functions,

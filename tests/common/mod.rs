@@ -120,6 +120,16 @@ pub fn output_names() -> Vec<&'static str> {
 /// The names of the continuous states, which the FMU exposes as outputs.
 pub const STATES: [&str; 6] = ["x", "y", "v", "beta", "psi", "w_z"];
 
+/// A state away from straight running, in which every force acts.
+pub const CORNERING: reference::State = reference::State {
+    x: 3.0,
+    y: -2.0,
+    v: 15.0,
+    beta: 0.02,
+    psi: 0.3,
+    w_z: 0.1,
+};
+
 /// One instance of the FMU, driven as a Co-Simulation slave. The harness plays
 /// the master: it keeps the communication time and checks the statuses of the
 /// calls that a test does not examine itself.
@@ -297,6 +307,12 @@ impl Slave {
         }
     }
 
+    /// d(unknown)/d(known) by fmi2GetDirectionalDerivative with seed 1, which
+    /// must succeed.
+    pub fn directional_derivative(&mut self, unknown: &str, known: &str) -> f64 {
+        directional_derivative(&self.instance, unknown, known)
+    }
+
     /// fmi2GetFMUstate, which must succeed; the master time is saved beside it.
     pub fn save_state(&mut self) -> SavedState {
         let state = self
@@ -344,6 +360,18 @@ impl SavedState {
     pub fn time(&self) -> f64 {
         self.time
     }
+}
+
+/// d(unknown)/d(known) by fmi2GetDirectionalDerivative with seed 1 on an
+/// instance of either interface, which must succeed. One unknown per call:
+/// the `fmi` crate asserts that as many knowns as unknowns are passed.
+pub fn directional_derivative(instance: &impl Common, unknown: &str, known: &str) -> f64 {
+    let mut derivative = [f64::NAN];
+    let status: Status = instance
+        .get_directional_derivative(&[vr(unknown)], &[vr(known)], &[1.0], &mut derivative)
+        .into();
+    assert_eq!(status, Status::Ok, "d {unknown} / d {known}");
+    derivative[0]
 }
 
 pub fn default_start_time() -> f64 {

@@ -23,6 +23,8 @@ use std::path::{Path, PathBuf};
 use std::ptr::{null, null_mut};
 use std::sync::{Mutex, OnceLock, PoisonError};
 
+pub mod state_machine;
+
 // --- The FMI 2.0 C types (fmi2TypesPlatform.h, fmi2FunctionTypes.h) ----------
 
 pub type fmi2Component = *mut c_void;
@@ -59,6 +61,18 @@ pub const fmi2False: fmi2Boolean = 0;
 pub const fmi2ModelExchange: c_int = 0;
 pub const fmi2CoSimulation: c_int = 1;
 
+/// `fmi2EventInfo`, which `fmi2NewDiscreteStates` fills in.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct fmi2EventInfo {
+    pub newDiscreteStatesNeeded: fmi2Boolean,
+    pub terminateSimulation: fmi2Boolean,
+    pub nominalsOfContinuousStatesChanged: fmi2Boolean,
+    pub valuesOfContinuousStatesChanged: fmi2Boolean,
+    pub nextEventTimeDefined: fmi2Boolean,
+    pub nextEventTime: fmi2Real,
+}
+
 /// `fmi2StatusKind`.
 pub const fmi2DoStepStatus: c_int = 0;
 pub const fmi2PendingStatus: c_int = 1;
@@ -83,7 +97,7 @@ pub struct fmi2CallbackFunctions {
 
 macro_rules! api {
     ($($name:ident: fn($($arg:ty),*) $(-> $ret:ty)?;)*) => {
-        /// Every FMI 2.0 Co-Simulation function, resolved from the binary.
+        /// Every FMI 2.0 function of both interfaces, resolved from the binary.
         pub struct Api {
             $(pub $name: unsafe extern "C" fn($($arg),*) $(-> $ret)?,)*
             _library: libloading::Library,
@@ -149,7 +163,44 @@ api! {
     fmi2GetIntegerStatus: fn(fmi2Component, c_int, *mut fmi2Integer) -> fmi2Status;
     fmi2GetBooleanStatus: fn(fmi2Component, c_int, *mut fmi2Boolean) -> fmi2Status;
     fmi2GetStringStatus: fn(fmi2Component, c_int, *mut fmi2String) -> fmi2Status;
+    fmi2EnterEventMode: fn(fmi2Component) -> fmi2Status;
+    fmi2NewDiscreteStates: fn(fmi2Component, *mut fmi2EventInfo) -> fmi2Status;
+    fmi2EnterContinuousTimeMode: fn(fmi2Component) -> fmi2Status;
+    fmi2CompletedIntegratorStep: fn(fmi2Component, fmi2Boolean, *mut fmi2Boolean, *mut fmi2Boolean) -> fmi2Status;
+    fmi2SetTime: fn(fmi2Component, fmi2Real) -> fmi2Status;
+    fmi2SetContinuousStates: fn(fmi2Component, *const fmi2Real, usize) -> fmi2Status;
+    fmi2GetDerivatives: fn(fmi2Component, *mut fmi2Real, usize) -> fmi2Status;
+    fmi2GetEventIndicators: fn(fmi2Component, *mut fmi2Real, usize) -> fmi2Status;
+    fmi2GetContinuousStates: fn(fmi2Component, *mut fmi2Real, usize) -> fmi2Status;
+    fmi2GetNominalsOfContinuousStates: fn(fmi2Component, *mut fmi2Real, usize) -> fmi2Status;
 }
+
+/// The functions `fmi2Functions.h` declares for Co-Simulation only.
+pub const CO_SIMULATION_FUNCTIONS: [&str; 9] = [
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
+
+/// The functions `fmi2Functions.h` declares for Model Exchange only.
+pub const MODEL_EXCHANGE_FUNCTIONS: [&str; 10] = [
+    "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates",
+    "fmi2EnterContinuousTimeMode",
+    "fmi2CompletedIntegratorStep",
+    "fmi2SetTime",
+    "fmi2SetContinuousStates",
+    "fmi2GetDerivatives",
+    "fmi2GetEventIndicators",
+    "fmi2GetContinuousStates",
+    "fmi2GetNominalsOfContinuousStates",
+];
 
 // --- The packaged FMU ----------------------------------------------------------
 
@@ -214,12 +265,19 @@ pub struct Variable {
     pub start: Option<f64>,
     pub min: Option<f64>,
     pub max: Option<f64>,
+    pub nominal: Option<f64>,
+    /// For a state derivative: the index (from 1) of the state it is the derivative of.
+    pub derivative: Option<usize>,
 }
 
 /// What the archive's `modelDescription.xml` says.
 pub struct ModelDescription {
     pub guid: String,
     pub variables: Vec<Variable>,
+    pub number_of_event_indicators: usize,
+    /// `ModelStructure/Derivatives`: the indices (from 1) of the state
+    /// derivatives, in the order of the continuous state vector.
+    pub derivatives: Vec<usize>,
 }
 
 impl ModelDescription {
@@ -228,6 +286,25 @@ impl ModelDescription {
             .iter()
             .find(|v| v.name == name)
             .unwrap_or_else(|| panic!("the model description has no variable {name:?}"))
+    }
+
+    /// The variable with this index (from 1), as `ModelStructure` counts.
+    pub fn by_index(&self, index: usize) -> &Variable {
+        &self.variables[index - 1]
+    }
+
+    /// The state derivatives, in the order of the continuous state vector.
+    pub fn state_derivatives(&self) -> Vec<&Variable> {
+        self.derivatives.iter().map(|&i| self.by_index(i)).collect()
+    }
+
+    /// The continuous states, in the order of the state vector of
+    /// `fmi2GetContinuousStates`: each derivative's `derivative` attribute.
+    pub fn continuous_states(&self) -> Vec<&Variable> {
+        self.state_derivatives()
+            .into_iter()
+            .map(|d| self.by_index(d.derivative.expect("a state derivative names its state")))
+            .collect()
     }
 
     /// The variables with this causality, in the order of the description.
@@ -256,7 +333,10 @@ fn parse_model_description(xml: &str) -> ModelDescription {
     use quick_xml::events::Event;
     let mut reader = quick_xml::Reader::from_str(xml);
     let mut guid = String::new();
+    let mut number_of_event_indicators = 0;
     let mut variables = Vec::new();
+    let mut derivatives = Vec::new();
+    let mut in_derivatives = false;
     let mut current: Option<Variable> = None;
     loop {
         let event = reader.read_event().expect("well-formed XML");
@@ -265,6 +345,10 @@ fn parse_model_description(xml: &str) -> ModelDescription {
             Event::Empty(e) => (e.clone(), true),
             Event::End(e) if e.name().as_ref() == b"ScalarVariable" => {
                 variables.extend(current.take());
+                continue;
+            }
+            Event::End(e) if e.name().as_ref() == b"Derivatives" => {
+                in_derivatives = false;
                 continue;
             }
             Event::Eof => break,
@@ -278,7 +362,18 @@ fn parse_model_description(xml: &str) -> ModelDescription {
         };
         let number = |name: &str| attribute(name).map(|v| v.parse::<f64>().expect("a number"));
         match element.name().as_ref() {
-            b"fmiModelDescription" => guid = attribute("guid").expect("a GUID"),
+            b"fmiModelDescription" => {
+                guid = attribute("guid").expect("a GUID");
+                number_of_event_indicators = attribute("numberOfEventIndicators")
+                    .map_or(0, |n| n.parse().expect("a number"));
+            }
+            b"Derivatives" => in_derivatives = !closed,
+            b"Unknown" if in_derivatives => derivatives.push(
+                attribute("index")
+                    .expect("an index")
+                    .parse()
+                    .expect("a number"),
+            ),
             b"ScalarVariable" => {
                 current = Some(Variable {
                     name: attribute("name").expect("a name"),
@@ -292,6 +387,8 @@ fn parse_model_description(xml: &str) -> ModelDescription {
                     start: None,
                     min: None,
                     max: None,
+                    nominal: None,
+                    derivative: None,
                 });
                 if closed {
                     variables.extend(current.take());
@@ -308,12 +405,19 @@ fn parse_model_description(xml: &str) -> ModelDescription {
                     };
                     variable.min = number("min");
                     variable.max = number("max");
+                    variable.nominal = number("nominal");
+                    variable.derivative = number("derivative").map(|i| i as usize);
                 }
             }
             _ => {}
         }
     }
-    ModelDescription { guid, variables }
+    ModelDescription {
+        guid,
+        variables,
+        number_of_event_indicators,
+        derivatives,
+    }
 }
 
 // --- The log -------------------------------------------------------------------
@@ -451,6 +555,11 @@ impl Instance {
         Instance::with(name, fmi2CoSimulation, &model().guid, true).expect("fmi2Instantiate")
     }
 
+    /// A Model Exchange instance with the archive's GUID and logging on.
+    pub fn new_model_exchange(name: &str) -> Instance {
+        Instance::with(name, fmi2ModelExchange, &model().guid, true).expect("fmi2Instantiate")
+    }
+
     /// `fmi2Instantiate` with a type and a GUID of the caller's choice; the
     /// log of the refusal if the FMU returned null.
     pub fn with(
@@ -489,16 +598,31 @@ impl Instance {
     /// default experiment (relative tolerance `tolerance` if given) and `start`
     /// values set in initialisation mode.
     pub fn initialized(name: &str, tolerance: Option<f64>, start: &[(&str, f64)]) -> Instance {
-        let fmu = Instance::new(name);
-        assert_eq!(fmu.set_debug_logging(true, &[]), fmi2OK);
-        assert_eq!(fmu.setup_experiment(tolerance, 0.0, None), fmi2OK);
-        assert_eq!(fmu.enter_initialization_mode(), fmi2OK);
+        Instance::new(name).initialize(tolerance, start)
+    }
+
+    /// A Model Exchange instance initialised like [`Instance::initialized`]:
+    /// in event mode, right after `fmi2ExitInitializationMode`.
+    pub fn initialized_model_exchange(
+        name: &str,
+        tolerance: Option<f64>,
+        start: &[(&str, f64)],
+    ) -> Instance {
+        Instance::new_model_exchange(name).initialize(tolerance, start)
+    }
+
+    /// This fresh instance with all categories logged, initialised as
+    /// [`Instance::initialized`] says.
+    fn initialize(self, tolerance: Option<f64>, start: &[(&str, f64)]) -> Instance {
+        assert_eq!(self.set_debug_logging(true, &[]), fmi2OK);
+        assert_eq!(self.setup_experiment(tolerance, 0.0, None), fmi2OK);
+        assert_eq!(self.enter_initialization_mode(), fmi2OK);
         for (name, value) in start {
-            let status = fmu.set_by_name(name, *value);
+            let status = self.set_by_name(name, *value);
             assert!(status == fmi2OK, "setting {name} = {value}: {status}");
         }
-        assert_eq!(fmu.exit_initialization_mode(), fmi2OK);
-        fmu
+        assert_eq!(self.exit_initialization_mode(), fmi2OK);
+        self
     }
 
     pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> fmi2Status {
@@ -674,6 +798,103 @@ impl Instance {
         (status, state)
     }
 }
+
+/// The number of continuous states, `nx`, of the model description.
+pub fn nx() -> usize {
+    model().derivatives.len()
+}
+
+/// The number of event indicators, `ni`, of the model description.
+pub fn ni() -> usize {
+    model().number_of_event_indicators
+}
+
+/// The Model Exchange functions, each called with arrays of the lengths given.
+impl Instance {
+    pub fn enter_event_mode(&self) -> fmi2Status {
+        // SAFETY: a live instance.
+        unsafe { (self.api.fmi2EnterEventMode)(self.c) }
+    }
+
+    /// `fmi2NewDiscreteStates`: the status and the event info it wrote.
+    pub fn new_discrete_states(&self) -> (fmi2Status, fmi2EventInfo) {
+        // Flags the FMU must overwrite: 2 is neither fmi2True nor fmi2False.
+        let mut info = fmi2EventInfo {
+            newDiscreteStatesNeeded: 2,
+            terminateSimulation: 2,
+            nominalsOfContinuousStatesChanged: 2,
+            valuesOfContinuousStatesChanged: 2,
+            nextEventTimeDefined: 2,
+            nextEventTime: f64::NAN,
+        };
+        // SAFETY: a live instance and a place for the event info.
+        let status = unsafe { (self.api.fmi2NewDiscreteStates)(self.c, &mut info) };
+        (status, info)
+    }
+
+    pub fn enter_continuous_time_mode(&self) -> fmi2Status {
+        // SAFETY: a live instance.
+        unsafe { (self.api.fmi2EnterContinuousTimeMode)(self.c) }
+    }
+
+    /// `fmi2CompletedIntegratorStep`: the status, `enterEventMode` and
+    /// `terminateSimulation`.
+    pub fn completed_integrator_step(&self) -> (fmi2Status, fmi2Boolean, fmi2Boolean) {
+        let (mut enter_event_mode, mut terminate) = (2, 2);
+        // SAFETY: a live instance and places for both flags.
+        let status = unsafe {
+            (self.api.fmi2CompletedIntegratorStep)(
+                self.c,
+                fmi2True,
+                &mut enter_event_mode,
+                &mut terminate,
+            )
+        };
+        (status, enter_event_mode, terminate)
+    }
+
+    pub fn set_time(&self, time: f64) -> fmi2Status {
+        // SAFETY: a live instance.
+        unsafe { (self.api.fmi2SetTime)(self.c, time) }
+    }
+
+    pub fn set_continuous_states(&self, x: &[f64]) -> fmi2Status {
+        // SAFETY: an array of `x.len()` elements.
+        unsafe { (self.api.fmi2SetContinuousStates)(self.c, x.as_ptr(), x.len()) }
+    }
+
+    /// `fmi2GetContinuousStates` into `n` elements.
+    pub fn get_continuous_states(&self, n: usize) -> (fmi2Status, Vec<f64>) {
+        self.get_reals_into(self.api.fmi2GetContinuousStates, n)
+    }
+
+    /// `fmi2GetDerivatives` into `n` elements.
+    pub fn get_derivatives(&self, n: usize) -> (fmi2Status, Vec<f64>) {
+        self.get_reals_into(self.api.fmi2GetDerivatives, n)
+    }
+
+    /// `fmi2GetEventIndicators` into `n` elements.
+    pub fn get_event_indicators(&self, n: usize) -> (fmi2Status, Vec<f64>) {
+        self.get_reals_into(self.api.fmi2GetEventIndicators, n)
+    }
+
+    /// `fmi2GetNominalsOfContinuousStates` into `n` elements.
+    pub fn get_nominals_of_continuous_states(&self, n: usize) -> (fmi2Status, Vec<f64>) {
+        self.get_reals_into(self.api.fmi2GetNominalsOfContinuousStates, n)
+    }
+
+    /// `getter`, one of the functions above, into `n` elements that are NaN
+    /// until it writes them.
+    fn get_reals_into(&self, getter: RealsGetter, n: usize) -> (fmi2Status, Vec<f64>) {
+        let mut values = vec![f64::NAN; n];
+        // SAFETY: an array of `n` elements.
+        let status = unsafe { getter(self.c, values.as_mut_ptr(), n) };
+        (status, values)
+    }
+}
+
+/// The Model Exchange functions that fill an array of Reals of a given length.
+type RealsGetter = unsafe extern "C" fn(fmi2Component, *mut fmi2Real, usize) -> fmi2Status;
 
 impl Drop for Instance {
     fn drop(&mut self) {
