@@ -9,15 +9,16 @@
 //! restores it, outside the timed part, so the car stays in its regime
 //! however many iterations criterion asks for.
 
-use std::ffi::CString;
 use std::hint::black_box;
-use std::ptr::{null, null_mut};
+use std::ptr::null_mut;
 use std::time::{Duration, Instant};
+
+mod common;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use singletrack::fmi2::exports::*;
 use singletrack::fmi2::types::*;
-use singletrack::interface::{Causality, GUID, VARIABLES, vr};
+use singletrack::interface::{Causality, VARIABLES, vr};
 
 use fmi2Status::fmi2OK;
 
@@ -42,27 +43,7 @@ fn ok(status: fmi2Status, what: &str) {
 impl Fmu {
     /// Instantiated with `start` values and initialised at t = 0.
     fn initialized(start: &[(fmi2ValueReference, f64)], tyre_model: i32) -> Self {
-        let callbacks = fmi2CallbackFunctions {
-            logger: None,
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: null_mut(),
-        };
-        let guid = CString::new(GUID).unwrap();
-        // SAFETY: valid strings and callbacks; the instance is freed on drop.
-        let c = unsafe {
-            fmi2Instantiate(
-                c"bench".as_ptr(),
-                fmi2CoSimulation,
-                guid.as_ptr(),
-                null(),
-                &callbacks,
-                fmi2False,
-                fmi2False,
-            )
-        };
-        assert!(!c.is_null());
+        let c = common::instantiate(fmi2CoSimulation);
         let outputs: Vec<_> = VARIABLES
             .iter()
             .filter(|v| v.causality == Causality::Output)

@@ -56,7 +56,7 @@ const RHS_AT: &str = "right_hand_side/AT";
 const RHS_PACEJKA_FROM_INPUTS: &str = "right_hand_side/Pacejka_from_inputs";
 const RHS_AT_FROM_INPUTS: &str = "right_hand_side/AT_from_inputs";
 const CRUISING_1MS: &str = "fmi2_do_step/cruising_1ms";
-const CRITERION_TABLE: [(&str, &str); 13] = [
+const CRITERION_TABLE: [(&str, &str); 19] = [
     (RHS_PACEJKA, "right-hand side, Pacejka (per stage)"),
     (RHS_AT, "right-hand side, AT (per stage)"),
     (
@@ -96,6 +96,30 @@ const CRITERION_TABLE: [(&str, &str); 13] = [
     (
         "instantiate_initialise_free",
         "instantiate + initialise + free",
+    ),
+    (
+        "model_exchange/right_hand_side_Pacejka",
+        "Model Exchange: fmi2SetTime + fmi2SetContinuousStates + fmi2GetDerivatives, Pacejka",
+    ),
+    (
+        "model_exchange/right_hand_side_AT",
+        "Model Exchange: fmi2SetTime + fmi2SetContinuousStates + fmi2GetDerivatives, AT",
+    ),
+    (
+        "model_exchange/event_indicator_Pacejka",
+        "Model Exchange: fmi2GetEventIndicators, Pacejka",
+    ),
+    (
+        "model_exchange/jacobian_column_Pacejka",
+        "Model Exchange: fmi2GetDirectionalDerivative, 6 derivatives by 1 known, Pacejka",
+    ),
+    (
+        "model_exchange/jacobian_10_columns_Pacejka",
+        "Model Exchange: the Jacobian of the 6 derivatives by 6 states and 4 inputs, column by column, Pacejka",
+    ),
+    (
+        "model_exchange/jacobian_10_columns_AT",
+        "Model Exchange: the same Jacobian, AT",
     ),
 ];
 
@@ -171,6 +195,8 @@ fn run_criterion(workspace: &Workspace) -> Result<(), String> {
         "right_hand_side",
         "--bench",
         "fmi2_step",
+        "--bench",
+        "fmi2_model_exchange",
         "--",
         "--warm-up-time",
         "1",
