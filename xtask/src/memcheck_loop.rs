@@ -705,22 +705,8 @@ impl<'a> Driver<'a> {
         self.steps(&fmu, t, 1)?;
         self.ok("fmi2SetFMUstate", fmu.set_fmu_state(taken))?;
         t = taken_at;
-        let mut size = 0;
-        self.ok(
-            "fmi2SerializedFMUstateSize",
-            fmu.serialized_fmu_state_size(taken, &mut size),
-        )?;
-        let mut bytes = vec![0_u8; size];
-        self.ok(
-            "fmi2SerializeFMUstate",
-            fmu.serialize_fmu_state(taken, &mut bytes),
-        )?;
-        let mut copy = null_mut();
-        self.ok(
-            "fmi2DeSerializeFMUstate into a new state",
-            fmu.deserialize_fmu_state(&bytes, &mut copy),
-        )?;
-        self.created(copy, "fmi2DeSerializeFMUstate")?;
+        let (bytes, mut copy) = self.serialized_copy(&fmu, taken)?;
+        let size = bytes.len();
         self.ok(
             "fmi2DeSerializeFMUstate into an existing state",
             fmu.deserialize_fmu_state(&bytes, &mut copy),
@@ -948,22 +934,7 @@ impl<'a> Driver<'a> {
             return Err(self.at("fmi2SetFMUstate did not restore the continuous states"));
         }
         x.copy_from_slice(&taken_x);
-        let mut size = 0;
-        self.ok(
-            "fmi2SerializedFMUstateSize",
-            fmu.serialized_fmu_state_size(taken, &mut size),
-        )?;
-        let mut bytes = vec![0_u8; size];
-        self.ok(
-            "fmi2SerializeFMUstate",
-            fmu.serialize_fmu_state(taken, &mut bytes),
-        )?;
-        let mut copy = null_mut();
-        self.ok(
-            "fmi2DeSerializeFMUstate",
-            fmu.deserialize_fmu_state(&bytes, &mut copy),
-        )?;
-        self.created(copy, "fmi2DeSerializeFMUstate")?;
+        let (_, mut copy) = self.serialized_copy(fmu, taken)?;
 
         self.model_exchange_refusals(fmu)?;
         self.ok(
@@ -1321,6 +1292,31 @@ impl<'a> Driver<'a> {
         } else {
             Err(self.at(&format!("{what} logged no warning")))
         }
+    }
+
+    /// `taken` serialized and deserialized into a new state: the bytes and the copy.
+    fn serialized_copy(
+        &mut self,
+        fmu: &Instance,
+        taken: fmi2FMUstate,
+    ) -> Result<(Vec<u8>, fmi2FMUstate), String> {
+        let mut size = 0;
+        self.ok(
+            "fmi2SerializedFMUstateSize",
+            fmu.serialized_fmu_state_size(taken, &mut size),
+        )?;
+        let mut bytes = vec![0_u8; size];
+        self.ok(
+            "fmi2SerializeFMUstate",
+            fmu.serialize_fmu_state(taken, &mut bytes),
+        )?;
+        let mut copy = null_mut();
+        self.ok(
+            "fmi2DeSerializeFMUstate into a new state",
+            fmu.deserialize_fmu_state(&bytes, &mut copy),
+        )?;
+        self.created(copy, "fmi2DeSerializeFMUstate")?;
+        Ok((bytes, copy))
     }
 
     fn created(&mut self, state: fmi2FMUstate, what: &str) -> Result<(), String> {
