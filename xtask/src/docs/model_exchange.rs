@@ -218,8 +218,10 @@ fn inputs_between_events(description: &ModelDescription) -> String {
             ("change", "one")
         };
         text.push_str(&format!(
-            "<p>{} {verb} only in event mode: in continuous-time mode, setting {it} returns \
-             <code>fmi2Error</code>. To change {it}, enter event mode, set it, and let \
+            "<p>{} {verb} only in event mode: in continuous-time mode, setting {it} to a \
+             new value returns <code>fmi2Error</code> (setting {it} to the value it holds \
+             changes nothing and is accepted, for importers that set every input at every \
+             solver call). To change {it}, enter event mode, set it, and let \
              <code>fmi2NewDiscreteStates</code> settle the mode.</p>\n",
             the_inputs("discrete", &discrete)
         ));
