@@ -13,7 +13,9 @@
 use crate::fmi2::instance::{Instance, Outcome};
 use crate::fmi2::state_machine::Phase;
 use crate::fmi2::types::fmi2Status;
-use crate::interface::{CONTINUOUS_STATES, NUMBER_OF_EVENT_INDICATORS};
+use crate::interface::{
+    CONTINUOUS_STATES, NUMBER_OF_EVENT_INDICATORS, STATE_DERIVATIVES, ValueReference, Variable,
+};
 use crate::model::{Motion, State, StateVector};
 use crate::simulation::{ModeChange, STATE_NOMINALS};
 
@@ -88,8 +90,9 @@ impl Instance {
         let x = state_vector(x, "nx")?;
         if let Some(i) = x.iter().position(|value| !value.is_finite()) {
             return Err(format!(
-                "x[{i}] = {} (value reference {}) is not a finite number; the states stay as they were",
-                x[i], CONTINUOUS_STATES[i]
+                "x[{i}] = {}, the state {}, is not a finite number; the states stay as they were",
+                x[i],
+                name_of(CONTINUOUS_STATES[i])
             ));
         }
         self.episode.simulation.variables.state = State::from_vector(&x);
@@ -116,8 +119,9 @@ impl Instance {
         let d = self.episode.simulation.derivatives().to_vector();
         if let Some(i) = d.iter().position(|value| !value.is_finite()) {
             return Err(format!(
-                "the derivative of state {i} is {}: the state, inputs and parameters are beyond \
-                 what f64 can evaluate the model at; bring them back into a physical range",
+                "{} = {}: the state, inputs and parameters are beyond what f64 can evaluate \
+                 the model at; bring them back into a physical range",
+                name_of(STATE_DERIVATIVES[i]),
                 d[i]
             ));
         }
@@ -153,6 +157,11 @@ impl Instance {
     }
 }
 
+/// The name of the variable `vr`, for messages.
+fn name_of(vr: ValueReference) -> &'static str {
+    Variable::find(vr).map_or("?", |v| v.name)
+}
+
 /// Refuses an array length that is not the number of continuous states.
 fn check_length(n: usize, name: &str) -> Result<(), String> {
     if n == CONTINUOUS_STATES.len() {
@@ -175,8 +184,25 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_non_finite_state_is_refused_by_name_and_changes_nothing() {
+        let mut instance = Instance::instantiate(
+            crate::fmi2::types::fmi2ModelExchange,
+            crate::interface::GUID,
+            crate::fmi2::logger::Logger::new(None, std::ptr::null_mut(), "test", false),
+        )
+        .map_err(|(_, message)| message)
+        .unwrap();
+        let before = instance.episode.simulation.variables.state;
+        let message = instance
+            .set_continuous_states(&[0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0])
+            .unwrap_err();
+        assert!(message.contains("the state v,"), "{message}");
+        assert_eq!(instance.episode.simulation.variables.state, before);
+    }
+
+    #[test]
     fn continuous_states_are_the_state_vector_in_the_order_of_the_derivatives() {
-        use crate::interface::{STATE_DERIVATIVES, vr};
+        use crate::interface::vr;
         assert_eq!(
             CONTINUOUS_STATES,
             [vr::x, vr::y, vr::v, vr::beta, vr::psi, vr::w_z]
