@@ -1,6 +1,6 @@
 //! Model Exchange through the C ABI, called in-process as an importer's
 //! solver calls it: one right-hand-side evaluation (`fmi2SetTime`,
-//! `fmi2SetContinuousStates`, `fmi2GetDerivatives`), the event indicator, and
+//! `fmi2SetContinuousStates`, `fmi2GetDerivatives`), the event indicators, and
 //! the Jacobian by `fmi2GetDirectionalDerivative`, one column and all ten
 //! (six states, four Real inputs), cornering at 20 m/s.
 //!
@@ -14,7 +14,9 @@ mod common;
 use criterion::{Criterion, criterion_group, criterion_main};
 use singletrack::fmi2::exports::*;
 use singletrack::fmi2::types::*;
-use singletrack::interface::{CONTINUOUS_STATES, STATE_DERIVATIVES, vr};
+use singletrack::interface::{
+    CONTINUOUS_STATES, NUMBER_OF_EVENT_INDICATORS, STATE_DERIVATIVES, vr,
+};
 
 use fmi2Status::fmi2OK;
 
@@ -79,14 +81,14 @@ impl Fmu {
         }
     }
 
-    fn event_indicator(&self) -> f64 {
-        let mut z = [0.0];
-        // SAFETY: a live instance; one event indicator.
+    fn event_indicators(&self) -> [f64; NUMBER_OF_EVENT_INDICATORS] {
+        let mut z = [0.0; NUMBER_OF_EVENT_INDICATORS];
+        // SAFETY: a live instance; one element per event indicator.
         ok(
-            unsafe { fmi2GetEventIndicators(self.c, z.as_mut_ptr(), 1) },
-            "indicator",
+            unsafe { fmi2GetEventIndicators(self.c, z.as_mut_ptr(), z.len()) },
+            "indicators",
         );
-        z[0]
+        z
     }
 
     /// The derivatives' directional derivative along one known.
@@ -144,7 +146,7 @@ fn model_exchange(c: &mut Criterion) {
             })
         });
         group.bench_function(format!("event_indicator_{label}"), |b| {
-            b.iter(|| black_box(fmu.event_indicator()))
+            b.iter(|| black_box(fmu.event_indicators()))
         });
         let mut column = [0.0; 6];
         group.bench_function(format!("jacobian_column_{label}"), |b| {

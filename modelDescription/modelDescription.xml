@@ -7,7 +7,7 @@
   version="0.1.0"
   generationTool="SingleTrack xtask"
   variableNamingConvention="flat"
-  numberOfEventIndicators="1">
+  numberOfEventIndicators="2">
 
   <ModelExchange
     modelIdentifier="SingleTrack"
@@ -297,8 +297,8 @@
       <Unknown index="21" dependencies="8 9 11"/>
       <Unknown index="22" dependencies="1 8 9 11"/>
       <Unknown index="23" dependencies="8 9 11"/>
-      <Unknown index="24" dependencies="2 8 9"/>
-      <Unknown index="25" dependencies="2 3 5 8 9"/>
+      <Unknown index="24" dependencies="2 8"/>
+      <Unknown index="25" dependencies="2 3 5 8"/>
       <Unknown index="26" dependencies="5 8"/>
       <Unknown index="27" dependencies="3 5 8"/>
       <Unknown index="28" dependencies="1"/>

@@ -1,14 +1,15 @@
 //! One simulation of the model: its variables and time, advanced by the
 //! integrator (Co-Simulation) or by the importer's solver through the
-//! derivative, the event indicator and the event iteration (Model Exchange).
+//! derivative, the event indicators and the event iteration (Model Exchange).
 //! No FMI here: the FMI layer wraps this with its state machines.
 
 use std::cell::Cell;
 use std::sync::LazyLock;
 
-use crate::interface::{Variable, Variables, vr};
+use crate::interface::{NUMBER_OF_EVENT_INDICATORS, Variable, Variables, vr};
 use crate::model::{
-    self, Evaluation, HeldInputs, Inputs, Motion, Outputs, Parameters, STATES, State, StateVector,
+    self, Evaluation, Heading, HeldInputs, Inputs, Motion, Outputs, Parameters, STATES, State,
+    StateVector,
 };
 use crate::solver::{DormandPrince, OdeSystem, SolverError, Statistics, Tolerances};
 
@@ -132,6 +133,11 @@ pub struct Simulation {
     /// that the importer's solver sees one smooth right-hand side between
     /// events. `None` in Co-Simulation, where each step finds the mode itself.
     pub discrete_motion: Option<Motion>,
+    /// The heading as a discrete state, held like the mode: whether a
+    /// spinning car counts as sliding tail first, which flips its friction
+    /// forces and cuts the drive (see [`model::forces`]). `None` in
+    /// Co-Simulation, where each evaluation takes it from the side slip angle.
+    pub discrete_heading: Option<Heading>,
 }
 
 /// What [`Simulation::update_mode`] changed.
@@ -139,6 +145,8 @@ pub struct Simulation {
 pub struct ModeUpdate {
     /// The new mode, if there was a mode before and it changed.
     pub change: Option<ModeChange>,
+    /// The new heading, if there was one before and it changed, with the time.
+    pub heading_change: Option<(f64, Heading)>,
     /// Whether the state changed: a speed below 0 was set to 0.
     pub state_changed: bool,
 }
@@ -151,9 +159,21 @@ impl Simulation {
         }
         let v = &self.variables;
         match self.discrete_motion {
-            Some(motion) => model::outputs_in(&v.parameters, &v.state, &v.inputs, motion),
+            Some(motion) => model::outputs_held_in(&v.parameters, &self.held(), &v.state, motion),
             None => model::outputs(&v.parameters, &v.state, &v.inputs),
         }
+    }
+
+    /// The inputs' share of an evaluation, with the discrete heading if
+    /// there is one.
+    fn held(&self) -> HeldInputs {
+        let v = &self.variables;
+        HeldInputs::new(&v.parameters, &v.inputs).with_heading(self.discrete_heading)
+    }
+
+    /// The discrete states of Model Exchange: the mode and the heading.
+    pub fn mode(&self) -> (Motion, Option<Heading>) {
+        (self.motion(), self.discrete_heading)
     }
 
     /// The mode at the current time: the discrete state if there is one,
@@ -164,15 +184,23 @@ impl Simulation {
             .unwrap_or_else(|| Motion::of(&v.parameters, &v.state, &v.inputs))
     }
 
-    /// The time derivative of the state in the current mode.
+    /// The time derivative of the state in the current mode and heading.
     pub fn derivatives(&self) -> State {
         let v = &self.variables;
-        model::derivatives(&v.parameters, &v.state, &v.inputs, self.motion())
+        model::derivatives_held(&v.parameters, &self.held(), &v.state, self.motion())
     }
 
-    /// The event indicator of Model Exchange: positive while the car rolls,
-    /// at most 0 while it is held at rest, and continuous in time within
-    /// each mode, so that its zero crossings are the events.
+    /// The event indicators of Model Exchange, whose zero crossings are its
+    /// events: [`Simulation::motion_indicator`], where the car comes to rest
+    /// or pulls away, and `cos(beta)`, where a spinning car turns tail first
+    /// or forwards again (positive exactly while it moves forwards).
+    pub fn event_indicators(&self) -> [f64; NUMBER_OF_EVENT_INDICATORS] {
+        [self.motion_indicator(), self.variables.state.beta.cos()]
+    }
+
+    /// The event indicator of the mode: positive while the car rolls, at
+    /// most 0 while it is held at rest, and continuous in time within each
+    /// mode.
     ///
     /// Stopped, it is the acceleration the drive would give the car at rest
     /// [m/s2] ([`model::rest_acceleration`]), negative while brakes, rolling
@@ -184,7 +212,7 @@ impl Simulation {
     /// 0 across both events (rolling to rest: from 0 to the negative force
     /// at rest; pulling away: from 0 to just above it) and a solver that
     /// restarts after an event sees no crossing there.
-    pub fn event_indicator(&self) -> f64 {
+    pub fn motion_indicator(&self) -> f64 {
         let v = &self.variables;
         let at_rest = model::rest_acceleration(&v.parameters, &v.state, &v.inputs);
         match self.motion() {
@@ -196,10 +224,12 @@ impl Simulation {
     /// The event iteration of Model Exchange, at an event or at the end of
     /// initialization: a speed a solver overshot below 0 becomes 0, and the
     /// mode becomes the one the state and inputs put the car in (the same
-    /// rule [`Simulation::advance_to`] applies at its events). One call
-    /// settles the mode: a second changes nothing.
+    /// rule [`Simulation::advance_to`] applies at its events); the heading
+    /// becomes that of the side slip angle. One call settles both: a second
+    /// changes nothing.
     pub fn update_mode(&mut self) -> ModeUpdate {
         let before = self.discrete_motion;
+        let heading_before = self.discrete_heading;
         let state = &mut self.variables.state;
         let state_changed = state.v < 0.0;
         if state_changed {
@@ -208,12 +238,18 @@ impl Simulation {
         let v = &self.variables;
         let motion = Motion::of(&v.parameters, &v.state, &v.inputs);
         self.discrete_motion = Some(motion);
+        let heading = Heading::of(v.state.beta);
+        self.discrete_heading = Some(heading);
         let change = before.is_some_and(|b| b != motion).then_some(ModeChange {
             time: self.time,
             motion,
         });
+        let heading_change = heading_before
+            .is_some_and(|b| b != heading)
+            .then_some((self.time, heading));
         ModeUpdate {
             change,
+            heading_change,
             state_changed,
         }
     }
@@ -328,6 +364,61 @@ fn state_nominals() -> StateVector {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A car spinning at 12 m/s with the brakes on and some throttle, its
+    /// side slip angle `half_pi + offset` (tail first for `offset > 0`).
+    fn spinning(offset: f64) -> Simulation {
+        let mut simulation = Simulation::default();
+        simulation.variables.state = State {
+            v: 12.0,
+            beta: std::f64::consts::FRAC_PI_2 + offset,
+            w_z: 1.0,
+            ..State::default()
+        };
+        simulation.variables.inputs = Inputs {
+            delta: 0.1,
+            F_B: 800.0,
+            phi: 0.4,
+            v_wind: 0.0,
+            gear: 2,
+        };
+        simulation
+    }
+
+    #[test]
+    fn a_held_heading_keeps_the_derivative_smooth_through_cos_beta_0_and_the_event_switches_it() {
+        let h = 1e-9;
+        let (before, after) = (spinning(-h), spinning(h));
+        // Decided at each evaluation, as in Co-Simulation, the friction
+        // forces flip and the drive is cut between the two: a jump.
+        let jump = (after.derivatives().beta - before.derivatives().beta).abs();
+        assert!(jump > 0.1, "{jump}");
+        // Held forwards across it, as Model Exchange does between events,
+        // the derivative moves by no more than its slope times 2h.
+        let mut held = after;
+        held.update_mode();
+        held.discrete_heading = Some(Heading::Forwards);
+        let mut at_the_event = before;
+        at_the_event.update_mode();
+        assert_eq!(at_the_event.discrete_heading, Some(Heading::Forwards));
+        let (d0, d1) = (at_the_event.derivatives(), held.derivatives());
+        for (a, b) in [(d0.v, d1.v), (d0.beta, d1.beta), (d0.w_z, d1.w_z)] {
+            assert!((a - b).abs() < 1e-6, "{a} vs {b}");
+        }
+        // The second event indicator is cos(beta): it changes sign between them.
+        assert!(before.event_indicators()[1] > 0.0 && after.event_indicators()[1] < 0.0);
+        // The event iteration turns the car tail first, and from then on the
+        // derivative is the one decided at each evaluation, bit for bit.
+        let update = held.update_mode();
+        assert_eq!(update.heading_change, Some((0.0, Heading::TailFirst)));
+        assert_eq!(held.discrete_heading, Some(Heading::TailFirst));
+        assert_eq!(held.derivatives(), after.derivatives());
+        assert_eq!(
+            held.update_mode().heading_change,
+            None,
+            "one iteration settles it"
+        );
+    }
 
     #[test]
     fn outputs_from_the_last_stage_are_bitwise_those_computed_afresh() {

@@ -19,7 +19,7 @@ use raw::{
     Api, Instance, Log, Message, Variable, api, callbacks, fmi2CallbackFunctions, fmi2CoSimulation,
     fmi2Component, fmi2Error, fmi2EventInfo, fmi2FMUstate, fmi2False, fmi2LastSuccessfulTime,
     fmi2ModelExchange, fmi2OK, fmi2Status, fmi2String, fmi2Terminated, fmi2True,
-    fmi2ValueReference, fmi2Warning, model, nx, vr,
+    fmi2ValueReference, fmi2Warning, model, ni, nx, vr,
 };
 
 const NON_FINITE: [f64; 3] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
@@ -1580,7 +1580,7 @@ fn model_exchange_arrays_of_the_wrong_length_null_or_non_finite_are_errors_and_c
             || fmu.get_nominals_of_continuous_states(wrong).0,
         );
     }
-    for wrong in [0, 2] {
+    for wrong in [0, ni() - 1, ni() + 1] {
         tally.refused(
             &fmu,
             "fmi2GetEventIndicators",
@@ -1689,5 +1689,5 @@ fn model_exchange_arrays_of_the_wrong_length_null_or_non_finite_are_errors_and_c
     assert_eq!(fmu.new_discrete_states().0, fmi2OK);
     assert_eq!(fmu.enter_continuous_time_mode(), fmi2OK);
     integrates_on(&fmu, 1e-3);
-    tally.finish(3 * 4 + 2 + 5 + 3 + 3 + 2 + 1);
+    tally.finish(3 * 4 + 3 + 5 + 3 + 3 + 2 + 1);
 }

@@ -583,9 +583,9 @@ fn the_table_and_the_co_simulation_functions_are_the_44_exported_functions() {
             allowed(name, state);
         }
     }
-    // What the calls below rely on: six states, one event indicator,
-    // directional derivatives provided.
-    assert_eq!((nx(), ni()), (6, 1));
+    // What the calls below rely on: six states, two event indicators (the
+    // mode's and the heading's), directional derivatives provided.
+    assert_eq!((nx(), ni()), (6, 2));
     assert_eq!(
         model_exchange_attribute("providesDirectionalDerivative").as_deref(),
         Some("true")

@@ -108,8 +108,10 @@ impl Model {
         dx
     }
 
+    /// The first event indicator, the mode's: where the car stops or pulls
+    /// away (the second, `cos(beta)`, is the heading's).
     fn event_indicator(&mut self) -> f64 {
-        let mut z = [f64::NAN];
+        let mut z = [f64::NAN; 2];
         let computed = self.instance.get_event_indicators(&mut z);
         assert!(
             matches!(computed, Ok(true)),

@@ -17,7 +17,7 @@ use std::ptr::{null, null_mut};
 
 use singletrack::fmi2::exports::*;
 use singletrack::fmi2::types::*;
-use singletrack::interface::{Causality, GUID, VARIABLES, vr};
+use singletrack::interface::{Causality, GUID, NUMBER_OF_EVENT_INDICATORS, VARIABLES, vr};
 
 use fmi2Status::fmi2OK;
 
@@ -268,7 +268,7 @@ fn a_model_exchange_solver_loop_through_a_stop_allocates_nothing() {
     }
     let references = outputs();
     let mut values = vec![0.0; references.len()];
-    let (mut x, mut dx, mut z) = ([0.0; 6], [0.0; 6], [0.0; 1]);
+    let (mut x, mut dx, mut z) = ([0.0; 6], [0.0; 6], [0.0; NUMBER_OF_EVENT_INDICATORS]);
     let (mut enter_event_mode, mut terminate) = (fmi2False, fmi2False);
     let mut saved: fmi2FMUstate = null_mut();
     // SAFETY: a live instance and a null state: the first save allocates it.

@@ -55,7 +55,7 @@ impl Instance {
             &v.parameters,
             &v.state,
             &v.inputs,
-            simulation.motion(),
+            simulation.mode(),
             &seed.state,
             &seed.inputs,
         );

@@ -3,12 +3,14 @@
 //! event indicator; at an event, the event iteration settles the mode.
 //!
 //! The continuous states are `x, y, v, beta, psi, w_z`, in the order of
-//! `ModelStructure/Derivatives` ([`CONTINUOUS_STATES`]). The one discrete
-//! state is the longitudinal mode, rolling or stopped
-//! ([`crate::model::Motion`]): it changes only in event mode, so that between
-//! events the solver integrates one smooth right-hand side, and the event
-//! indicator ([`crate::simulation::Simulation::event_indicator`]) tells the
-//! solver where the car comes to rest or pulls away.
+//! `ModelStructure/Derivatives` ([`CONTINUOUS_STATES`]). The discrete states
+//! are the longitudinal mode, rolling or stopped ([`crate::model::Motion`]),
+//! and the heading, forwards or tail first ([`crate::model::Heading`]): they
+//! change only in event mode, so that between events the solver integrates
+//! one smooth right-hand side, and the two event indicators
+//! ([`crate::simulation::Simulation::event_indicators`]) tell the solver
+//! where the car comes to rest or pulls away, and where a spinning car turns
+//! tail first or forwards again.
 
 use crate::fmi2::instance::{Instance, Outcome};
 use crate::fmi2::state_machine::Phase;
@@ -16,7 +18,7 @@ use crate::fmi2::types::fmi2Status;
 use crate::interface::{
     CONTINUOUS_STATES, NUMBER_OF_EVENT_INDICATORS, STATE_DERIVATIVES, ValueReference, Variable,
 };
-use crate::model::{Motion, State, StateVector};
+use crate::model::{Heading, Motion, State, StateVector};
 use crate::simulation::{ModeChange, STATE_NOMINALS};
 
 const OK: Outcome = Ok(fmi2Status::fmi2OK);
@@ -45,6 +47,12 @@ impl Instance {
         let update = self.episode.simulation.update_mode();
         if let Some(change) = update.change {
             self.log_mode_change(change);
+        }
+        if let Some((time, heading)) = update.heading_change {
+            self.logger.event_with(|| match heading {
+                Heading::TailFirst => format!("the car turned tail first at t = {time} s"),
+                Heading::Forwards => format!("the car faces forwards again at t = {time} s"),
+            });
         }
         Ok(EventInfo {
             new_discrete_states_needed: false,
@@ -133,19 +141,20 @@ impl Instance {
     pub fn get_event_indicators(&self, indicators: &mut [f64]) -> Outcome {
         if indicators.len() != NUMBER_OF_EVENT_INDICATORS {
             return Err(format!(
-                "ni = {} but this FMU has {NUMBER_OF_EVENT_INDICATORS} event indicator \
+                "ni = {} but this FMU has {NUMBER_OF_EVENT_INDICATORS} event indicators \
                  (numberOfEventIndicators in the model description)",
                 indicators.len()
             ));
         }
-        let z = self.episode.simulation.event_indicator();
-        if !z.is_finite() {
+        let z = self.episode.simulation.event_indicators();
+        if let Some(i) = z.iter().position(|value| !value.is_finite()) {
             return Err(format!(
-                "the event indicator is {z}: the state, inputs and parameters are beyond what \
-                 f64 can evaluate the model at"
+                "event indicator {i} is {}: the state, inputs and parameters are beyond what \
+                 f64 can evaluate the model at",
+                z[i]
             ));
         }
-        indicators[0] = z;
+        indicators.copy_from_slice(&z);
         OK
     }
 

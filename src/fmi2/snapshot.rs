@@ -13,8 +13,8 @@
 //!
 //! all little-endian, the CRC-32 over everything before it. The payload holds
 //! the phase, the experiment, the time, the integrator's step size, the
-//! discrete mode of Model Exchange and every stored variable in the order of
-//! the model description. Deserializing checks
+//! discrete mode and heading of Model Exchange and every stored variable in
+//! the order of the model description. Deserializing checks
 //! every part, so truncated, corrupted or foreign bytes are refused, and a
 //! state that passes the checksum still has to hold admissible values.
 
@@ -23,7 +23,7 @@ use std::ffi::c_void;
 use crate::fmi2::instance::{Episode, Experiment, MIN_TOLERANCE};
 use crate::fmi2::state_machine::Phase;
 use crate::interface::{GUID, Home, Kind, VARIABLES, Variables};
-use crate::model::Motion;
+use crate::model::{Heading, Motion};
 
 const MAGIC: &[u8; 4] = b"STFS";
 const FORMAT_VERSION: u16 = 2;
@@ -94,8 +94,8 @@ fn payload_size() -> usize {
         .map(|v| if v.kind == Kind::Real { 8 } else { 4 })
         .sum();
     // phase, tolerance, start time, stop flag, stop time, time, step size,
-    // discrete mode, the variables, one clamp flag per variable.
-    1 + 8 + 8 + 1 + 8 + 8 + 8 + 1 + variables + VARIABLES.len()
+    // discrete mode, discrete heading, the variables, one clamp flag per variable.
+    1 + 8 + 8 + 1 + 8 + 8 + 8 + 1 + 1 + variables + VARIABLES.len()
 }
 
 fn stored_variables() -> impl Iterator<Item = &'static crate::interface::Variable> {
@@ -129,6 +129,7 @@ pub fn serialize(episode: &Episode, out: &mut [u8]) -> Result<(), String> {
     w.f64(simulation.time);
     w.f64(simulation.integrator.step_size);
     w.bytes(&[motion_to_byte(simulation.discrete_motion)]);
+    w.bytes(&[heading_to_byte(simulation.discrete_heading)]);
     for variable in stored_variables() {
         let vr = variable.value_reference;
         match variable.kind {
@@ -199,6 +200,8 @@ fn read_payload(r: &mut Reader) -> Result<Episode, String> {
     let step_size = r.f64()?;
     let discrete_motion =
         motion_from_byte(r.take(1)?[0]).ok_or("the state's discrete mode is unknown")?;
+    let discrete_heading =
+        heading_from_byte(r.take(1)?[0]).ok_or("the state's discrete heading is unknown")?;
     let finite = [tolerance, start_time, stop_time, time, step_size];
     if finite.iter().any(|x| !x.is_finite()) || tolerance < MIN_TOLERANCE || step_size < 0.0 {
         return Err("the state's time, tolerance or step size is not admissible".into());
@@ -245,6 +248,7 @@ fn read_payload(r: &mut Reader) -> Result<Episode, String> {
     episode.simulation.time = time;
     episode.simulation.integrator.step_size = step_size;
     episode.simulation.discrete_motion = discrete_motion;
+    episode.simulation.discrete_heading = discrete_heading;
     Ok(episode)
 }
 
@@ -253,6 +257,24 @@ fn motion_to_byte(motion: Option<Motion>) -> u8 {
         None => 0,
         Some(Motion::Rolling) => 1,
         Some(Motion::Stopped) => 2,
+    }
+}
+
+fn heading_to_byte(heading: Option<Heading>) -> u8 {
+    match heading {
+        None => 0,
+        Some(Heading::Forwards) => 1,
+        Some(Heading::TailFirst) => 2,
+    }
+}
+
+/// The heading from [`heading_to_byte`]; `None` for a byte that is none.
+fn heading_from_byte(byte: u8) -> Option<Option<Heading>> {
+    match byte {
+        0 => Some(None),
+        1 => Some(Some(Heading::Forwards)),
+        2 => Some(Some(Heading::TailFirst)),
+        _ => None,
     }
 }
 
@@ -363,14 +385,17 @@ mod tests {
     }
 
     #[test]
-    fn the_discrete_mode_of_model_exchange_survives_serialization() {
+    fn the_discrete_mode_and_heading_of_model_exchange_survive_serialization() {
         for motion in [Motion::Rolling, Motion::Stopped] {
             let mut episode = Episode {
                 phase: Phase::ContinuousTimeMode,
                 ..Episode::default()
             };
             episode.simulation.discrete_motion = Some(motion);
-            assert_eq!(deserialize(&serialized(&episode)), Ok(episode));
+            for heading in [Heading::Forwards, Heading::TailFirst] {
+                episode.simulation.discrete_heading = Some(heading);
+                assert_eq!(deserialize(&serialized(&episode)), Ok(episode));
+            }
         }
     }
 

@@ -56,6 +56,34 @@ pub struct HeldInputs<T = f64> {
     pub F_zr: f64,
     /// Lateral air force from side wind [N].
     pub F_Ay: T,
+    /// Whether the car counts as moving forwards or tail first, if that is
+    /// held (Model Exchange's discrete state); `None` decides it at each
+    /// evaluation from the side slip angle.
+    pub heading: Option<Heading>,
+}
+
+/// Which way the car moves along its own axis: what decides the direction
+/// of the friction forces and whether the engine drives (see [`forces`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Heading {
+    /// `cos(beta) > 0`: the note's case.
+    Forwards,
+    /// `cos(beta) <= 0`: a spinning car sliding tail first.
+    TailFirst,
+}
+
+impl Heading {
+    /// The heading of a car with side slip angle `beta`, held between the
+    /// events of Model Exchange whose indicator is `cos(beta)`: tail first
+    /// from where it reaches 0. (Decided at each evaluation, the forces take
+    /// `cos(beta) = 0` as forwards; no `f64` angle has a cosine of exactly 0.)
+    pub fn of(beta: f64) -> Self {
+        if beta.cos() > 0.0 {
+            Heading::Forwards
+        } else {
+            Heading::TailFirst
+        }
+    }
 }
 
 impl<T: Scalar> HeldInputs<T> {
@@ -76,7 +104,13 @@ impl<T: Scalar> HeldInputs<T> {
             F_zf,
             F_zr,
             F_Ay: side_wind_force(p, u.v_wind),
+            heading: None,
         }
+    }
+
+    /// The same, with the heading held at `heading`.
+    pub fn with_heading(self, heading: Option<Heading>) -> Self {
+        Self { heading, ..self }
     }
 }
 
@@ -105,7 +139,13 @@ pub(super) fn forces_held<T: Scalar>(
     s: &State<T>,
     (sin_beta, cos_beta): (T, T),
 ) -> Forces<T> {
-    let contact = contact_velocities(p, s, (sin_beta, cos_beta), (held.sin_delta, held.cos_delta));
+    let contact = contact_velocities(
+        p,
+        s,
+        (sin_beta, cos_beta),
+        (held.sin_delta, held.cos_delta),
+        held.heading,
+    );
     let (alpha_f, alpha_r) = slip_angles_from(&contact, held.inputs.delta);
     let f_R = rolling_resistance_coefficient(p, s.v);
 
@@ -184,6 +224,7 @@ fn contact_velocities<T: Scalar>(
     s: &State<T>,
     (sin_beta, cos_beta): (T, T),
     (sin_delta, cos_delta): (T, T),
+    heading: Option<Heading>,
 ) -> ContactVelocities<T> {
     if s.v.re() == 0.0 {
         let zero = T::from(0.0);
@@ -199,7 +240,7 @@ fn contact_velocities<T: Scalar>(
     let rear_along = s.v * cos_beta;
     let front_lateral = s.w_z * p.l_f - s.v * sin_beta;
     ContactVelocities {
-        tail_first: cos_beta.re() < 0.0,
+        tail_first: heading.map_or(cos_beta.re() < 0.0, |h| h == Heading::TailFirst),
         rear_along,
         rear_across: -(s.w_z * p.l_r + s.v * sin_beta),
         front_lateral,
@@ -219,7 +260,7 @@ fn contact_velocities<T: Scalar>(
 /// and is continuous where it changes direction. At rest, or where a contact
 /// point does not move sideways, the slip angle is 0.
 pub fn slip_angles<T: Scalar>(p: &Parameters, s: &State<T>, delta: T) -> (T, T) {
-    let contact = contact_velocities(p, s, s.beta.sin_cos(), delta.sin_cos());
+    let contact = contact_velocities(p, s, s.beta.sin_cos(), delta.sin_cos(), None);
     slip_angles_from(&contact, delta)
 }
 
@@ -325,7 +366,7 @@ mod tests {
     use super::*;
 
     fn contact_at(p: &Parameters, s: &State, delta: f64) -> ContactVelocities {
-        contact_velocities(p, s, s.beta.sin_cos(), delta.sin_cos())
+        contact_velocities(p, s, s.beta.sin_cos(), delta.sin_cos(), None)
     }
 
     fn slope(f: impl Fn(f64) -> f64) -> f64 {

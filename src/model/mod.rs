@@ -19,8 +19,9 @@ mod scalar;
 mod tangent;
 
 pub use forces::{
-    Forces, HeldInputs, air_drag, axle_loads, drag_torque, engine_torque, forces, full_load_torque,
-    lateral_force, pedal_weight, rolling_resistance_coefficient, side_wind_force, slip_angles,
+    Forces, Heading, HeldInputs, air_drag, axle_loads, drag_torque, engine_torque, forces,
+    full_load_torque, lateral_force, pedal_weight, rolling_resistance_coefficient, side_wind_force,
+    slip_angles,
 };
 pub use inertial::{INERTIAL_STATES, InertialState, InertialVector, inertial_derivatives};
 pub use low_speed::{
@@ -29,7 +30,7 @@ pub use low_speed::{
 };
 pub use motion::{
     Evaluation, body_accelerations, derivatives, derivatives_held, evaluate_held, outputs,
-    outputs_in, outputs_of, outputs_of_in, yaw_acceleration,
+    outputs_held_in, outputs_in, outputs_of, outputs_of_in, yaw_acceleration,
 };
 pub use scalar::Scalar;
 pub use tangent::{Tangent, directional_derivatives, tangent};

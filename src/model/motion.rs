@@ -153,12 +153,21 @@ pub fn outputs_in<T: Scalar>(
     u: &Inputs<T>,
     motion: Motion,
 ) -> Outputs<T> {
-    let held = HeldInputs::new(p, u);
+    outputs_held_in(p, &HeldInputs::new(p, u), s, motion)
+}
+
+/// [`outputs_in`] for inputs whose share is computed already.
+pub fn outputs_held_in<T: Scalar>(
+    p: &Parameters,
+    held: &HeldInputs<T>,
+    s: &State<T>,
+    motion: Motion,
+) -> Outputs<T> {
     let beta = s.beta.sin_cos();
-    let f = forces_held(p, &held, s, beta);
+    let f = forces_held(p, held, s, beta);
     outputs_of_in(
         p,
-        &held,
+        held,
         &Evaluation {
             state: *s,
             forces: f,

@@ -10,7 +10,7 @@
 
 use num_dual::Dual64;
 
-use super::forces::HeldInputs;
+use super::forces::{Heading, HeldInputs};
 use super::low_speed::Motion;
 use super::motion::{evaluate_held, outputs_of_in};
 use super::{Inputs, Outputs, Parameters, State};
@@ -32,12 +32,13 @@ pub struct Tangent {
 /// The state derivative `derivatives(p, s, u, motion)` and the outputs
 /// `outputs_in(p, s, u, motion)`, with their directional derivatives along
 /// the change `ds` of the state and `du` of the inputs (`du.gear` is
-/// ignored), in one forward pass on dual numbers.
+/// ignored), in one forward pass on dual numbers; with the heading held at
+/// `heading` if that is given (see [`HeldInputs::heading`]).
 pub fn tangent(
     p: &Parameters,
     s: &State,
     u: &Inputs,
-    motion: Motion,
+    (motion, heading): (Motion, Option<Heading>),
     ds: &State,
     du: &Inputs,
 ) -> Tangent {
@@ -56,7 +57,7 @@ pub fn tangent(
         v_wind: Dual64::new(u.v_wind, du.v_wind),
         gear: u.gear,
     };
-    let held = HeldInputs::new(p, &u);
+    let held = HeldInputs::new(p, &u).with_heading(heading);
     let (derivatives, evaluation) = evaluate_held(p, &held, &s, motion);
     let outputs = outputs_of_in(p, &held, &evaluation, motion);
     Tangent {
@@ -71,16 +72,17 @@ pub fn tangent(
 /// `derivatives(p, s, u, motion)` and of the outputs
 /// `outputs_in(p, s, u, motion)` along `(ds, du)`: their Jacobians with
 /// respect to the state and the continuous inputs times that direction
-/// (`du.gear` is ignored). [`tangent`] gives the values too.
+/// (`du.gear` is ignored), with the heading held at `heading` if that is
+/// given. [`tangent`] gives the values too.
 pub fn directional_derivatives(
     p: &Parameters,
     s: &State,
     u: &Inputs,
-    motion: Motion,
+    mode: (Motion, Option<Heading>),
     ds: &State,
     du: &Inputs,
 ) -> (State, Outputs) {
-    let t = tangent(p, s, u, motion, ds, du);
+    let t = tangent(p, s, u, mode, ds, du);
     (t.d_derivatives, t.d_outputs)
 }
 
@@ -245,7 +247,7 @@ mod tests {
     fn ad(p: &Parameters, point: &Point, direction: &[f64; 10]) -> [(&'static str, f64); 17] {
         let (s, u) = split(&point.values, point.gear);
         let (ds, du) = split(direction, 0);
-        let (d, o) = directional_derivatives(p, &s, &u, point.motion, &ds, &du);
+        let (d, o) = directional_derivatives(p, &s, &u, (point.motion, None), &ds, &du);
         quantities(&d, &o)
     }
 
@@ -378,7 +380,7 @@ mod tests {
                 let expected_outputs = outputs_in(&p, &s, &u, point.motion);
                 for (name, direction) in directions(&point) {
                     let (ds, du) = split(&direction, 0);
-                    let t = tangent(&p, &s, &u, point.motion, &ds, &du);
+                    let t = tangent(&p, &s, &u, (point.motion, None), &ds, &du);
                     assert_eq!(
                         t.derivatives.map(f64::to_bits),
                         expected_derivatives.map(f64::to_bits),
@@ -420,8 +422,8 @@ mod tests {
         let (ds, du) = split(&directions(&point)[10].1, 0);
         let shifted = Inputs { gear: 5, ..du };
         assert_eq!(
-            directional_derivatives(&p, &s, &u, point.motion, &ds, &du),
-            directional_derivatives(&p, &s, &u, point.motion, &ds, &shifted)
+            directional_derivatives(&p, &s, &u, (point.motion, None), &ds, &du),
+            directional_derivatives(&p, &s, &u, (point.motion, None), &ds, &shifted)
         );
     }
 }

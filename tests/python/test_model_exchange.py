@@ -584,3 +584,55 @@ def test_parked_car_as_model_exchange_has_no_event_stays_exactly_at_rest_and_cos
            f"{calls['fmi2GetEventIndicators']} fmi2GetEventIndicators (bound "
            f"{PARKED_DERIVATIVE_CALLS} derivatives)")
     assert 0 < calls["fmi2GetDerivatives"] <= PARKED_DERIVATIVE_CALLS
+
+
+# --- A spinning car: the heading's events ----------------------------------------------
+
+#: A car yawing at 2 rad/s at 25 m/s, the wheel turned and the brakes on: it
+#: spins, slides tail first (cos(beta) < 0) for some seconds, turns forwards
+#: again and comes to rest (checked below, on the Co-Simulation run).
+SPIN = {"v": 25.0, "w_z": 2.0, "delta": 0.3, "F_B": 2000.0, "gear": 3}
+SPIN_STOP_TIME = 6.0
+#: Where the car slides tail first its friction forces turn round and the
+#: drive is cut: Model Exchange holds that heading between events, so the
+#: solver integrates a smooth right-hand side up to the crossing of
+#: cos(beta) = 0, which the second event indicator marks. Co-Simulation
+#: decides the heading at each evaluation and its integrator steps through
+#: the jump with its error control; at rtol 1e-12 it has converged (1e-11
+#: gives the same to 2e-6 of scale), so it is the reference here. The spin
+#: amplifies CVode's own error, and the car ends it below v_blend, where
+#: beta relaxes fast: measured, the worst is 3.3e-5 of the scale (beta,
+#: 3.3e-7 rad of up to 3 rad); the bound is six times that.
+SPIN_BOUND = 2e-4
+#: The Co-Simulation reference's tolerance.
+SPIN_CS_RTOL = 1e-12
+HEADING_CHANGE = re.compile(
+    r"the car (turned tail first|faces forwards again|came to rest) at t = (\S+) s")
+
+
+def test_a_spinning_car_turns_tail_first_and_back_at_events_and_matches_co_simulation(
+        simulate, simulate_me):
+    cs = simulate(SPIN, stop_time=SPIN_STOP_TIME, step=STEP, rtol=SPIN_CS_RTOL)
+    me, log = logged(lambda: simulate_me(SPIN, stop_time=SPIN_STOP_TIME, debug_logging=True))
+    events = [(m.group(1), float(m.group(2))) for _s, _c, message in log
+              if (m := HEADING_CHANGE.fullmatch(message))]
+    assert [kind for kind, _ in events] == [
+        "turned tail first", "faces forwards again", "came to rest"], events
+    # Each heading event lies where Co-Simulation's cos(beta) changes sign,
+    # between two of its communication points.
+    cos_beta = np.cos(cs["beta"])
+    crossings = np.flatnonzero(np.sign(cos_beta[1:]) != np.sign(cos_beta[:-1]))
+    assert len(crossings) == 2, cs["time"][crossings]
+    for (kind, t), k in zip(events[:2], crossings):
+        assert cs["time"][k] <= t <= cs["time"][k + 1], f"{kind} at {t} s, CS between " \
+            f"{cs['time'][k]} and {cs['time'][k + 1]} s"
+    grid = without_pre_event_points(me)
+    on_grid = np.abs(grid["time"] / STEP - np.round(grid["time"] / STEP)) < 1e-9
+    me_on_grid = {name: values[on_grid] for name, values in grid.items()}
+    np.testing.assert_allclose(me_on_grid["time"], cs["time"], rtol=0, atol=1e-12)
+    errors = scaled_errors(me_on_grid, cs)
+    report(f"spinning car as Model Exchange (CVode, rtol {ME_RTOL:g}) against Co-Simulation: "
+           f"heading events at {events[0][1]:.6f} s and {events[1][1]:.6f} s, worst "
+           + ", ".join(f"{s} {e:.1e}" for s, e in errors.items()) + " of scale")
+    too_large = {s: f"{e:.2e}" for s, e in errors.items() if not e < SPIN_BOUND}
+    assert not too_large, f"|ME - CS| / scale above {SPIN_BOUND:g}: {too_large}"

@@ -233,6 +233,14 @@ FORMULAS = {
 }
 
 
+#: Between events Model Exchange holds the heading (forwards or tail first)
+#: as a discrete state, which changes at the event where cos(beta) crosses 0:
+#: beta then decides the sign of F_lf and F_lr only at events, and is no
+#: dependency of theirs in continuous time (it still is in initialization
+#: mode, where the heading follows the start value of beta).
+HELD_BETWEEN_EVENTS = {"F_lf": {"beta"}, "F_lr": {"beta"}}
+
+
 def test_initial_unknowns_list_what_the_formulas_of_model_md_depend_on(model_description):
     declared = listed(model_description.initialUnknowns)
     wrong = {u: {"listed, not in the formulas": sorted(declared[u] - FORMULAS[u]),
@@ -244,7 +252,8 @@ def test_initial_unknowns_list_what_the_formulas_of_model_md_depend_on(model_des
 def test_outputs_and_derivatives_list_the_inputs_and_states_the_formulas_depend_on(
         model_description):
     declared = {**listed(model_description.outputs), **listed(model_description.derivatives)}
-    expected = {u: deps & set(INPUTS + STATES) for u, deps in FORMULAS.items()}
+    expected = {u: (deps & set(INPUTS + STATES)) - HELD_BETWEEN_EVENTS.get(u, set())
+                for u, deps in FORMULAS.items()}
     expected.update({s: {s} for s in STATES})
     wrong = {u: {"listed, not in the formulas": sorted(declared[u] - expected[u]),
                  "in the formulas, not listed": sorted(expected[u] - declared[u])}

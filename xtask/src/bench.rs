@@ -107,7 +107,7 @@ const CRITERION_TABLE: [(&str, &str); 19] = [
     ),
     (
         "model_exchange/event_indicator_Pacejka",
-        "Model Exchange: fmi2GetEventIndicators, Pacejka",
+        "Model Exchange: fmi2GetEventIndicators (both), Pacejka",
     ),
     (
         "model_exchange/jacobian_column_Pacejka",

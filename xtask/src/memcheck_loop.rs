@@ -620,12 +620,12 @@ impl<'a> Driver<'a> {
             yaw_rate: reference("w_z")?,
             event_indicators: description.number_of_event_indicators,
         };
-        if references.event_indicators != 1 {
-            return Err(format!(
-                "the loop expects one event indicator, the one where the car stops or pulls \
-                 away; the model description declares {}",
-                references.event_indicators
-            ));
+        if references.event_indicators == 0 {
+            return Err(
+                "the loop expects an event indicator where the car stops or pulls away (the \
+                 first); the model description declares none"
+                    .into(),
+            );
         }
         let mass = fmu
             .description
@@ -1098,7 +1098,8 @@ impl<'a> Driver<'a> {
     fn event_indicator(&self, fmu: &Instance) -> Result<f64, String> {
         let mut z = vec![f64::NAN; self.references.event_indicators];
         self.ok("fmi2GetEventIndicators", fmu.get_event_indicators(&mut z))?;
-        self.all_finite("the event indicator", &z)?;
+        self.all_finite("the event indicators", &z)?;
+        // The first is the one of the mode: where the car stops or pulls away.
         Ok(z[0])
     }
 

@@ -716,7 +716,7 @@ mod tests {
     }
 
     #[test]
-    fn the_project_declares_six_continuous_states_and_one_event_indicator() {
+    fn the_project_declares_six_continuous_states_and_two_event_indicators() {
         let path = concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/../modelDescription/modelDescription.xml"
@@ -725,7 +725,7 @@ mod tests {
         let description = ModelDescription::parse(&xml).expect("it parses");
         assert!(description.model_exchange.is_some());
         assert!(description.co_simulation.is_some());
-        assert_eq!(description.number_of_event_indicators, 1);
+        assert_eq!(description.number_of_event_indicators, 2);
         let states: Vec<&str> = description
             .continuous_states()
             .iter()

@@ -33,8 +33,9 @@ error-controlled integrator, holding the inputs constant over the step. The rela
 tolerance is the one given to <code>fmi2SetupExperiment</code>; the absolute tolerance of
 each state is that times the state's <em>nominal</em> value. In <strong>Model
 Exchange</strong>, the importer's own solver integrates them: the FMU evaluates the
-derivatives of the six continuous states and one event indicator, whose zero crossings are
-the instants at which the car comes to rest or pulls away (see
+derivatives of the six continuous states and two event indicators, whose zero crossings are
+the instants at which the car comes to rest or pulls away, and at which a spinning car turns
+tail first (see
 <a href="#model-exchange">Model Exchange</a>). Both interfaces give exact
 <a href="#directional-derivatives">directional derivatives</a>, for a Jacobian or a
 linearisation. Longitudinal tyre slip is neglected, as in the note.</p>

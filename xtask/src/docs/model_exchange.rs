@@ -1,5 +1,5 @@
 //! The Model Exchange section of the documentation page: the continuous
-//! states and their order, the event indicator, what the event iteration
+//! states and their order, the event indicators, what the event iteration
 //! does, which inputs may change between events, and the order of the calls.
 //!
 //! What the model description declares (the states, the number of event
@@ -17,9 +17,10 @@ pub const TITLE: &str = "Model Exchange";
 
 const LEAD: &str = r#"
 <p>In Model Exchange the importer's solver integrates the equations of motion: it sets the
-time and the continuous states, reads their derivatives, and watches the event indicator for
-the instants at which the car comes to rest or pulls away. The mode, rolling or stopped, is a
-discrete state that changes only in event mode, so that between events the solver integrates
+time and the continuous states, reads their derivatives, and watches the event indicators for
+the instants at which the car comes to rest or pulls away, and at which a spinning car turns
+tail first or forwards again. The mode, rolling or stopped, and the heading are discrete
+states that change only in event mode, so that between events the solver integrates
 one smooth right-hand side, with any method, fixed-step or adaptive. The FMU integrates
 nothing itself in this interface: the accuracy is the solver's, and the tolerance of
 <code>fmi2SetupExperiment</code> is not used.</p>
@@ -38,6 +39,12 @@ Across each of these events the indicator keeps its side of 0 (coming to rest: f
 negative <code>a_rest</code>; pulling away: from 0 to just above it), so a solver that
 restarts after the event finds no second crossing there. The time that turns the
 acceleration into a speed only sets the scale; any positive time would do.</p>
+<p>The second indicator, <code>cos(beta)</code>, is positive while the car moves
+forwards along its axis and crosses 0 where a spinning car turns tail first (or forwards
+again). There its brakes, rolling resistance and air drag change direction and the drive
+is cut (see <a href="#spinning">Spinning</a>): the FMU holds this heading as a discrete
+state, so that the right-hand side the solver integrates stays smooth, and changes it at
+that event.</p>
 "##;
 
 const EVENT_ITERATION: &str = r#"
@@ -54,12 +61,14 @@ states again with <code>fmi2GetContinuousStates</code>; no other state ever chan
 event;</li>
 <li>sets the mode by the state and the inputs: stopped when <code>v = 0</code> and
 <code>a_rest &lt;= 0</code>, else rolling;</li>
-<li>settles the mode in one iteration: <code>newDiscreteStatesNeeded</code>,
+<li>sets the heading by the side slip angle: tail first when <code>cos(beta) &lt;= 0</code>,
+else forwards;</li>
+<li>settles both in one iteration: <code>newDiscreteStatesNeeded</code>,
 <code>terminateSimulation</code> and <code>nominalsOfContinuousStatesChanged</code> are
 always <code>fmi2False</code>.</li>
 </ul>
-<p>The FMU state of <code>fmi2GetFMUstate</code> holds the mode and the phase too, so a
-restored state continues in the mode it was taken in.</p>
+<p>The FMU state of <code>fmi2GetFMUstate</code> holds the mode, the heading and the phase
+too, so a restored state continues in the mode it was taken in.</p>
 "#;
 
 /// The calls of a simulation, in the order the importer makes them.
@@ -145,9 +154,9 @@ fn event_indicator(description: &ModelDescription) -> String {
          stopped:  z = a_rest                          [m/s2]"
     );
     format!(
-        "<h3 id=\"event-indicator\">Event indicator</h3>\n\
-         <p><code>numberOfEventIndicators=\"{}\"</code>: one indicator <code>z</code>, \
-         which <code>fmi2GetEventIndicators</code> returns, in the current mode.</p>\n\
+        "<h3 id=\"event-indicator\">Event indicators</h3>\n\
+         <p><code>numberOfEventIndicators=\"{}\"</code>. The first, <code>z</code>, is the \
+         mode's, which <code>fmi2GetEventIndicators</code> returns in the current mode:</p>\n\
          <pre class=\"formula\">{}</pre>\n{EVENT_INDICATOR}",
         description.number_of_event_indicators,
         escape(&formulas)

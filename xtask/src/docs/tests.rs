@@ -412,7 +412,8 @@ fn the_model_exchange_section_gives_the_event_indicator_and_the_event_iteration(
     let section = section_of(&page, "model-exchange");
     let scale = singletrack::simulation::PULL_AWAY_TIME;
     for needle in [
-        "numberOfEventIndicators=\"1\"",
+        "numberOfEventIndicators=\"2\"",
+        "The second indicator, <code>cos(beta)</code>",
         &format!("z = v + {scale} s * max(a_rest, 0)"),
         "z = a_rest",
         "<code>z &gt; 0</code> exactly while the car rolls",
