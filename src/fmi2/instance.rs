@@ -12,8 +12,8 @@ use crate::fmi2::snapshot::FmuStates;
 use crate::fmi2::state_machine::{Interface, Phase};
 use crate::fmi2::types::{fmi2CoSimulation, fmi2ModelExchange, fmi2Status, fmi2Type};
 use crate::interface::{
-    Causality, DEFAULT_EXPERIMENT, GUID, Home, Kind, VARIABLES, ValueReference, Variability,
-    Variable,
+    Causality, DEFAULT_EXPERIMENT, GUID, Home, Kind, STATE_DERIVATIVES, VARIABLES, ValueReference,
+    Variability, Variable,
 };
 use crate::model::{Motion, Outputs, State};
 use crate::simulation::Simulation;
@@ -246,21 +246,15 @@ impl Instance {
         let mut outputs: Option<Outputs> = None;
         let mut derivatives: Option<State> = None;
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
-            let computed = || {
-                outputs
-                    .get_or_insert_with(|| simulation.outputs())
-                    .real(vr)
-                    .or_else(|| {
-                        derivatives
-                            .get_or_insert_with(|| simulation.derivatives())
-                            .derivative(vr)
-                    })
+            // Each computed kind is evaluated once per call, and only if asked for.
+            let found = match simulation.variables.real(vr) {
+                Some(stored) => Some(stored),
+                None if STATE_DERIVATIVES.contains(&vr) => derivatives
+                    .get_or_insert_with(|| simulation.derivatives())
+                    .derivative(vr),
+                None => outputs.get_or_insert_with(|| simulation.outputs()).real(vr),
             };
-            *value = simulation
-                .variables
-                .real(vr)
-                .or_else(computed)
-                .ok_or_else(|| format!("value reference {vr} has no value"))?;
+            *value = found.ok_or_else(|| format!("value reference {vr} has no value"))?;
             if !value.is_finite() {
                 let name = Variable::find(vr).map_or("?", |v| v.name);
                 return Err(format!(
