@@ -11,12 +11,10 @@
 //! `fmi2DoStep` and reads every output after it; each figure is the median
 //! of several runs.
 
-use std::ffi::c_char;
 use std::fmt::Write as _;
 use std::fs;
 use std::path::Path;
 use std::process::Command;
-use std::ptr::{null, null_mut};
 use std::time::Instant;
 
 use singletrack::fmi2::types::*;
@@ -259,20 +257,11 @@ fn drive(fmu: &PackagedFmu, duration: f64, step: f64, tolerance: f64) -> Result<
         fmu.value_reference("phi")?,
         fmu.value_reference("delta")?,
     );
-    let guid = fmu.guid()?;
     let steps = (duration / step).round() as u64;
-    let callbacks = fmi2CallbackFunctions {
-        logger: None,
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: null_mut(),
-    };
     // SAFETY: each function is declared with its signature in the FMI 2.0
     // headers, `fmu` outlives every call, and every array holds the number of
     // elements passed with it.
     unsafe {
-        let instantiate: Instantiate = fmu.function("fmi2Instantiate")?;
         let setup: SetupExperiment = fmu.function("fmi2SetupExperiment")?;
         let enter: Lifecycle = fmu.function("fmi2EnterInitializationMode")?;
         let exit: Lifecycle = fmu.function("fmi2ExitInitializationMode")?;
@@ -283,18 +272,7 @@ fn drive(fmu: &PackagedFmu, duration: f64, step: f64, tolerance: f64) -> Result<
         let free: FreeInstance = fmu.function("fmi2FreeInstance")?;
 
         let start = Instant::now();
-        let c = instantiate(
-            c"bench".as_ptr(),
-            fmi2CoSimulation,
-            guid.as_ptr(),
-            null::<c_char>(),
-            &callbacks,
-            fmi2False,
-            fmi2False,
-        );
-        if c.is_null() {
-            return Err("fmi2Instantiate returned null".into());
-        }
+        let c = fmu.instantiate_silently(c"bench")?;
         let mut run = || -> Result<(), String> {
             check(
                 setup(c, fmi2True, tolerance, 0.0, fmi2False, 0.0),

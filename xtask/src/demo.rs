@@ -4,9 +4,7 @@
 //! This is what `cargo xtask fmu` ends with, so that whoever builds the FMU
 //! sees it drive before handing it on.
 
-use std::ffi::c_char;
 use std::path::Path;
-use std::ptr::{null, null_mut};
 
 use singletrack::fmi2::types::*;
 
@@ -31,7 +29,6 @@ pub fn drive_default_experiment(archive: &Path, unpack_to: &Path) -> Result<(), 
     // SAFETY: each function is declared with its signature in the FMI 2.0
     // headers, and none is called after `fmu` is dropped at the end.
     unsafe {
-        let instantiate: Instantiate = fmu.function("fmi2Instantiate")?;
         let setup: SetupExperiment = fmu.function("fmi2SetupExperiment")?;
         let enter: Lifecycle = fmu.function("fmi2EnterInitializationMode")?;
         let exit: Lifecycle = fmu.function("fmi2ExitInitializationMode")?;
@@ -40,26 +37,7 @@ pub fn drive_default_experiment(archive: &Path, unpack_to: &Path) -> Result<(), 
         let do_step: DoStep = fmu.function("fmi2DoStep")?;
         let free: FreeInstance = fmu.function("fmi2FreeInstance")?;
 
-        let callbacks = fmi2CallbackFunctions {
-            logger: None,
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: null_mut(),
-        };
-        let guid = fmu.guid()?;
-        let c = instantiate(
-            c"xtask".as_ptr(),
-            fmi2CoSimulation,
-            guid.as_ptr(),
-            null::<c_char>(),
-            &callbacks,
-            0,
-            0,
-        );
-        if c.is_null() {
-            return Err("fmi2Instantiate returned null".into());
-        }
+        let c = fmu.instantiate_silently(c"xtask")?;
         let run = || -> Result<(), String> {
             check(
                 setup(c, fmi2False, 0.0, start, fmi2True, stop),

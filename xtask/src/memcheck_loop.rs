@@ -759,9 +759,7 @@ impl<'a> Driver<'a> {
         self.tally.states_freed += 2;
 
         // States left for fmi2FreeInstance.
-        let mut left = null_mut();
-        self.ok("fmi2GetFMUstate, left", fmu.get_fmu_state(&mut left))?;
-        self.created(left, "fmi2GetFMUstate")?;
+        self.leave_state(&fmu, "fmi2GetFMUstate, left")?;
         let mut left = null_mut();
         self.ok(
             "fmi2DeSerializeFMUstate, left",
@@ -779,13 +777,9 @@ impl<'a> Driver<'a> {
         self.ok("fmi2Reset", fmu.reset())?;
         self.initialize(&fmu)?;
         self.steps(&fmu, 0.0, 1)?;
-        let mut left = null_mut();
-        self.ok(
-            "fmi2GetFMUstate after fmi2Reset, left",
-            fmu.get_fmu_state(&mut left),
-        )?;
-        self.created(left, "fmi2GetFMUstate")?;
-        self.tally.states_left_to_free_instance += 3;
+        self.leave_state(&fmu, "fmi2GetFMUstate after fmi2Reset, left")?;
+        // The deserialized one; leave_state counts its own.
+        self.tally.states_left_to_free_instance += 1;
         drop(fmu);
         Ok(())
     }
@@ -866,13 +860,7 @@ impl<'a> Driver<'a> {
         self.initialize_model_exchange(&fmu)?;
         let mut x = self.continuous_states(&fmu)?;
         self.euler_step(&fmu, &mut 0.0, &mut x)?;
-        let mut left = null_mut();
-        self.ok(
-            "fmi2GetFMUstate after fmi2Reset, left",
-            fmu.get_fmu_state(&mut left),
-        )?;
-        self.created(left, "fmi2GetFMUstate")?;
-        self.tally.states_left_to_free_instance += 1;
+        self.leave_state(&fmu, "fmi2GetFMUstate after fmi2Reset, left")?;
         drop(fmu);
         Ok(())
     }
@@ -1293,6 +1281,15 @@ impl<'a> Driver<'a> {
         } else {
             Err(self.at(&format!("{what} logged no warning")))
         }
+    }
+
+    /// A new FMU state of `fmu`, left for `fmi2FreeInstance` to free.
+    fn leave_state(&mut self, fmu: &Instance, what: &str) -> Result<(), String> {
+        let mut left = null_mut();
+        self.ok(what, fmu.get_fmu_state(&mut left))?;
+        self.created(left, "fmi2GetFMUstate")?;
+        self.tally.states_left_to_free_instance += 1;
+        Ok(())
     }
 
     /// `taken` serialized and deserialized into a new state: the bytes and the copy.

@@ -7,10 +7,11 @@
 //! the binary from the archive, the file an importer gets, not the one cargo
 //! built.
 
-use std::ffi::CString;
+use std::ffi::{CStr, CString, c_char};
 use std::fs;
 use std::io::Read;
 use std::path::{Path, PathBuf};
+use std::ptr::{null, null_mut};
 
 use libloading::Library;
 use singletrack::fmi2::types::*;
@@ -107,6 +108,39 @@ impl PackagedFmu {
         let symbol = unsafe { self.library.get::<F>(name.as_bytes()) }
             .map_err(|e| format!("{}.so does not export {name}: {e}", self.model_identifier))?;
         Ok(*symbol)
+    }
+
+    /// A new Co-Simulation instance called `name`, without a logger and with
+    /// logging off; the caller frees it with `fmi2FreeInstance` before `self`
+    /// is dropped.
+    pub fn instantiate_silently(&self, name: &CStr) -> Result<fmi2Component, String> {
+        let guid = self.guid()?;
+        let callbacks = fmi2CallbackFunctions {
+            logger: None,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: null_mut(),
+        };
+        // SAFETY: fmi2Instantiate has this signature in the FMI 2.0 headers;
+        // the strings are NUL-terminated and, like the callbacks, live for the
+        // call, which copies what it keeps.
+        let c = unsafe {
+            let instantiate: Instantiate = self.function("fmi2Instantiate")?;
+            instantiate(
+                name.as_ptr(),
+                fmi2CoSimulation,
+                guid.as_ptr(),
+                null::<c_char>(),
+                &callbacks,
+                fmi2False,
+                fmi2False,
+            )
+        };
+        if c.is_null() {
+            return Err("fmi2Instantiate returned null".into());
+        }
+        Ok(c)
     }
 
     /// The value reference of the variable called `name`.
