@@ -1,8 +1,12 @@
 //! Project automation for SingleTrack, run as `cargo xtask <task>` (the alias
 //! is in `.cargo/config.toml`).
 //!
-//! - `fmu` builds the FMU crate and packs `SingleTrack.fmu` ([`package`]),
-//!   with documentation generated from the model description ([`docs`]).
+//! - `fmu` builds the FMU crate for every platform ([`platforms`],
+//!   [`cross_build`]), checks each binary ([`binaries`]) and packs
+//!   `SingleTrack.fmu` ([`package`]), with documentation generated from the
+//!   model description ([`docs`]).
+//! - `platforms` runs the same checks on the binary of each platform that
+//!   runs here and compares the results ([`platform_check`]).
 //! - `test` installs what the tests need and runs every test of the project
 //!   ([`test_suite`]).
 //! - `bench` runs the criterion benchmarks and the peers, and writes
@@ -12,6 +16,8 @@
 //!   task `memcheck-loop` ([`memcheck_loop`]).
 
 mod bench;
+mod binaries;
+mod cross_build;
 mod demo;
 mod docs;
 // The FMI 2.0 C types, from the one file that writes them, without building
@@ -25,6 +31,8 @@ mod memcheck_loop;
 mod model_description;
 mod package;
 mod packaged_fmu;
+mod platform_check;
+mod platforms;
 mod process;
 mod python_env;
 mod system_packages;
@@ -41,9 +49,19 @@ const USAGE: &str = "\
 Usage: cargo xtask <task>
 
 Tasks:
-  fmu     Build the FMU crate in release mode and write target/fmu/SingleTrack.fmu
-          (modelDescription.xml, binaries/linux64/SingleTrack.so,
-          documentation/index.html), then run its default experiment
+  fmu [--host]
+          Build the FMU crate in release mode for every platform (Linux x86_64, Windows
+          x86_64, macOS x86_64 + arm64, Linux aarch64), check each binary, and write
+          target/fmu/SingleTrack.fmu (modelDescription.xml, binaries/linux64, win64 and
+          darwin64, documentation/index.html; the aarch64 binary, which has no FMI 2.0
+          folder, goes to target/fmu/binaries/aarch64-linux), then run its default
+          experiment. Installs what is missing: rustup targets, MinGW-w64 (apt-get, as
+          root), zig and cargo-zigbuild (pip, into target/build-tools).
+          --host builds Linux x86_64 alone with plain cargo, for a quick edit-build-test loop
+  platforms
+          Run the platform driver against the packaged binary of each platform that runs
+          here (Linux x86_64; Windows under Wine; Linux aarch64 under qemu-user), exchange
+          serialized FMU states between them, and compare every result with Linux x86_64
   test    Install missing system packages (libclang, valgrind, python3-venv), package
           the FMU, run memcheck, prepare .venv (beside those), then run `cargo test
           --all-targets` for each package and pytest on tests/python with SINGLETRACK_FMU
@@ -67,7 +85,9 @@ fn main() -> ExitCode {
     let arguments: Vec<String> = env::args().skip(1).collect();
     let arguments: Vec<&str> = arguments.iter().map(String::as_str).collect();
     match arguments.as_slice() {
-        ["fmu"] => run_fmu(),
+        ["fmu"] => run_fmu(package::Selection::All),
+        ["fmu", "--host"] => run_fmu(package::Selection::Host),
+        ["platforms"] => run_platforms(),
         ["test"] => run_test(),
         ["bench", options @ ..] => run_bench(options),
         ["memcheck", options @ ..] => run_memcheck(options),
@@ -78,7 +98,8 @@ fn main() -> ExitCode {
         }
         _ => {
             eprintln!(
-                "error: unknown task `{}`; expected `fmu`, `test`, `bench`, `memcheck` or `help`\n\n{USAGE}",
+                "error: unknown task `{}`; expected `fmu`, `platforms`, `test`, `bench`, `memcheck` \
+                 or `help`\n\n{USAGE}",
                 arguments.join(" ")
             );
             ExitCode::from(2)
@@ -86,13 +107,30 @@ fn main() -> ExitCode {
     }
 }
 
-fn run_fmu() -> ExitCode {
+fn run_fmu(selection: package::Selection) -> ExitCode {
     let packaged = Workspace::locate().and_then(|workspace| {
-        let archive = package::package_fmu(&workspace)?;
+        let archive = package::package_fmu(&workspace, selection)?;
         demo::drive_default_experiment(&archive, &workspace.unpacked_binaries())
     });
     match packaged {
         Ok(()) => ExitCode::SUCCESS,
+        Err(error) => fail(&error),
+    }
+}
+
+fn run_platforms() -> ExitCode {
+    let checked = Workspace::locate().and_then(|workspace| {
+        let archive = match env::var_os(packaged_fmu::FMU_VARIABLE) {
+            Some(path) => PathBuf::from(path),
+            None => package::archive_path(&workspace)?,
+        };
+        platform_check::run(&workspace, &archive)
+    });
+    match checked {
+        Ok(account) => {
+            println!("platforms: {account}");
+            ExitCode::SUCCESS
+        }
         Err(error) => fail(&error),
     }
 }

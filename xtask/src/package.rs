@@ -3,16 +3,19 @@
 //! shared library, the generated documentation and the icon `model.png`.
 
 use std::fs::{self, File};
-use std::io::Write;
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, DateTime, ZipArchive, ZipWriter};
 
+use crate::binaries;
+use crate::cross_build;
 use crate::docs;
 use crate::model_description::ModelDescription;
+use crate::platforms::{self, Platform};
 use crate::process;
-use crate::workspace::{FMU_PACKAGE, Workspace};
+use crate::workspace::Workspace;
 
 /// Where [`package_fmu`] writes the archive, named after the model identifier
 /// of the workspace's model description.
@@ -22,9 +25,6 @@ pub fn archive_path(workspace: &Workspace) -> Result<PathBuf, String> {
     Ok(workspace.fmu_archive(model_identifier(&description)?))
 }
 
-/// The FMI 2.0 platform folder of the only platform xtask packages for.
-const PLATFORM: &str = "linux64";
-
 /// One file of the archive.
 pub struct Entry {
     pub name: String,
@@ -33,15 +33,43 @@ pub struct Entry {
     pub mode: u32,
 }
 
-/// Builds the library, writes the archive, prints what it holds, and returns
-/// the archive's path.
-pub fn package_fmu(workspace: &Workspace) -> Result<PathBuf, String> {
-    check_platform_is_linux64()?;
-    build_release_library(workspace)?;
+/// Which platforms `cargo xtask fmu` builds.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Selection {
+    /// Every platform of [`platforms::ALL`].
+    All,
+    /// The machine's own platform alone, built by plain cargo: the quick
+    /// edit-build-test loop.
+    Host,
+}
+
+impl Selection {
+    pub fn platforms(self) -> Result<Vec<&'static Platform>, String> {
+        match self {
+            Selection::All => Ok(platforms::ALL.iter().collect()),
+            Selection::Host => Ok(vec![platforms::host()?]),
+        }
+    }
+}
+
+/// Builds the library for every platform of `selection`, checks each binary,
+/// writes the archive (and, beside it, the binaries FMI 2.0 has no folder
+/// for), prints what it holds, and returns the archive's path.
+pub fn package_fmu(workspace: &Workspace, selection: Selection) -> Result<PathBuf, String> {
+    let platforms = selection.platforms()?;
+    cross_build::install_tools(workspace, &platforms)?;
+    let libraries = cross_build::build(workspace, &platforms)?;
     let xml_path = workspace.model_description();
     let xml = read(&xml_path)?;
     let description = parse_model_description(&xml_path, &xml)?;
     let model_identifier = model_identifier(&description)?;
+    if model_identifier != platforms::MODEL_IDENTIFIER {
+        return Err(format!(
+            "modelIdentifier \"{model_identifier}\" is not {}, the name the platforms' binaries \
+             are linked under (xtask/src/platforms.rs)",
+            platforms::MODEL_IDENTIFIER
+        ));
+    }
     let xml = match generation_time(workspace)? {
         Some(seconds) => with_generation_date(&xml, seconds)?,
         None => {
@@ -52,32 +80,70 @@ pub fn package_fmu(workspace: &Workspace) -> Result<PathBuf, String> {
             xml
         }
     };
-    let entries = [
-        Entry {
-            name: "modelDescription.xml".to_string(),
-            bytes: xml,
-            mode: 0o644,
-        },
-        Entry {
-            name: format!("binaries/{PLATFORM}/{model_identifier}.so"),
-            bytes: read(&workspace.release_library())?,
-            mode: 0o755,
-        },
-        Entry {
-            name: "documentation/index.html".to_string(),
-            bytes: docs::render(&description).into_bytes(),
-            mode: 0o644,
-        },
-        Entry {
-            name: "model.png".to_string(),
-            bytes: docs::MODEL_ICON.to_vec(),
-            mode: 0o644,
-        },
-    ];
+    let mut entries = vec![Entry {
+        name: "modelDescription.xml".to_string(),
+        bytes: xml,
+        mode: 0o644,
+    }];
+    let mut packed = Vec::new();
+    for (platform, library) in platforms.iter().zip(&libraries) {
+        let bytes = read(library)?;
+        let facts = binaries::inspect(platform, &bytes).map_err(|faults| {
+            format!(
+                "the binary for {} is not fit to ship:\n  - {}",
+                platform.summary,
+                faults.join("\n  - ")
+            )
+        })?;
+        let place = match platform.fmi2_folder {
+            Some(folder) => {
+                let name = format!("binaries/{folder}/{}", platform.library_name());
+                entries.push(Entry {
+                    name: name.clone(),
+                    bytes,
+                    mode: 0o755,
+                });
+                name
+            }
+            None => {
+                let path = workspace
+                    .side_binaries(platform.tuple)
+                    .join(platform.library_name());
+                write_file(&path, &bytes)?;
+                format!("{} (FMI 2.0 has no folder for it)", path.display())
+            }
+        };
+        packed.push((platform, place, facts));
+    }
+    entries.push(Entry {
+        name: "documentation/index.html".to_string(),
+        bytes: docs::render(&description).into_bytes(),
+        mode: 0o644,
+    });
+    entries.push(Entry {
+        name: "model.png".to_string(),
+        bytes: docs::MODEL_ICON.to_vec(),
+        mode: 0o644,
+    });
     let archive = workspace.fmu_archive(model_identifier);
     write_archive(&archive, &entries)?;
     print_contents(&archive)?;
+    println!("platforms ({}):", packed.len());
+    for (platform, place, facts) in &packed {
+        println!("  {}: {place}", platform.summary);
+        for fact in facts {
+            println!("    - {fact}");
+        }
+    }
     Ok(archive)
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    if let Some(folder) = path.parent() {
+        fs::create_dir_all(folder)
+            .map_err(|error| format!("could not create {}: {error}", folder.display()))?;
+    }
+    fs::write(path, bytes).map_err(|error| format!("could not write {}: {error}", path.display()))
 }
 
 /// When the packed sources were made, in seconds since 1970: the usual
@@ -137,26 +203,6 @@ fn utc_date_time(seconds: i64) -> String {
         second_of_day / 60 % 60,
         second_of_day % 60
     )
-}
-
-/// The archive's folder names the platform, and xtask only knows how to name
-/// the one it runs on.
-fn check_platform_is_linux64() -> Result<(), String> {
-    if cfg!(all(target_os = "linux", target_arch = "x86_64")) {
-        Ok(())
-    } else {
-        Err(format!(
-            "xtask packages binaries/{PLATFORM} only, which is x86_64 Linux; this machine is {} {}",
-            std::env::consts::ARCH,
-            std::env::consts::OS
-        ))
-    }
-}
-
-fn build_release_library(workspace: &Workspace) -> Result<(), String> {
-    let mut cargo = workspace.cargo();
-    cargo.args(["build", "--release", "--package", FMU_PACKAGE, "--lib"]);
-    process::run(&mut cargo).map_err(|error| format!("building the FMU's library failed: {error}"))
 }
 
 fn parse_model_description(path: &Path, xml: &[u8]) -> Result<ModelDescription, String> {
@@ -247,6 +293,20 @@ fn print_contents(path: &Path) -> Result<(), String> {
     Ok(())
 }
 
+/// The bytes of the entry `name` of the zip archive at `path`.
+pub fn read_entry(path: &Path, name: &str) -> Result<Vec<u8>, String> {
+    let context =
+        |error: &dyn std::fmt::Display| format!("reading {name} of {}: {error}", path.display());
+    let file = File::open(path).map_err(|error| context(&error))?;
+    let mut archive = ZipArchive::new(file).map_err(|error| context(&error))?;
+    let mut entry = archive.by_name(name).map_err(|error| context(&error))?;
+    let mut bytes = Vec::new();
+    entry
+        .read_to_end(&mut bytes)
+        .map_err(|error| context(&error))?;
+    Ok(bytes)
+}
+
 /// Name, size and compressed size of every entry of a zip archive.
 pub fn list_archive(path: &Path) -> Result<Vec<(String, u64, u64)>, String> {
     let context = |error: &dyn std::fmt::Display| format!("reading {}: {error}", path.display());
@@ -295,23 +355,10 @@ mod tests {
     }
 
     use super::*;
-    use std::io::Read;
 
     /// A folder of its own for each test, as tests run in parallel.
     fn scratch_folder(test: &str) -> PathBuf {
         std::env::temp_dir().join(format!("xtask-{test}-{}", std::process::id()))
-    }
-
-    /// The bytes of one entry, for tests that compare them with their source.
-    fn read_entry(path: &Path, name: &str) -> Result<Vec<u8>, String> {
-        let file = File::open(path).map_err(|error| error.to_string())?;
-        let mut archive = ZipArchive::new(file).map_err(|error| error.to_string())?;
-        let mut entry = archive.by_name(name).map_err(|error| error.to_string())?;
-        let mut bytes = Vec::new();
-        entry
-            .read_to_end(&mut bytes)
-            .map_err(|error| error.to_string())?;
-        Ok(bytes)
     }
 
     fn sample_entries() -> Vec<Entry> {

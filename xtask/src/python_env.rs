@@ -15,17 +15,23 @@ use crate::workspace::Workspace;
 /// text that was installed.
 const STAMP_FILE: &str = "xtask-requirements.txt";
 
-/// Creates the venv if needed and installs the requirements unless the stamp
-/// says they are installed already. Returns the venv's Python.
+/// Creates the tests' venv if needed and installs the requirements unless the
+/// stamp says they are installed already. Returns the venv's Python.
 pub fn prepare(workspace: &Workspace) -> Result<PathBuf, String> {
-    let requirements_path = workspace.python_requirements();
-    let requirements = fs::read_to_string(&requirements_path).map_err(|error| {
+    prepare_venv(&workspace.python_venv(), &workspace.python_requirements())
+}
+
+/// Creates the venv `venv` if needed and installs the pinned requirements of
+/// the file `requirements_path` unless the stamp says they are installed
+/// already. Returns the venv's Python.
+pub fn prepare_venv(venv: &Path, requirements_path: &Path) -> Result<PathBuf, String> {
+    let requirements = fs::read_to_string(requirements_path).map_err(|error| {
         format!(
-            "could not read {}: {error}; the Python tests list their pinned dependencies there",
+            "could not read {}: {error}; it lists the pinned Python packages to install",
             requirements_path.display()
         )
     })?;
-    let venv = workspace.python_venv();
+    let venv = venv.to_path_buf();
     let python = venv_python(&venv);
     if !python.is_file() {
         create_venv(&venv)?;
@@ -38,7 +44,7 @@ pub fn prepare(workspace: &Workspace) -> Result<PathBuf, String> {
         );
         return Ok(python);
     }
-    install_requirements(&python, &requirements_path, &stamp, &requirements)?;
+    install_requirements(&python, requirements_path, &stamp, &requirements)?;
     Ok(python)
 }
 
@@ -76,7 +82,7 @@ fn install_requirements(
     ])
     .arg(requirements_path);
     process::run(&mut pip)
-        .map_err(|error| format!("installing the Python test requirements failed: {error}"))?;
+        .map_err(|error| format!("installing {} failed: {error}", requirements_path.display()))?;
     fs::write(stamp, requirements)
         .map_err(|error| format!("could not write {}: {error}", stamp.display()))
 }

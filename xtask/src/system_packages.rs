@@ -14,58 +14,64 @@ use std::process::Command;
 
 use crate::process;
 
-/// A system package that is missing, and why the tests need it.
-struct Missing {
-    package: &'static str,
-    reason: &'static str,
+/// A system package: its Debian name, why it is needed, and how to tell
+/// that what it provides is there.
+pub struct Package {
+    pub name: &'static str,
+    pub reason: &'static str,
+    pub present: fn() -> bool,
 }
 
-/// Checks the system libraries and installs the missing ones when running as
-/// root on a system with apt-get. Returns a one-line account of what it found.
+/// What the tests need beyond the FMU's build.
+const TEST_PACKAGES: [Package; 3] = [
+    Package {
+        name: "libclang-dev",
+        reason: "bindgen in the fmi crate's build needs the libclang shared library",
+        present: || find_libclang().is_some(),
+    },
+    Package {
+        name: "valgrind",
+        reason: "the memcheck step runs the FMU under valgrind's memcheck",
+        present: || find_valgrind().is_some(),
+    },
+    Package {
+        name: "python3-venv",
+        reason: "`python3 -m venv` needs the venv and ensurepip modules",
+        present: python_can_create_venvs,
+    },
+];
+
+/// Checks the system libraries the tests need and installs the missing ones
+/// when running as root on a system with apt-get. Returns a one-line account
+/// of what it found.
 pub fn ensure() -> Result<String, String> {
-    let missing = find_missing();
+    let installed = install(&TEST_PACKAGES)?;
+    let found = found_everything();
+    Ok(if installed.is_empty() {
+        found
+    } else {
+        format!("installed {installed}; {found}")
+    })
+}
+
+/// Installs those of `packages` that are missing, with apt-get when running
+/// as root; returns the names installed (empty if nothing was missing).
+pub fn install(packages: &[Package]) -> Result<String, String> {
+    let missing: Vec<&Package> = packages.iter().filter(|p| !(p.present)()).collect();
     if missing.is_empty() {
-        return Ok(found_everything());
+        return Ok(String::new());
     }
-    for item in &missing {
-        println!("missing: {} ({})", item.package, item.reason);
+    for package in &missing {
+        println!("missing: {} ({})", package.name, package.reason);
     }
     install_with_apt(&missing)?;
-    let still_missing = find_missing();
-    if let Some(item) = still_missing.first() {
+    if let Some(package) = missing.iter().find(|p| !(p.present)()) {
         return Err(format!(
             "{} is still missing after installing it ({}); install it by hand",
-            item.package, item.reason
+            package.name, package.reason
         ));
     }
-    Ok(format!(
-        "installed {}; {}",
-        package_names(&missing),
-        found_everything()
-    ))
-}
-
-fn find_missing() -> Vec<Missing> {
-    let mut missing = Vec::new();
-    if find_libclang().is_none() {
-        missing.push(Missing {
-            package: "libclang-dev",
-            reason: "bindgen in the fmi crate's build needs the libclang shared library",
-        });
-    }
-    if find_valgrind().is_none() {
-        missing.push(Missing {
-            package: "valgrind",
-            reason: "the memcheck step runs the FMU under valgrind's memcheck",
-        });
-    }
-    if !python_can_create_venvs() {
-        missing.push(Missing {
-            package: "python3-venv",
-            reason: "`python3 -m venv` needs the venv and ensurepip modules",
-        });
-    }
-    missing
+    Ok(package_names(&missing))
 }
 
 fn found_everything() -> String {
@@ -80,15 +86,15 @@ fn found_everything() -> String {
     found.join("; ")
 }
 
-fn package_names(missing: &[Missing]) -> String {
-    missing
+fn package_names(packages: &[&Package]) -> String {
+    packages
         .iter()
-        .map(|item| item.package)
+        .map(|package| package.name)
         .collect::<Vec<_>>()
         .join(" ")
 }
 
-fn install_with_apt(missing: &[Missing]) -> Result<(), String> {
+fn install_with_apt(missing: &[&Package]) -> Result<(), String> {
     let names = package_names(missing);
     if !running_as_root() || find_on_path("apt-get").is_none() {
         return Err(format!(
@@ -101,7 +107,7 @@ fn install_with_apt(missing: &[Missing]) -> Result<(), String> {
     process::run(apt_get().arg("update"))?;
     let mut install = apt_get();
     install.args(["install", "-y", "--no-install-recommends"]);
-    install.args(missing.iter().map(|item| item.package));
+    install.args(missing.iter().map(|package| package.name));
     process::run(&mut install)
 }
 
@@ -214,7 +220,7 @@ fn running_as_root() -> bool {
 }
 
 /// The full path of an executable on `PATH`.
-fn find_on_path(program: &str) -> Option<PathBuf> {
+pub fn find_on_path(program: &str) -> Option<PathBuf> {
     let path = env::var_os("PATH")?;
     env::split_paths(&path)
         .map(|folder| folder.join(program))

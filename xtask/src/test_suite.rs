@@ -15,6 +15,7 @@ use std::time::{Duration, Instant};
 use crate::memcheck;
 use crate::package;
 use crate::packaged_fmu::FMU_VARIABLE;
+use crate::platform_check;
 use crate::process;
 use crate::python_env;
 use crate::system_packages;
@@ -73,6 +74,17 @@ pub fn run_every_test(workspace: &Workspace) -> bool {
             (_, false) => report.skip("memcheck", "needs valgrind"),
         }
 
+        match &fmu {
+            Some(fmu) => {
+                report.run(
+                    "platforms",
+                    || platform_check::run(workspace, fmu),
+                    Clone::clone,
+                );
+            }
+            None => report.skip("platforms", "needs the packaged FMU"),
+        }
+
         match (&fmu, have_libclang) {
             (Some(fmu), true) => {
                 report.run(
@@ -120,7 +132,7 @@ pub fn run_every_test(workspace: &Workspace) -> bool {
 /// Packages the FMU and returns its absolute path, which the tests get
 /// whatever their working directory.
 fn package_and_locate(workspace: &Workspace) -> Result<PathBuf, String> {
-    let archive = package::package_fmu(workspace)?;
+    let archive = package::package_fmu(workspace, package::Selection::All)?;
     fs::canonicalize(&archive)
         .map_err(|error| format!("could not resolve {}: {error}", archive.display()))
 }

@@ -71,18 +71,32 @@ impl Workspace {
             .join("modelDescription.xml")
     }
 
-    /// The shared library that `cargo build --release` makes of the FMU crate.
-    pub fn release_library(&self) -> PathBuf {
-        self.target_dir
-            .join("release")
-            .join(format!("lib{FMU_PACKAGE}.so"))
-    }
-
     /// Where the packaged FMU goes, named after its model identifier.
     pub fn fmu_archive(&self, model_identifier: &str) -> PathBuf {
         self.target_dir
             .join("fmu")
             .join(format!("{model_identifier}.fmu"))
+    }
+
+    /// The folder beside the archive that holds a platform's binary when FMI
+    /// 2.0 has no folder for it: `target/fmu/binaries/<tuple>/`.
+    pub fn side_binaries(&self, tuple: &str) -> PathBuf {
+        self.target_dir.join("fmu").join("binaries").join(tuple)
+    }
+
+    /// Where `cargo xtask platforms` builds and runs the platform drivers.
+    pub fn platforms_dir(&self) -> PathBuf {
+        self.target_dir.join("platforms")
+    }
+
+    /// The pinned build tools of the cross builds (zig and cargo-zigbuild).
+    pub fn build_tools(&self) -> PathBuf {
+        self.root.join("xtask").join("build-tools.txt")
+    }
+
+    /// The virtual environment the build tools are installed into.
+    pub fn build_tools_venv(&self) -> PathBuf {
+        self.target_dir.join("build-tools")
     }
 
     /// Where `cargo xtask fmu` and `cargo xtask memcheck` unpack the packaged

@@ -1,0 +1,755 @@
+//! What each packed binary must be, checked on its bytes before it is packed:
+//! the platform's file format and architectures, exactly the FMI 2.0
+//! functions exported, only the platform's own system libraries imported, the
+//! oldest system it loads on, no symbol table, and on macOS a neutral install
+//! name and, for arm64, a valid ad-hoc signature.
+//!
+//! Nothing here runs the binary, so the macOS one, which cannot run on this
+//! machine, is held to the same account as the others. [`inspect`] returns
+//! what it found, for `cargo xtask fmu` to print; a binary that falls short
+//! fails the packaging with every shortcoming named.
+
+use std::collections::BTreeSet;
+
+use object::macho;
+use object::read::elf::{Dyn as _, ElfFile64};
+use object::read::macho::{FatArch, MachHeader, MachOFatFile32, MachOFile64};
+use object::{Architecture, Object, ObjectSection, ObjectSymbol};
+use sha2::{Digest, Sha256};
+
+use crate::platforms::{Format, Platform};
+
+/// The FMI 2.0 functions of both interfaces, `fmi2Functions.h`: 25 common,
+/// 10 for Model Exchange and 9 for Co-Simulation. The binary exports these
+/// and nothing else.
+pub const FMI2_FUNCTIONS: [&str; 44] = [
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates",
+    "fmi2EnterContinuousTimeMode",
+    "fmi2CompletedIntegratorStep",
+    "fmi2SetTime",
+    "fmi2SetContinuousStates",
+    "fmi2GetDerivatives",
+    "fmi2GetEventIndicators",
+    "fmi2GetContinuousStates",
+    "fmi2GetNominalsOfContinuousStates",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
+
+/// The shared libraries of glibc (and GCC's unwinder, which glibc's own
+/// `pthread_cancel` loads) that every Linux distribution has.
+const LINUX_SYSTEM_LIBRARIES: [&str; 8] = [
+    "libc.so.6",
+    "libm.so.6",
+    "libpthread.so.0",
+    "libdl.so.2",
+    "librt.so.1",
+    "libgcc_s.so.1",
+    "ld-linux-x86-64.so.2",
+    "ld-linux-aarch64.so.1",
+];
+
+/// The DLLs of Windows itself; `api-ms-win-*` API sets are Windows's too. A
+/// MinGW runtime (`libgcc_s_seh-1.dll`, `libwinpthread-1.dll`) is not among
+/// them: it would have to be shipped beside the FMU.
+const WINDOWS_SYSTEM_LIBRARIES: [&str; 9] = [
+    "kernel32.dll",
+    "ntdll.dll",
+    "msvcrt.dll",
+    "userenv.dll",
+    "ws2_32.dll",
+    "advapi32.dll",
+    "bcrypt.dll",
+    "bcryptprimitives.dll",
+    "ucrtbase.dll",
+];
+
+/// The one library a macOS binary may link: the system's libSystem.
+const LIBSYSTEM: &str = "/usr/lib/libSystem.B.dylib";
+
+/// The symbols a zig-linked macOS binary exports beside the FMI functions
+/// (without Mach-O's leading underscore): zig's Mach-O linker ignores
+/// `-exported_symbols_list`, so after link-time optimisation has made every
+/// other symbol internal, these remain: the linker's own image header and DSO
+/// handle, and two symbols of Rust's precompiled standard library, its
+/// unwinding personality and the empty panic payload. None is an FMI name,
+/// so no importer can mistake one for an FMI function.
+fn is_linker_residue(name: &str) -> bool {
+    matches!(
+        name,
+        "_mh_dylib_header" | "__dso_handle" | "rust_eh_personality"
+    ) || (name.starts_with("_RNvNtCs") && name.ends_with("3std9panicking11EMPTY_PANIC"))
+}
+
+/// The code directory's flag for an ad-hoc signature (`CS_ADHOC`).
+const CS_ADHOC: u32 = 0x2;
+
+/// Inspects the binary `bytes` that is to be packed for `platform`, and
+/// returns what it found, one fact a line, or every requirement it misses.
+pub fn inspect(platform: &Platform, bytes: &[u8]) -> Result<Vec<String>, Vec<String>> {
+    let mut account = Account::default();
+    match platform.format {
+        Format::Elf {
+            architecture,
+            newest_glibc,
+        } => inspect_elf(bytes, architecture, newest_glibc, &mut account),
+        Format::Pe => inspect_pe(bytes, &mut account),
+        Format::MachOUniversal { slices } => {
+            inspect_universal(bytes, &platform.library_name(), slices, &mut account)
+        }
+    }
+    account.into_result()
+}
+
+/// Facts found and requirements missed.
+#[derive(Default)]
+struct Account {
+    facts: Vec<String>,
+    faults: Vec<String>,
+}
+
+impl Account {
+    fn fact(&mut self, fact: String) {
+        self.facts.push(fact);
+    }
+
+    /// Records `fact` if `holds`, else `fault`.
+    fn require(&mut self, holds: bool, fact: String, fault: String) {
+        if holds {
+            self.facts.push(fact);
+        } else {
+            self.faults.push(fault);
+        }
+    }
+
+    fn fault(&mut self, fault: String) {
+        self.faults.push(fault);
+    }
+
+    fn into_result(self) -> Result<Vec<String>, Vec<String>> {
+        if self.faults.is_empty() {
+            Ok(self.facts)
+        } else {
+            Err(self.faults)
+        }
+    }
+}
+
+/// Checks that `exported` (symbol names with the platform's prefix removed)
+/// are exactly the FMI 2.0 functions.
+fn check_exports(exported: &BTreeSet<String>, what: &str, account: &mut Account) {
+    let expected: BTreeSet<String> = FMI2_FUNCTIONS.iter().map(|name| name.to_string()).collect();
+    let missing: Vec<&String> = expected.difference(exported).collect();
+    let extra: Vec<&String> = exported.difference(&expected).collect();
+    account.require(
+        missing.is_empty() && extra.is_empty(),
+        format!(
+            "{what}exports exactly the {} FMI 2.0 functions",
+            expected.len()
+        ),
+        format!(
+            "{what}must export exactly the {} FMI 2.0 functions; it lacks {} and also exports {} \
+             symbol(s){}",
+            expected.len(),
+            listing(&missing),
+            extra.len(),
+            if extra.is_empty() {
+                String::new()
+            } else {
+                format!(", e.g. {}", listing(&extra[..extra.len().min(5)]))
+            }
+        ),
+    );
+}
+
+fn listing<T: AsRef<str>>(items: &[T]) -> String {
+    if items.is_empty() {
+        "nothing".to_string()
+    } else {
+        items
+            .iter()
+            .map(AsRef::as_ref)
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+fn inspect_elf(
+    bytes: &[u8],
+    architecture: Architecture,
+    newest_glibc: Option<(u32, u32)>,
+    account: &mut Account,
+) {
+    let file = match ElfFile64::<object::Endianness>::parse(bytes) {
+        Ok(file) => file,
+        Err(error) => return account.fault(format!("is not a 64-bit ELF file: {error}")),
+    };
+    account.require(
+        file.architecture() == architecture,
+        format!("ELF shared library for {architecture:?}"),
+        format!(
+            "is an ELF file for {:?}, not {architecture:?}",
+            file.architecture()
+        ),
+    );
+    let exported: BTreeSet<String> = file
+        .exports()
+        .unwrap_or_default()
+        .iter()
+        .map(|export| String::from_utf8_lossy(export.name()).into_owned())
+        .collect();
+    check_exports(&exported, "", account);
+
+    match needed_libraries(&file) {
+        Ok(needed) => {
+            let foreign: Vec<&String> = needed
+                .iter()
+                .filter(|name| !LINUX_SYSTEM_LIBRARIES.contains(&name.as_str()))
+                .collect();
+            account.require(
+                foreign.is_empty(),
+                format!("links only glibc: {}", listing(&needed)),
+                format!(
+                    "needs {} beside glibc; an FMU's binary can only count on glibc",
+                    listing(&foreign)
+                ),
+            );
+        }
+        Err(error) => account.fault(format!("has an unreadable dynamic section: {error}")),
+    }
+
+    match newest_glibc_version(&file) {
+        Ok(Some(newest)) => {
+            let text = format!("GLIBC_{}.{}", newest.0, newest.1);
+            match newest_glibc {
+                Some(limit) => account.require(
+                    newest <= limit,
+                    format!(
+                        "needs glibc {}.{} at most (symbol version {text})",
+                        newest.0, newest.1
+                    ),
+                    format!(
+                        "needs {text}, newer than glibc {}.{} that the build targets",
+                        limit.0, limit.1
+                    ),
+                ),
+                None => account.fact(format!(
+                    "needs {text} (the host's glibc: the full build targets an older one)"
+                )),
+            }
+        }
+        Ok(None) => account.fact("needs no versioned glibc symbol".to_string()),
+        Err(error) => account.fault(format!("has unreadable symbol versions: {error}")),
+    }
+
+    let unstripped: Vec<&str> = file
+        .sections()
+        .filter_map(|section| section.name().ok())
+        .filter(|name| *name == ".symtab" || name.starts_with(".debug"))
+        .collect();
+    account.require(
+        unstripped.is_empty(),
+        "stripped: no .symtab, no debug sections".to_string(),
+        format!("is not stripped: it has {}", listing(&unstripped)),
+    );
+}
+
+/// The `DT_NEEDED` entries of the dynamic section.
+fn needed_libraries(file: &ElfFile64<object::Endianness>) -> object::Result<Vec<String>> {
+    let endian = file.endian();
+    let sections = file.elf_section_table();
+    let Some((entries, strings_index)) = sections.dynamic(endian, file.data())? else {
+        return Ok(Vec::new());
+    };
+    let strings = sections.strings(endian, file.data(), strings_index)?;
+    let mut needed = Vec::new();
+    for entry in entries {
+        if entry.tag32(endian) == Some(object::elf::DT_NEEDED) {
+            let name = entry.string(endian, strings)?;
+            needed.push(String::from_utf8_lossy(name).into_owned());
+        }
+    }
+    Ok(needed)
+}
+
+/// The newest `GLIBC_x.y` version among the binary's needed symbol versions.
+fn newest_glibc_version(
+    file: &ElfFile64<object::Endianness>,
+) -> object::Result<Option<(u32, u32)>> {
+    let endian = file.endian();
+    let sections = file.elf_section_table();
+    let Some((mut needs, strings_index)) = sections.gnu_verneed(endian, file.data())? else {
+        return Ok(None);
+    };
+    let strings = sections.strings(endian, file.data(), strings_index)?;
+    let mut newest = None;
+    while let Some((_, mut versions)) = needs.next()? {
+        while let Some(version) = versions.next()? {
+            let name = String::from_utf8_lossy(version.name(endian, strings)?).into_owned();
+            if let Some(parsed) = parse_glibc_version(&name) {
+                newest = newest.max(Some(parsed));
+            }
+        }
+    }
+    Ok(newest)
+}
+
+/// `GLIBC_2.17` as `(2, 17)`; `GLIBC_2.2.5` as `(2, 2)`; other names `None`.
+pub fn parse_glibc_version(name: &str) -> Option<(u32, u32)> {
+    let mut parts = name.strip_prefix("GLIBC_")?.split('.');
+    let major = parts.next()?.parse().ok()?;
+    let minor = parts.next()?.parse().ok()?;
+    Some((major, minor))
+}
+
+fn inspect_pe(bytes: &[u8], account: &mut Account) {
+    let file = match object::read::pe::PeFile64::parse(bytes) {
+        Ok(file) => file,
+        Err(error) => return account.fault(format!("is not a 64-bit PE file: {error}")),
+    };
+    account.require(
+        file.architecture() == Architecture::X86_64,
+        "PE DLL for X86_64".to_string(),
+        format!("is a PE file for {:?}, not X86_64", file.architecture()),
+    );
+    let exported: BTreeSet<String> = file
+        .exports()
+        .unwrap_or_default()
+        .iter()
+        .map(|export| String::from_utf8_lossy(export.name()).into_owned())
+        .collect();
+    check_exports(&exported, "", account);
+
+    let imported: BTreeSet<String> = file
+        .imports()
+        .unwrap_or_default()
+        .iter()
+        .map(|import| String::from_utf8_lossy(import.library()).to_ascii_lowercase())
+        .collect();
+    let foreign: Vec<&String> = imported
+        .iter()
+        .filter(|dll| {
+            !(WINDOWS_SYSTEM_LIBRARIES.contains(&dll.as_str()) || dll.starts_with("api-ms-win-"))
+        })
+        .collect();
+    let imported: Vec<&String> = imported.iter().collect();
+    account.require(
+        foreign.is_empty(),
+        format!("imports only Windows system DLLs: {}", listing(&imported)),
+        format!(
+            "imports {}, which Windows does not have: it would have to be shipped beside the FMU",
+            listing(&foreign)
+        ),
+    );
+    account.require(
+        file.symbols().next().is_none(),
+        "stripped: no COFF symbol table".to_string(),
+        "is not stripped: it has a COFF symbol table".to_string(),
+    );
+}
+
+/// A universal Mach-O: one slice for each of `slices`, each with its oldest
+/// macOS version.
+fn inspect_universal(
+    bytes: &[u8],
+    library_name: &str,
+    slices: &[(Architecture, (u32, u32))],
+    account: &mut Account,
+) {
+    let fat = match MachOFatFile32::parse(bytes) {
+        Ok(fat) => fat,
+        Err(error) => return account.fault(format!("is not a universal Mach-O file: {error}")),
+    };
+    let found: Vec<Architecture> = fat.arches().iter().map(FatArch::architecture).collect();
+    let expected: Vec<Architecture> = slices
+        .iter()
+        .map(|(architecture, _)| *architecture)
+        .collect();
+    account.require(
+        found.len() == expected.len() && expected.iter().all(|a| found.contains(a)),
+        format!("universal Mach-O with {found:?}"),
+        format!("is a universal Mach-O with {found:?}; it must hold {expected:?}"),
+    );
+    for arch in fat.arches() {
+        let architecture = arch.architecture();
+        let Some(&(_, oldest_macos)) = slices.iter().find(|(a, _)| *a == architecture) else {
+            continue;
+        };
+        let what = format!("{architecture:?} ");
+        match arch.data(bytes) {
+            Ok(slice) => inspect_macho_slice(slice, &what, library_name, oldest_macos, account),
+            Err(error) => account.fault(format!("{what}slice is out of the file: {error}")),
+        }
+    }
+}
+
+fn inspect_macho_slice(
+    slice: &[u8],
+    what: &str,
+    library_name: &str,
+    oldest_macos: (u32, u32),
+    account: &mut Account,
+) {
+    let file = match MachOFile64::<object::Endianness>::parse(slice) {
+        Ok(file) => file,
+        Err(error) => return account.fault(format!("{what}slice is not a Mach-O file: {error}")),
+    };
+    let mut exported: BTreeSet<String> = file
+        .exports()
+        .unwrap_or_default()
+        .iter()
+        .map(|export| {
+            let name = String::from_utf8_lossy(export.name());
+            name.strip_prefix('_').unwrap_or(&name).to_string()
+        })
+        .collect();
+    let residue: Vec<String> = exported
+        .iter()
+        .filter(|name| is_linker_residue(name))
+        .cloned()
+        .collect();
+    exported.retain(|name| !is_linker_residue(name));
+    check_exports(&exported, what, account);
+    if !residue.is_empty() {
+        account.fact(format!(
+            "{what}also exports {} symbols that zig's Mach-O linker, which ignores the list of \
+             symbols to export, cannot hide: {}",
+            residue.len(),
+            listing(&residue)
+        ));
+    }
+
+    let imports = file.imports().unwrap_or_default();
+    let foreign: BTreeSet<String> = imports
+        .iter()
+        .filter(|import| import.library() != LIBSYSTEM.as_bytes())
+        .map(|import| {
+            format!(
+                "{} (from {})",
+                String::from_utf8_lossy(import.name()),
+                String::from_utf8_lossy(import.library())
+            )
+        })
+        .collect();
+    let foreign: Vec<&String> = foreign.iter().collect();
+    account.require(
+        foreign.is_empty(),
+        format!(
+            "{what}takes all of its {} undefined symbols from libSystem",
+            imports.len()
+        ),
+        format!(
+            "{what}has undefined symbols from elsewhere than libSystem: {}",
+            listing(&foreign[..foreign.len().min(5)])
+        ),
+    );
+
+    let commands = match load_commands(&file) {
+        Ok(commands) => commands,
+        Err(error) => return account.fault(format!("{what}has unreadable load commands: {error}")),
+    };
+    account.require(
+        commands.linked == [LIBSYSTEM],
+        format!("{what}links only {LIBSYSTEM}"),
+        format!(
+            "{what}links {}; it may link only {LIBSYSTEM}",
+            listing(&commands.linked)
+        ),
+    );
+    let neutral_name = format!("@rpath/{library_name}");
+    account.require(
+        commands.install_name.as_deref() == Some(neutral_name.as_str()),
+        format!("{what}install name {neutral_name}"),
+        format!(
+            "{what}has the install name {:?}; it must be {neutral_name}, which names no folder \
+             of the machine it was built on",
+            commands.install_name
+        ),
+    );
+    match commands.minimum_macos {
+        Some(minimum) => account.require(
+            minimum <= oldest_macos,
+            format!("{what}loads on macOS {}.{} and later", minimum.0, minimum.1),
+            format!(
+                "{what}needs macOS {}.{}; it must load on {}.{}",
+                minimum.0, minimum.1, oldest_macos.0, oldest_macos.1
+            ),
+        ),
+        None => account.fault(format!(
+            "{what}states no minimum macOS version (no LC_BUILD_VERSION)"
+        )),
+    }
+    let local_symbols = file
+        .symbols()
+        .filter(|symbol| symbol.is_local() && !symbol.is_undefined())
+        .count();
+    account.require(
+        local_symbols == 0,
+        format!("{what}stripped: no local symbols"),
+        format!("{what}is not stripped: it has {local_symbols} local symbols"),
+    );
+    if file.architecture() == Architecture::Aarch64 {
+        match commands.code_signature {
+            Some((offset, size)) => match check_ad_hoc_signature(slice, offset, size) {
+                Ok(fact) => account.fact(format!("{what}{fact}")),
+                Err(fault) => account.fault(format!("{what}{fault}")),
+            },
+            None => account.fault(format!(
+                "{what}has no code signature; macOS on arm64 loads only signed code"
+            )),
+        }
+    }
+}
+
+/// What the load commands of one Mach-O slice say.
+struct LoadCommands {
+    linked: Vec<String>,
+    install_name: Option<String>,
+    minimum_macos: Option<(u32, u32)>,
+    code_signature: Option<(usize, usize)>,
+}
+
+fn load_commands(file: &MachOFile64<object::Endianness>) -> object::Result<LoadCommands> {
+    let endian = file.endian();
+    let mut commands = file.macho_header().load_commands(endian, file.data(), 0)?;
+    let mut found = LoadCommands {
+        linked: Vec::new(),
+        install_name: None,
+        minimum_macos: None,
+        code_signature: None,
+    };
+    let text = |bytes: &[u8]| String::from_utf8_lossy(bytes).into_owned();
+    while let Some(command) = commands.next()? {
+        match command.variant()? {
+            object::read::macho::LoadCommandVariant::Dylib(dylib) => {
+                found
+                    .linked
+                    .push(text(command.string(endian, dylib.dylib.name)?));
+            }
+            object::read::macho::LoadCommandVariant::IdDylib(dylib) => {
+                found.install_name = Some(text(command.string(endian, dylib.dylib.name)?));
+            }
+            object::read::macho::LoadCommandVariant::BuildVersion(build) => {
+                found.minimum_macos = Some(version_of(build.minos.get(endian)));
+            }
+            object::read::macho::LoadCommandVariant::VersionMin(version) => {
+                found.minimum_macos = Some(version_of(version.version.get(endian)));
+            }
+            object::read::macho::LoadCommandVariant::LinkeditData(data)
+                if command.cmd() == macho::LC_CODE_SIGNATURE =>
+            {
+                found.code_signature = Some((
+                    data.dataoff.get(endian) as usize,
+                    data.datasize.get(endian) as usize,
+                ));
+            }
+            _ => {}
+        }
+    }
+    Ok(found)
+}
+
+/// A Mach-O version `xxxx.yy.zz` packed as `0xXXXXYYZZ`, without the patch.
+fn version_of(packed: u32) -> (u32, u32) {
+    (packed >> 16, (packed >> 8) & 0xff)
+}
+
+/// Checks the embedded signature at `offset..offset + size` of `slice`: a
+/// super blob whose code directory is ad hoc, hashes with SHA-256, and holds
+/// the hash of every page of the file up to its code limit.
+fn check_ad_hoc_signature(slice: &[u8], offset: usize, size: usize) -> Result<String, String> {
+    // The signature's structures are big-endian (Apple's cs_blobs.h).
+    let be32 = |at: usize| -> Result<u32, String> {
+        slice
+            .get(at..at + 4)
+            .map(|b| u32::from_be_bytes([b[0], b[1], b[2], b[3]]))
+            .ok_or(format!("has a code signature cut short at byte {at}"))
+    };
+    let blob = slice
+        .get(offset..offset + size)
+        .ok_or("has a code signature outside the file")?;
+    if be32(offset)? != 0xfade_0cc0 || blob.len() < 12 {
+        return Err("has a code signature that is not an embedded signature blob".into());
+    }
+    let count = be32(offset + 8)? as usize;
+    let mut directory = None;
+    for index in 0..count {
+        let entry = offset + 12 + 8 * index;
+        if be32(entry)? == 0 {
+            directory = Some(offset + be32(entry + 4)? as usize);
+        }
+    }
+    let at = directory.ok_or("has a code signature without a code directory")?;
+    if be32(at)? != 0xfade_0c02 {
+        return Err("has a code directory with the wrong magic number".into());
+    }
+    let flags = be32(at + 12)?;
+    let hash_offset = be32(at + 16)? as usize;
+    let identity_offset = be32(at + 20)? as usize;
+    let code_slots = be32(at + 28)? as usize;
+    let code_limit = be32(at + 32)? as usize;
+    let header = slice
+        .get(at + 36..at + 40)
+        .ok_or("has a short code directory")?;
+    let (hash_size, hash_type, page_shift) = (header[0] as usize, header[1], header[3]);
+    if flags & CS_ADHOC == 0 {
+        return Err(format!(
+            "has a code signature that is not ad hoc (flags {flags:#x})"
+        ));
+    }
+    if hash_type != 2 || hash_size != 32 {
+        return Err(format!(
+            "has code hashes of type {hash_type} and {hash_size} bytes; expected SHA-256"
+        ));
+    }
+    let page = 1usize << page_shift;
+    if code_limit > slice.len() || code_slots != code_limit.div_ceil(page) {
+        return Err(format!(
+            "has {code_slots} page hashes for a code limit of {code_limit} bytes"
+        ));
+    }
+    for slot in 0..code_slots {
+        let start = slot * page;
+        let computed = Sha256::digest(&slice[start..(start + page).min(code_limit)]);
+        let stored_at = at + hash_offset + slot * hash_size;
+        let stored = slice
+            .get(stored_at..stored_at + hash_size)
+            .ok_or("has page hashes outside the file")?;
+        if computed.as_slice() != stored {
+            return Err(format!(
+                "has a code signature whose hash of page {slot} does not match the page"
+            ));
+        }
+    }
+    let identity: String = slice[at + identity_offset..]
+        .iter()
+        .take_while(|&&byte| byte != 0)
+        .map(|&byte| char::from(byte))
+        .collect();
+    Ok(format!(
+        "ad-hoc signed as \"{identity}\": all {code_slots} page hashes (SHA-256) match"
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn glibc_versions_are_read_from_their_names() {
+        assert_eq!(parse_glibc_version("GLIBC_2.17"), Some((2, 17)));
+        assert_eq!(parse_glibc_version("GLIBC_2.2.5"), Some((2, 2)));
+        assert_eq!(parse_glibc_version("GLIBC_2.34"), Some((2, 34)));
+        assert_eq!(parse_glibc_version("GCC_3.0"), None);
+        assert_eq!(parse_glibc_version("GLIBC_PRIVATE"), None);
+        // Versions compare as numbers, not as text.
+        assert!(parse_glibc_version("GLIBC_2.9") < parse_glibc_version("GLIBC_2.17"));
+    }
+
+    #[test]
+    fn exports_other_than_the_fmi_functions_are_named() {
+        let mut exported: BTreeSet<String> =
+            FMI2_FUNCTIONS.iter().map(|name| name.to_string()).collect();
+        let mut account = Account::default();
+        check_exports(&exported, "", &mut account);
+        assert!(account.faults.is_empty(), "{:?}", account.faults);
+
+        exported.remove("fmi2DoStep");
+        exported.insert("rust_begin_unwind".to_string());
+        let mut account = Account::default();
+        check_exports(&exported, "x86_64 ", &mut account);
+        let fault = account.into_result().expect_err("refused");
+        assert!(fault[0].contains("lacks fmi2DoStep"), "{fault:?}");
+        assert!(fault[0].contains("rust_begin_unwind"), "{fault:?}");
+    }
+
+    /// The archive the tests check: `$SINGLETRACK_FMU`, or what `cargo xtask
+    /// fmu` wrote.
+    fn packaged_archive() -> std::path::PathBuf {
+        match std::env::var_os(crate::packaged_fmu::FMU_VARIABLE) {
+            Some(path) => path.into(),
+            None => {
+                let workspace = crate::workspace::Workspace::locate().expect("the workspace");
+                crate::package::archive_path(&workspace).expect("the archive's path")
+            }
+        }
+    }
+
+    #[test]
+    fn every_packed_binary_passes_its_checks() {
+        let archive = packaged_archive();
+        let mut packed = 0;
+        for platform in crate::platforms::ALL.iter() {
+            let Some(folder) = platform.fmi2_folder else {
+                continue;
+            };
+            let name = format!("binaries/{folder}/{}", platform.library_name());
+            let bytes = crate::package::read_entry(&archive, &name)
+                .unwrap_or_else(|e| panic!("{e} (run `cargo xtask fmu` first)"));
+            let facts =
+                inspect(platform, &bytes).unwrap_or_else(|faults| panic!("{name}: {faults:#?}"));
+            assert!(
+                facts
+                    .iter()
+                    .any(|fact| fact.contains("exports exactly the 44")),
+                "{facts:?}"
+            );
+            packed += 1;
+        }
+        assert_eq!(packed, 3, "linux64, win64 and darwin64");
+    }
+
+    #[test]
+    fn a_binary_of_another_format_is_refused() {
+        let archive = packaged_archive();
+        let linux = crate::package::read_entry(&archive, "binaries/linux64/SingleTrack.so")
+            .expect("the Linux binary (run `cargo xtask fmu` first)");
+        let [_, windows, macos, aarch64] = &crate::platforms::ALL;
+        for platform in [windows, macos, aarch64] {
+            let faults = inspect(platform, &linux).expect_err("the wrong format");
+            assert!(!faults.is_empty());
+        }
+        let faults = inspect(aarch64, &linux).expect_err("x86_64, not aarch64");
+        assert!(faults[0].contains("not Aarch64"), "{faults:?}");
+    }
+
+    #[test]
+    fn macho_versions_unpack_major_and_minor() {
+        assert_eq!(version_of(0x000a_0d00), (10, 13));
+        assert_eq!(version_of(0x000b_0000), (11, 0));
+        assert_eq!(version_of(0x000f_0102), (15, 1));
+    }
+}
