@@ -195,7 +195,10 @@ impl Simulation {
     /// or pulls away, and `cos(beta)`, where a spinning car turns tail first
     /// or forwards again (positive exactly while it moves forwards).
     pub fn event_indicators(&self) -> [f64; NUMBER_OF_EVENT_INDICATORS] {
-        [self.motion_indicator(), self.variables.state.beta.cos()]
+        [
+            self.motion_indicator(),
+            libm::cos(self.variables.state.beta),
+        ]
     }
 
     /// The event indicator of the mode: positive while the car rolls, at

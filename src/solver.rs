@@ -9,6 +9,10 @@
 //! event function, located to the resolution of `f64` by re-taking the step
 //! with the length the Illinois variant of regula falsi finds), and the step
 //! size it found is kept for the next call.
+//!
+//! The step-size control's powers are `libm::pow`, not the C library's
+//! `pow` that `f64::powf` calls, so that the steps, like the model's values,
+//! are the same bits on every platform (see [`crate::model`]).
 
 use std::fmt;
 
@@ -376,7 +380,7 @@ fn step_factor(error: f64) -> f64 {
     if error == 0.0 {
         MAX_FACTOR
     } else {
-        (SAFETY * error.powf(-0.2)).clamp(MIN_FACTOR, MAX_FACTOR)
+        (SAFETY * libm::pow(error, -0.2)).clamp(MIN_FACTOR, MAX_FACTOR)
     }
 }
 
@@ -463,6 +467,9 @@ fn scaled_norm<const N: usize>(
     let sum: f64 = (0..N)
         .map(|i| {
             let scale = tolerances.absolute[i] + tolerances.relative * y[i].abs().max(z[i].abs());
+            // powi is no C library call: LLVM multiplies out a small
+            // constant power, or calls compiler-builtins' __powidf2 (debug
+            // builds), which squares the same way on every platform.
             (e[i] / scale).powi(2)
         })
         .sum();
@@ -496,7 +503,7 @@ fn initial_step<S: OdeSystem<N>, const N: usize>(
     let h1 = if largest <= 1e-15 {
         (h0 * 1e-3).max(1e-6)
     } else {
-        (0.01 / largest).powf(0.2)
+        libm::pow(0.01 / largest, 0.2)
     };
     ((100.0 * h0).min(h1), 1)
 }
@@ -524,7 +531,7 @@ mod tests {
 
     #[test]
     fn oscillator_error_shrinks_with_the_tolerance() {
-        let exact = Vector2::new(10f64.cos(), -(10f64.sin()));
+        let exact = Vector2::new(libm::cos(10.0), -libm::sin(10.0));
         let mut previous = f64::INFINITY;
         for relative in [1e-4, 1e-7, 1e-10] {
             let mut solver = DormandPrince::default();
@@ -579,7 +586,7 @@ mod tests {
         let arrival = DormandPrince::default()
             .integrate(&Growth, 0.0, SVector::<f64, 1>::repeat(1.0), 2.0, &tol)
             .unwrap();
-        assert!((arrival.y[0] - 2f64.exp()).abs() / 2f64.exp() < 1e-8);
+        assert!((arrival.y[0] - libm::exp(2.0)).abs() / libm::exp(2.0) < 1e-8);
         assert!(arrival.statistics.accepted > 0);
     }
 

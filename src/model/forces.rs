@@ -78,7 +78,7 @@ impl Heading {
     /// from where it reaches 0. (Decided at each evaluation, the forces take
     /// `cos(beta) = 0` as forwards; no `f64` angle has a cosine of exactly 0.)
     pub fn of(beta: f64) -> Self {
-        if beta.cos() > 0.0 {
+        if libm::cos(beta) > 0.0 {
             Heading::Forwards
         } else {
             Heading::TailFirst
@@ -90,7 +90,7 @@ impl<T: Scalar> HeldInputs<T> {
     /// What `u` fixes for the vehicle `p`.
     #[allow(non_snake_case)]
     pub fn new(p: &Parameters, u: &Inputs<T>) -> Self {
-        let (sin_delta, cos_delta) = u.delta.sin_cos();
+        let (sin_delta, cos_delta) = u.delta.sine_cosine();
         let (F_zf, F_zr) = axle_loads(p);
         Self {
             inputs: *u,
@@ -127,7 +127,7 @@ impl<T: Scalar> HeldInputs<T> {
 /// every change of sign of its own small velocity along it, and the
 /// integrator would grind through that chattering.
 pub fn forces<T: Scalar>(p: &Parameters, s: &State<T>, u: &Inputs<T>) -> Forces<T> {
-    forces_held(p, &HeldInputs::new(p, u), s, s.beta.sin_cos())
+    forces_held(p, &HeldInputs::new(p, u), s, s.beta.sine_cosine())
 }
 
 /// [`forces`] with the inputs' share computed already, and `sin(beta)`,
@@ -260,14 +260,14 @@ fn contact_velocities<T: Scalar>(
 /// and is continuous where it changes direction. At rest, or where a contact
 /// point does not move sideways, the slip angle is 0.
 pub fn slip_angles<T: Scalar>(p: &Parameters, s: &State<T>, delta: T) -> (T, T) {
-    let contact = contact_velocities(p, s, s.beta.sin_cos(), delta.sin_cos(), None);
+    let contact = contact_velocities(p, s, s.beta.sine_cosine(), delta.sine_cosine(), None);
     slip_angles_from(&contact, delta)
 }
 
 fn slip_angles_from<T: Scalar>(c: &ContactVelocities<T>, delta: T) -> (T, T) {
     let slip = |across: T, along: T| {
         if across.re() != 0.0 {
-            -across.divided_by(along.abs()).atan()
+            -across.divided_by(along.abs()).arctangent()
         } else if along.re() != 0.0 {
             // No sideways motion: the slip angle is +0, whatever the sign of
             // the zero across, and as arctan is the identity to first order
@@ -279,7 +279,7 @@ fn slip_angles_from<T: Scalar>(c: &ContactVelocities<T>, delta: T) -> (T, T) {
     };
     let alpha_r = slip(c.rear_across, c.rear_along);
     let alpha_f = if c.rear_along.re() > 0.0 && c.front_along.re() > 0.0 {
-        delta - c.front_lateral.divided_by(c.rear_along).atan()
+        delta - c.front_lateral.divided_by(c.rear_along).arctangent()
     } else {
         slip(c.front_across, c.front_along)
     };
@@ -301,18 +301,18 @@ pub fn lateral_force<T: Scalar>(
 ) -> T {
     match model {
         // F_s = cAT1 * arctan(cAT2 * alpha)
-        TyreModel::AT => (alpha * cAT2).atan() * cAT1,
+        TyreModel::AT => (alpha * cAT2).arctangent() * cAT1,
         // F_s = D * sin(C * arctan(B*alpha - E*(B*alpha - arctan(B*alpha))))
         TyreModel::Pacejka => {
             let b_alpha = alpha * B;
-            ((b_alpha - (b_alpha - b_alpha.atan()) * E).atan() * C).sin() * D
+            ((b_alpha - (b_alpha - b_alpha.arctangent()) * E).arctangent() * C).sine() * D
         }
     }
 }
 
 /// Pedal weighting `f1(phi) = 1 - exp(-3*phi)`.
 pub fn pedal_weight<T: Scalar>(phi: T) -> T {
-    T::from(1.0) - (phi * -3.0).exp()
+    T::from(1.0) - (phi * -3.0).exponential()
 }
 
 /// Full-load torque `f2(w) = -37.8 + 1.54*w - 0.0019*w^2` [N m].
@@ -366,7 +366,7 @@ mod tests {
     use super::*;
 
     fn contact_at(p: &Parameters, s: &State, delta: f64) -> ContactVelocities {
-        contact_velocities(p, s, s.beta.sin_cos(), delta.sin_cos(), None)
+        contact_velocities(p, s, libm::sincos(s.beta), libm::sincos(delta), None)
     }
 
     fn slope(f: impl Fn(f64) -> f64) -> f64 {
@@ -388,8 +388,9 @@ mod tests {
                 w_z,
                 ..State::default()
             };
-            let note_f = delta - ((p.l_f * w_z - v * beta.sin()) / (v * beta.cos())).atan();
-            let note_r = ((p.l_r * w_z + v * beta.sin()) / (v * beta.cos())).atan();
+            let (sin_beta, cos_beta) = libm::sincos(beta);
+            let note_f = delta - libm::atan((p.l_f * w_z - v * sin_beta) / (v * cos_beta));
+            let note_r = libm::atan((p.l_r * w_z + v * sin_beta) / (v * cos_beta));
             assert_eq!(slip_angles(&p, &s, delta), (note_f, note_r));
         }
     }
@@ -521,7 +522,7 @@ mod tests {
         let w = 300.0;
         assert_eq!(engine_torque(0.0, w), -34.9 - 0.04775 * w);
         let full = -37.8 + 1.54 * w - 0.0019 * w * w;
-        let f1 = 1.0 - (-3.0f64).exp();
+        let f1 = 1.0 - libm::exp(-3.0);
         assert!(
             (engine_torque(1.0, w) - (f1 * full + (1.0 - f1) * (-34.9 - 0.04775 * w))).abs()
                 < 1e-12

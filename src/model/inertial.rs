@@ -37,7 +37,7 @@ impl InertialState {
     /// The inertial state of a state of equations of motion I: the velocity
     /// has size `v` and direction `psi - beta`.
     pub fn from_state(s: &State) -> Self {
-        let (sin_course, cos_course) = (s.psi - s.beta).sin_cos();
+        let (sin_course, cos_course) = libm::sincos(s.psi - s.beta);
         Self {
             x: s.x,
             y: s.y,
@@ -54,8 +54,8 @@ impl InertialState {
         State {
             x: self.x,
             y: self.y,
-            v: self.x_dot.hypot(self.y_dot),
-            beta: wrap_angle(self.psi - self.y_dot.atan2(self.x_dot)),
+            v: libm::hypot(self.x_dot, self.y_dot),
+            beta: wrap_angle(self.psi - libm::atan2(self.y_dot, self.x_dot)),
             psi: self.psi,
             w_z: self.psi_dot,
         }
@@ -92,7 +92,7 @@ impl InertialState {
 pub fn inertial_derivatives(p: &Parameters, z: &InertialState, u: &Inputs) -> InertialState {
     let f = forces(p, &z.to_state(), u);
     let (a_x, a_y) = body_accelerations(p, &f, u.delta);
-    let (sin_psi, cos_psi) = z.psi.sin_cos();
+    let (sin_psi, cos_psi) = libm::sincos(z.psi);
     InertialState {
         x: z.x_dot,
         y: z.y_dot,

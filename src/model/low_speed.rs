@@ -63,7 +63,7 @@ pub fn dynamic_weight<T: Scalar>(p: &Parameters, v: T) -> T {
 pub fn kinematic_side_slip<T: Scalar>(p: &Parameters, delta: T) -> (T, T) {
     let ratio = delta.tangent() * p.l_r / p.wheel_base();
     (
-        -ratio.atan(),
+        -ratio.arctangent(),
         ratio.fused_mul_add(ratio, T::from(1.0)).sqrt().recip(),
     )
 }
@@ -88,8 +88,8 @@ pub fn kinematic_acceleration<T: Scalar>(
     u: &Inputs<T>,
     f: &Forces<T>,
 ) -> T {
-    ((f.F_lr - f.F_Ax) * s.beta.cos() + f.F_lf * (u.delta + s.beta).cos() + f.F_Ay * s.beta.sin())
-        / p.m
+    let (sin_beta, cos_beta) = s.beta.sine_cosine();
+    ((f.F_lr - f.F_Ax) * cos_beta + f.F_lf * (u.delta + s.beta).cosine() + f.F_Ay * sin_beta) / p.m
 }
 
 /// [`kinematic_acceleration`] of the car at rest in state `s`: positive when
@@ -145,12 +145,12 @@ mod tests {
         let p = Parameters::default();
         for delta in [-0.5, -0.1, 0.02, 0.3, 0.5] {
             let (beta, cos_beta) = kinematic_side_slip(&p, delta);
-            assert!((cos_beta - beta.cos()).abs() < 1e-15);
+            assert!((cos_beta - libm::cos(beta)).abs() < 1e-15);
             let v = 3.0;
             let s = State {
                 v,
                 beta,
-                w_z: v * cos_beta * delta.tan() / p.wheel_base(),
+                w_z: v * cos_beta * libm::tan(delta) / p.wheel_base(),
                 ..State::default()
             };
             let (alpha_f, alpha_r) = super::super::slip_angles(&p, &s, delta);

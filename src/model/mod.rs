@@ -10,6 +10,13 @@
 //! exact directional derivatives ([`directional_derivatives`]). The
 //! parameters are always `f64`: nothing is differentiated with respect to
 //! them.
+//!
+//! Every sine, arctangent or exponential, in the model and in the solver,
+//! comes from the `libm` crate rather than the platform's C library: one
+//! implementation, so the same bits on every platform, and a study reruns
+//! identically anywhere (see [`Scalar`]). The generic functions call it
+//! through [`Scalar`]'s methods (`sine`, `arctangent`, ...), code on `f64`
+//! alone calls `libm::` directly.
 
 mod forces;
 mod inertial;

@@ -25,7 +25,7 @@ pub fn derivatives_held<T: Scalar>(
     s: &State<T>,
     motion: Motion,
 ) -> State<T> {
-    let beta = s.beta.sin_cos();
+    let beta = s.beta.sine_cosine();
     let f = forces_held(p, held, s, beta);
     derivatives_from_forces(p, held, s, &f, beta, motion)
 }
@@ -43,7 +43,7 @@ fn derivatives_from_forces<T: Scalar>(
         return note_derivatives(p, held, s, f, beta);
     }
     let (v_dot, beta_dot, w_z_dot) = kinematic_derivatives(p, s, &held.inputs, f, motion);
-    let (sin_course, cos_course) = (s.psi - s.beta).sin_cos();
+    let (sin_course, cos_course) = (s.psi - s.beta).sine_cosine();
     let mut blended = State {
         x: s.v * cos_course,
         y: s.v * sin_course,
@@ -75,7 +75,7 @@ fn note_derivatives<T: Scalar>(
     let (sin_delta, cos_delta) = (held.sin_delta, held.cos_delta);
     let sin_delta_beta = sin_delta * cos_beta + cos_delta * sin_beta;
     let cos_delta_beta = cos_delta * cos_beta - sin_delta * sin_beta;
-    let (sin_course, cos_course) = (s.psi - s.beta).sin_cos();
+    let (sin_course, cos_course) = (s.psi - s.beta).sine_cosine();
 
     let rear_longitudinal = f.F_lr - f.F_Ax;
     let rear_lateral = f.F_sr - f.F_Ay;
@@ -104,7 +104,7 @@ fn note_derivatives<T: Scalar>(
 /// `w_z' = psi'' = [F_sf*l_f*cos(delta) - F_sr*l_r - F_Ay*e_SP + F_lf*l_f*sin(delta)] / I_zz`,
 /// the same in both forms of the equations of motion.
 pub fn yaw_acceleration<T: Scalar>(p: &Parameters, f: &Forces<T>, delta: T) -> T {
-    let (sin_delta, cos_delta) = delta.sin_cos();
+    let (sin_delta, cos_delta) = delta.sine_cosine();
     yaw_acceleration_of(p, f, sin_delta, cos_delta)
 }
 
@@ -117,7 +117,7 @@ fn yaw_acceleration_of<T: Scalar>(p: &Parameters, f: &Forces<T>, sin_delta: T, c
 /// motion II"): `a_x = (F_lr - F_Ax + F_lf*cos(delta) - F_sf*sin(delta)) / m`,
 /// `a_y = (F_sr - F_Ay + F_lf*sin(delta) + F_sf*cos(delta)) / m`.
 pub fn body_accelerations<T: Scalar>(p: &Parameters, f: &Forces<T>, delta: T) -> (T, T) {
-    let (sin_delta, cos_delta) = delta.sin_cos();
+    let (sin_delta, cos_delta) = delta.sine_cosine();
     body_accelerations_of(p, f, sin_delta, cos_delta)
 }
 
@@ -163,7 +163,7 @@ pub fn outputs_held_in<T: Scalar>(
     s: &State<T>,
     motion: Motion,
 ) -> Outputs<T> {
-    let beta = s.beta.sin_cos();
+    let beta = s.beta.sine_cosine();
     let f = forces_held(p, held, s, beta);
     outputs_of_in(
         p,
@@ -193,7 +193,7 @@ pub fn evaluate_held<T: Scalar>(
     s: &State<T>,
     motion: Motion,
 ) -> (State<T>, Evaluation<T>) {
-    let beta = s.beta.sin_cos();
+    let beta = s.beta.sine_cosine();
     let f = forces_held(p, held, s, beta);
     let derivative = derivatives_from_forces(p, held, s, &f, beta, motion);
     let evaluation = Evaluation {
