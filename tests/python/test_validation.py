@@ -29,13 +29,25 @@ def test_fmpy_validation_finds_no_problems(fmu_path):
     assert problems == []
 
 
-def test_archive_holds_model_description_linux_binary_and_documentation(fmu_path):
+#: docs/fmu.md, "Platforms": the binaries of the archive.
+BINARIES = ("binaries/linux64/SingleTrack.so",
+            "binaries/win64/SingleTrack.dll",
+            "binaries/darwin64/SingleTrack.dylib")
+
+
+def test_archive_holds_model_description_binaries_and_documentation(fmu_path):
     with zipfile.ZipFile(fmu_path) as archive:
         names = set(archive.namelist())
-    for required in ("modelDescription.xml",
-                     "binaries/linux64/SingleTrack.so",
-                     "documentation/index.html"):
+    for required in ("modelDescription.xml", *BINARIES, "documentation/index.html"):
         assert required in names, f"{required} missing from {sorted(names)}"
+    assert {name for name in names if name.startswith("binaries/")} == set(BINARIES)
+
+
+def test_fmpy_lists_the_three_platforms(fmu_path):
+    assert sorted(fmpy.supported_platforms(fmu_path)) == ["darwin64", "linux64", "win64"]
+    # What `fmpy info` prints.
+    from fmpy.util import fmu_info
+    assert "Platforms          darwin64, linux64, win64" in fmu_info(fmu_path)
 
 
 def test_default_experiment_is_ten_seconds_at_tolerance_1e_6(model_description):

@@ -413,6 +413,9 @@ fn compare(runs: &[Run]) -> Result<String, String> {
                 failures.push(format!("{}: {check}: {worst:e}", run.platform.tuple));
             }
         }
+        if run.platform.tuple == reference.platform.tuple {
+            continue;
+        }
         found.retain(|key, _| !key.starts_with("resumed"));
         let largest = differences(&expected, &found)
             .map_err(|error| format!("{}: {error}", run.platform.tuple))?;

@@ -241,3 +241,56 @@ pub fn host() -> Result<&'static Platform, String> {
         ))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_specification_lists_every_platform_and_its_folder() {
+        let specification = include_str!("../../docs/fmu.md");
+        for platform in &ALL {
+            assert!(
+                specification.contains(&format!("| {} |", platform.summary)),
+                "docs/fmu.md's table of platforms lacks \"{}\"",
+                platform.summary
+            );
+            if let Some(folder) = platform.fmi2_folder {
+                let binary = format!("`binaries/{folder}/{}`", platform.library_name());
+                assert!(
+                    specification.contains(&binary),
+                    "docs/fmu.md lacks {binary}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn zig_targets_name_their_rust_target_and_glibc() {
+        assert_eq!(
+            rust_target("x86_64-unknown-linux-gnu.2.17"),
+            "x86_64-unknown-linux-gnu"
+        );
+        assert_eq!(rust_target("aarch64-apple-darwin"), "aarch64-apple-darwin");
+        assert_eq!(
+            LINUX_AARCH64.build.rust_targets(),
+            ["aarch64-unknown-linux-gnu"]
+        );
+    }
+
+    #[test]
+    fn each_macos_slice_has_its_oldest_version() {
+        assert_eq!(
+            MACOS_UNIVERSAL.oldest_macos("x86_64-apple-darwin"),
+            Some(OLDEST_MACOS_X86_64)
+        );
+        assert_eq!(
+            MACOS_UNIVERSAL.oldest_macos("aarch64-apple-darwin"),
+            Some(OLDEST_MACOS_ARM64)
+        );
+        assert_eq!(
+            LINUX_X86_64.oldest_macos("x86_64-unknown-linux-gnu.2.17"),
+            None
+        );
+    }
+}
