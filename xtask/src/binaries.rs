@@ -13,9 +13,8 @@ use std::collections::BTreeSet;
 
 use object::macho;
 use object::read::elf::{Dyn as _, ElfFile64};
-use object::read::macho::{FatArch, MachHeader, MachOFatFile32, MachOFile64};
+use object::read::macho::{FatArch, MachHeader, MachOFatFile32, MachOFile64, Nlist};
 use object::{Architecture, Object, ObjectSection, ObjectSymbol};
-use sha2::{Digest, Sha256};
 
 use crate::platforms::{Format, Platform};
 
@@ -100,22 +99,15 @@ const WINDOWS_SYSTEM_LIBRARIES: [&str; 9] = [
 /// The one library a macOS binary may link: the system's libSystem.
 const LIBSYSTEM: &str = "/usr/lib/libSystem.B.dylib";
 
-/// The symbols a zig-linked macOS binary exports beside the FMI functions
-/// (without Mach-O's leading underscore): zig's Mach-O linker ignores
-/// `-exported_symbols_list`, so after link-time optimisation has made every
-/// other symbol internal, these remain: the linker's own image header and DSO
-/// handle, and two symbols of Rust's precompiled standard library, its
-/// unwinding personality and the empty panic payload. None is an FMI name,
-/// so no importer can mistake one for an FMI function.
-fn is_linker_residue(name: &str) -> bool {
-    matches!(
-        name,
-        "_mh_dylib_header" | "__dso_handle" | "rust_eh_personality"
-    ) || (name.starts_with("_RNvNtCs") && name.ends_with("3std9panicking11EMPTY_PANIC"))
+/// A Mach-O symbol's name without the underscore C names get.
+fn unprefixed(name: &str) -> String {
+    name.strip_prefix('_').unwrap_or(name).to_string()
 }
 
-/// The code directory's flag for an ad-hoc signature (`CS_ADHOC`).
-const CS_ADHOC: u32 = 0x2;
+/// Whether the Mach-O symbol `name` is one of the FMI 2.0 functions.
+pub fn is_fmi2_function(name: &str) -> bool {
+    FMI2_FUNCTIONS.contains(&unprefixed(name).as_str())
+}
 
 /// Inspects the binary `bytes` that is to be packed for `platform`, and
 /// returns what it found, one fact a line, or every requirement it misses.
@@ -427,30 +419,22 @@ fn inspect_macho_slice(
         Ok(file) => file,
         Err(error) => return account.fault(format!("{what}slice is not a Mach-O file: {error}")),
     };
-    let mut exported: BTreeSet<String> = file
-        .exports()
-        .unwrap_or_default()
-        .iter()
-        .map(|export| {
-            let name = String::from_utf8_lossy(export.name());
-            name.strip_prefix('_').unwrap_or(&name).to_string()
-        })
-        .collect();
-    let residue: Vec<String> = exported
-        .iter()
-        .filter(|name| is_linker_residue(name))
-        .cloned()
-        .collect();
-    exported.retain(|name| !is_linker_residue(name));
-    check_exports(&exported, what, account);
-    if !residue.is_empty() {
-        account.fact(format!(
-            "{what}also exports {} symbols that zig's Mach-O linker, which ignores the list of \
-             symbols to export, cannot hide: {}",
-            residue.len(),
-            listing(&residue)
-        ));
+    // What dyld finds: the export trie.
+    match crate::macho::exports(slice) {
+        Ok(trie) => {
+            let exported: BTreeSet<String> =
+                trie.iter().map(|export| unprefixed(&export.name)).collect();
+            check_exports(&exported, &format!("{what}export trie: "), account);
+        }
+        Err(error) => account.fault(format!("{what}has an unreadable export trie: {error}")),
     }
+    // What `nm -gU` lists: the external symbols defined in the symbol table.
+    let external: BTreeSet<String> = file
+        .symbols()
+        .filter(|symbol| symbol.is_global() && !symbol.is_undefined())
+        .filter_map(|symbol| symbol.name().ok().map(unprefixed))
+        .collect();
+    check_exports(&external, &format!("{what}symbol table: "), account);
 
     let imports = file.imports().unwrap_or_default();
     let foreign: BTreeSet<String> = imports
@@ -512,9 +496,12 @@ fn inspect_macho_slice(
             "{what}states no minimum macOS version (no LC_BUILD_VERSION)"
         )),
     }
+    // Private external symbols (N_PEXT) are what was made private of the
+    // exports: they stay, local, in the table, as Apple's linker leaves them.
     let local_symbols = file
         .symbols()
         .filter(|symbol| symbol.is_local() && !symbol.is_undefined())
+        .filter(|symbol| symbol.macho_symbol().n_type() & macho::N_PEXT == 0)
         .count();
     account.require(
         local_symbols == 0,
@@ -591,76 +578,18 @@ fn version_of(packed: u32) -> (u32, u32) {
 /// super blob whose code directory is ad hoc, hashes with SHA-256, and holds
 /// the hash of every page of the file up to its code limit.
 fn check_ad_hoc_signature(slice: &[u8], offset: usize, size: usize) -> Result<String, String> {
-    // The signature's structures are big-endian (Apple's cs_blobs.h).
-    let be32 = |at: usize| -> Result<u32, String> {
-        slice
-            .get(at..at + 4)
-            .map(|b| u32::from_be_bytes([b[0], b[1], b[2], b[3]]))
-            .ok_or(format!("has a code signature cut short at byte {at}"))
-    };
-    let blob = slice
-        .get(offset..offset + size)
-        .ok_or("has a code signature outside the file")?;
-    if be32(offset)? != 0xfade_0cc0 || blob.len() < 12 {
-        return Err("has a code signature that is not an embedded signature blob".into());
-    }
-    let count = be32(offset + 8)? as usize;
-    let mut directory = None;
-    for index in 0..count {
-        let entry = offset + 12 + 8 * index;
-        if be32(entry)? == 0 {
-            directory = Some(offset + be32(entry + 4)? as usize);
-        }
-    }
-    let at = directory.ok_or("has a code signature without a code directory")?;
-    if be32(at)? != 0xfade_0c02 {
-        return Err("has a code directory with the wrong magic number".into());
-    }
-    let flags = be32(at + 12)?;
-    let hash_offset = be32(at + 16)? as usize;
-    let identity_offset = be32(at + 20)? as usize;
-    let code_slots = be32(at + 28)? as usize;
-    let code_limit = be32(at + 32)? as usize;
-    let header = slice
-        .get(at + 36..at + 40)
-        .ok_or("has a short code directory")?;
-    let (hash_size, hash_type, page_shift) = (header[0] as usize, header[1], header[3]);
-    if flags & CS_ADHOC == 0 {
-        return Err(format!(
-            "has a code signature that is not ad hoc (flags {flags:#x})"
-        ));
-    }
-    if hash_type != 2 || hash_size != 32 {
-        return Err(format!(
-            "has code hashes of type {hash_type} and {hash_size} bytes; expected SHA-256"
-        ));
-    }
-    let page = 1usize << page_shift;
-    if code_limit > slice.len() || code_slots != code_limit.div_ceil(page) {
-        return Err(format!(
-            "has {code_slots} page hashes for a code limit of {code_limit} bytes"
-        ));
-    }
-    for slot in 0..code_slots {
-        let start = slot * page;
-        let computed = Sha256::digest(&slice[start..(start + page).min(code_limit)]);
-        let stored_at = at + hash_offset + slot * hash_size;
-        let stored = slice
-            .get(stored_at..stored_at + hash_size)
-            .ok_or("has page hashes outside the file")?;
-        if computed.as_slice() != stored {
+    let directory = crate::macho::code_directory(slice, offset, size)?;
+    for slot in 0..directory.code_slots {
+        let at = directory.hashes_at + 32 * slot;
+        if crate::macho::page_hash(slice, &directory, slot)[..] != slice[at..at + 32] {
             return Err(format!(
                 "has a code signature whose hash of page {slot} does not match the page"
             ));
         }
     }
-    let identity: String = slice[at + identity_offset..]
-        .iter()
-        .take_while(|&&byte| byte != 0)
-        .map(|&byte| char::from(byte))
-        .collect();
     Ok(format!(
-        "ad-hoc signed as \"{identity}\": all {code_slots} page hashes (SHA-256) match"
+        "ad-hoc signed as \"{}\" (flags {:#x}): all {} page hashes (SHA-256) match",
+        directory.identity, directory.flags, directory.code_slots
     ))
 }
 

@@ -15,12 +15,16 @@
 //!
 //! Every binary is stripped (`CARGO_PROFILE_RELEASE_STRIP`), and the macOS
 //! one gets the neutral install name `@rpath/SingleTrack.dylib` and the
-//! oldest macOS versions of [`crate::platforms`].
+//! oldest macOS versions of [`crate::platforms`]; since zig's Mach-O linker
+//! exports more than the FMI functions, the rest are taken out of each slice
+//! ([`crate::macho`]) before the two are joined.
 
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use crate::binaries;
+use crate::macho;
 use crate::platforms::{self, Build, MODEL_IDENTIFIER, Platform};
 use crate::process;
 use crate::python_env;
@@ -144,8 +148,18 @@ fn join_universal(
 ) -> Result<PathBuf, String> {
     let mut files = Vec::new();
     for slice in slices {
-        files
-            .push(fs::read(slice).map_err(|e| format!("could not read {}: {e}", slice.display()))?);
+        let mut bytes =
+            fs::read(slice).map_err(|e| format!("could not read {}: {e}", slice.display()))?;
+        let hidden = macho::keep_only_exports(&mut bytes, binaries::is_fmi2_function)
+            .map_err(|error| format!("{}: {error}", slice.display()))?;
+        if !hidden.is_empty() {
+            println!(
+                "{}: exports only the FMI functions now; no longer exported: {}",
+                slice.display(),
+                hidden.join(", ")
+            );
+        }
+        files.push(bytes);
     }
     let joined = universal_macho(&files)?;
     let path = workspace
