@@ -640,6 +640,17 @@ mod tests {
     #[test]
     fn every_packed_binary_passes_its_checks() {
         let archive = packaged_archive();
+        let names: Vec<String> = crate::package::list_archive(&archive)
+            .unwrap_or_else(|e| panic!("{e} (run `cargo xtask fmu` first)"))
+            .into_iter()
+            .map(|(name, ..)| name)
+            .collect();
+        assert!(
+            names.iter().any(|name| name.starts_with("binaries/win64/")),
+            "{} holds no Windows binary: it is a host-only build (`cargo xtask fmu --host`), \
+             and these tests check the full build's; run `cargo xtask fmu`",
+            archive.display()
+        );
         let mut packed = 0;
         for platform in crate::platforms::ALL.iter() {
             let Some(folder) = platform.fmi2_folder else {

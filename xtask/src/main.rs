@@ -64,9 +64,10 @@ Tasks:
           here (Linux x86_64; Windows under Wine; Linux aarch64 under qemu-user), exchange
           serialized FMU states between them, and compare every result with Linux x86_64
   test    Install missing system packages (libclang, valgrind, python3-venv), package
-          the FMU, run memcheck, prepare .venv (beside those), then run `cargo test
-          --all-targets` for each package and pytest on tests/python with SINGLETRACK_FMU
-          set to the packaged FMU; the summary gives each step's time
+          the FMU for every platform, run memcheck and the platform checks (installing
+          Wine, qemu-user and Debian's aarch64 glibc), prepare .venv (beside those), then
+          run `cargo test --all-targets` for each package and pytest on tests/python with
+          SINGLETRACK_FMU set to the packaged FMU; the summary gives each step's time
   bench [--runs N]
           Run the criterion benchmarks (cargo bench), the packaged FMU natively,
           through fmpy, and the same model in NumPy + scipy on a 60 s sine steer

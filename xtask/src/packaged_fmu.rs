@@ -9,7 +9,6 @@
 
 use std::ffi::{CStr, CString, c_char};
 use std::fs;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::ptr::{null, null_mut};
 
@@ -17,6 +16,7 @@ use crate::fmi2_types::*;
 use libloading::Library;
 
 use crate::model_description::ModelDescription;
+use crate::package::read_entry;
 
 // The FMI 2.0 functions (fmi2FunctionTypes.h) that xtask calls.
 pub type Instantiate = unsafe extern "C" fn(
@@ -73,11 +73,7 @@ impl PackagedFmu {
     /// `binaries/linux64/<modelIdentifier>.so` into the folder `unpack_to`,
     /// and loads it.
     pub fn load(archive: &Path, unpack_to: &Path) -> Result<Self, String> {
-        let mut zip = zip::ZipArchive::new(
-            fs::File::open(archive).map_err(|e| format!("{}: {e}", archive.display()))?,
-        )
-        .map_err(|e| format!("{} is not a zip archive: {e}", archive.display()))?;
-        let xml = read_entry(&mut zip, "modelDescription.xml")?;
+        let xml = read_entry(archive, "modelDescription.xml")?;
         let description = ModelDescription::parse(&String::from_utf8_lossy(&xml))?;
         let model_identifier = description
             .co_simulation
@@ -85,7 +81,7 @@ impl PackagedFmu {
             .map(|cs| cs.model_identifier.clone())
             .ok_or("the model description has no <CoSimulation>")?;
         let binary = unpack_to.join(format!("{model_identifier}.so"));
-        let bytes = read_entry(&mut zip, &format!("binaries/linux64/{model_identifier}.so"))?;
+        let bytes = read_entry(archive, &format!("binaries/linux64/{model_identifier}.so"))?;
         replace_file(&binary, &bytes)?;
         // SAFETY: the library is the FMU's own binary, whose initialisers do
         // nothing but set up the Rust runtime.
@@ -206,15 +202,4 @@ fn replace_file(path: &Path, bytes: &[u8]) -> Result<(), String> {
             path.display()
         )
     })
-}
-
-fn read_entry(zip: &mut zip::ZipArchive<fs::File>, name: &str) -> Result<Vec<u8>, String> {
-    let mut entry = zip
-        .by_name(name)
-        .map_err(|e| format!("the archive has no {name}: {e}"))?;
-    let mut bytes = Vec::new();
-    entry
-        .read_to_end(&mut bytes)
-        .map_err(|e| format!("cannot read {name}: {e}"))?;
-    Ok(bytes)
 }
