@@ -187,6 +187,21 @@ fn check_exports(exported: &BTreeSet<String>, what: &str, account: &mut Account)
     );
 }
 
+/// The names of the symbols the ELF or PE file exports; an unreadable table
+/// is a fault of its own.
+fn export_names<'data>(file: &impl Object<'data>, account: &mut Account) -> BTreeSet<String> {
+    match file.exports() {
+        Ok(exports) => exports
+            .iter()
+            .map(|export| String::from_utf8_lossy(export.name()).into_owned())
+            .collect(),
+        Err(error) => {
+            account.fault(format!("has an unreadable table of exports: {error}"));
+            BTreeSet::new()
+        }
+    }
+}
+
 fn listing<T: AsRef<str>>(items: &[T]) -> String {
     if items.is_empty() {
         "nothing".to_string()
@@ -217,13 +232,7 @@ fn inspect_elf(
             file.architecture()
         ),
     );
-    let exported: BTreeSet<String> = file
-        .exports()
-        .unwrap_or_default()
-        .iter()
-        .map(|export| String::from_utf8_lossy(export.name()).into_owned())
-        .collect();
-    check_exports(&exported, "", account);
+    check_exports(&export_names(&file, account), "", account);
 
     match needed_libraries(&file) {
         Ok(needed) => {
@@ -337,13 +346,7 @@ fn inspect_pe(bytes: &[u8], account: &mut Account) {
         "PE DLL for X86_64".to_string(),
         format!("is a PE file for {:?}, not X86_64", file.architecture()),
     );
-    let exported: BTreeSet<String> = file
-        .exports()
-        .unwrap_or_default()
-        .iter()
-        .map(|export| String::from_utf8_lossy(export.name()).into_owned())
-        .collect();
-    check_exports(&exported, "", account);
+    check_exports(&export_names(&file, account), "", account);
 
     let imported: BTreeSet<String> = file
         .imports()

@@ -19,12 +19,12 @@
 //! exports more than the FMI functions, the rest are taken out of each slice
 //! ([`crate::macho`]) before the two are joined.
 
-use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use crate::binaries;
 use crate::macho;
+use crate::package;
 use crate::platforms::{self, Build, MODEL_IDENTIFIER, Platform};
 use crate::process;
 use crate::python_env;
@@ -148,8 +148,7 @@ fn join_universal(
 ) -> Result<PathBuf, String> {
     let mut files = Vec::new();
     for slice in slices {
-        let mut bytes =
-            fs::read(slice).map_err(|e| format!("could not read {}: {e}", slice.display()))?;
+        let mut bytes = package::read(slice)?;
         let hidden = macho::keep_only_exports(&mut bytes, binaries::is_fmi2_function)
             .map_err(|error| format!("{}: {error}", slice.display()))?;
         if !hidden.is_empty() {
@@ -166,10 +165,7 @@ fn join_universal(
         .target_dir()
         .join("universal-apple-darwin/release")
         .join(platform.cargo_output(FMU_PACKAGE));
-    if let Some(folder) = path.parent() {
-        fs::create_dir_all(folder).map_err(|e| format!("{}: {e}", folder.display()))?;
-    }
-    fs::write(&path, joined).map_err(|e| format!("could not write {}: {e}", path.display()))?;
+    package::write_file(&path, &joined)?;
     Ok(path)
 }
 

@@ -138,7 +138,8 @@ pub fn package_fmu(workspace: &Workspace, selection: Selection) -> Result<PathBu
     Ok(archive)
 }
 
-fn write_file(path: &Path, bytes: &[u8]) -> Result<(), String> {
+/// Writes `bytes` to `path`, creating its folder first.
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), String> {
     if let Some(folder) = path.parent() {
         fs::create_dir_all(folder)
             .map_err(|error| format!("could not create {}: {error}", folder.display()))?;
@@ -233,7 +234,8 @@ fn model_identifier(description: &ModelDescription) -> Result<&str, String> {
     }
 }
 
-fn read(path: &Path) -> Result<Vec<u8>, String> {
+/// The bytes of the file at `path`, or an error that names it.
+pub fn read(path: &Path) -> Result<Vec<u8>, String> {
     fs::read(path).map_err(|error| format!("could not read {}: {error}", path.display()))
 }
 

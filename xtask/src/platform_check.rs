@@ -24,6 +24,7 @@ use std::process::Command;
 
 use crate::cross_build::{self, MINGW_GCC};
 use crate::model_description::ModelDescription;
+use crate::package::{read, read_entry, write_file as write};
 use crate::platforms::{self, Platform, Runner};
 use crate::process;
 use crate::system_packages::{self, Package};
@@ -94,7 +95,7 @@ pub fn run(workspace: &Workspace, archive: &Path) -> Result<String, String> {
         .filter(|platform| platform.runner != Runner::None)
         .collect();
     cross_build::install_tools(workspace, &runnable)?;
-    let xml = crate::package::read_entry(archive, "modelDescription.xml")?;
+    let xml = read_entry(archive, "modelDescription.xml")?;
     let description = ModelDescription::parse(&String::from_utf8_lossy(&xml))?;
     let plan_path = workspace.platforms_dir().join("plan.txt");
     write(&plan_path, plan(&description)?.as_bytes())?;
@@ -184,7 +185,7 @@ fn prepare<'a>(
     fs::create_dir_all(&folder).map_err(|e| format!("{}: {e}", folder.display()))?;
     let library = folder.join(platform.library_name());
     let bytes = match platform.fmi2_folder {
-        Some(fmi2_folder) => crate::package::read_entry(
+        Some(fmi2_folder) => read_entry(
             archive,
             &format!("binaries/{fmi2_folder}/{}", platform.library_name()),
         )?,
@@ -380,12 +381,12 @@ fn compare(runs: &[Run]) -> Result<String, String> {
     let expected = read_records(&reference.results())?;
     // The resumed runs continue the default experiment: their records are
     // the default experiment's second half.
+    let half = steps_in_default(&expected) / 2;
     let expected_resumed: Records = expected
         .iter()
         .filter(|(key, _)| series_of(key) == "default")
         .filter_map(|(key, values)| {
             let step: usize = key.rsplit_once('.')?.1.parse().ok()?;
-            let half = steps_in_default(&expected) / 2;
             (step > half).then(|| (format!("resumed.{step}"), values.clone()))
         })
         .collect();
@@ -462,17 +463,6 @@ fn describe(difference: f64) -> String {
     } else {
         format!("{difference:.1e}")
     }
-}
-
-fn read(path: &Path) -> Result<Vec<u8>, String> {
-    fs::read(path).map_err(|e| format!("could not read {}: {e}", path.display()))
-}
-
-fn write(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    if let Some(folder) = path.parent() {
-        fs::create_dir_all(folder).map_err(|e| format!("{}: {e}", folder.display()))?;
-    }
-    fs::write(path, bytes).map_err(|e| format!("could not write {}: {e}", path.display()))
 }
 
 fn make_executable(path: &Path) -> Result<(), String> {

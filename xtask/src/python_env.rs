@@ -31,10 +31,9 @@ pub fn prepare_venv(venv: &Path, requirements_path: &Path) -> Result<PathBuf, St
             requirements_path.display()
         )
     })?;
-    let venv = venv.to_path_buf();
-    let python = venv_python(&venv);
+    let python = venv_python(venv);
     if !python.is_file() {
-        create_venv(&venv)?;
+        create_venv(venv)?;
     }
     let stamp = venv.join(STAMP_FILE);
     if is_installed(&stamp, &requirements) {

@@ -476,6 +476,47 @@ impl Instance<'_> {
         (status, state)
     }
 
+    /// The event iteration of Model Exchange, in event mode:
+    /// `fmi2NewDiscreteStates`, then `fmi2EnterContinuousTimeMode`; reads the
+    /// states into `x` when they changed (or always, with `read_states`) and
+    /// the event indicators into `z`.
+    fn event_iteration(
+        &self,
+        x: &mut [f64; STATES],
+        z: &mut [f64; INDICATORS],
+        read_states: bool,
+    ) -> Result<(), String> {
+        let mut info = fmi2EventInfo {
+            newDiscreteStatesNeeded: fmi2False,
+            terminateSimulation: fmi2False,
+            nominalsOfContinuousStatesChanged: fmi2False,
+            valuesOfContinuousStatesChanged: fmi2False,
+            nextEventTimeDefined: fmi2False,
+            nextEventTime: 0.0,
+        };
+        let api = self.api();
+        unsafe {
+            ok(
+                (api.fmi2NewDiscreteStates)(self.c, &mut info),
+                "fmi2NewDiscreteStates",
+            )?;
+            ok(
+                (api.fmi2EnterContinuousTimeMode)(self.c),
+                "fmi2EnterContinuousTimeMode",
+            )?;
+            if read_states || info.valuesOfContinuousStatesChanged == fmi2True {
+                ok(
+                    (api.fmi2GetContinuousStates)(self.c, x.as_mut_ptr(), STATES),
+                    "fmi2GetContinuousStates",
+                )?;
+            }
+            ok(
+                (api.fmi2GetEventIndicators)(self.c, z.as_mut_ptr(), INDICATORS),
+                "fmi2GetEventIndicators",
+            )
+        }
+    }
+
     /// Steps from `from` to the plan's stop time and returns the outputs at
     /// every `every`-th communication point (and the last).
     fn run_to_stop(&self, from: usize, every: usize) -> Result<Vec<(usize, Vec<f64>)>, String> {
@@ -721,35 +762,10 @@ fn model_exchange(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
     let api = fmu.api;
     let c = instance.c;
     instance.initialize(0.0, &[("v", 3.0), ("F_B", 6000.0)], &[("gear", 1)])?;
-    let mut info = fmi2EventInfo {
-        newDiscreteStatesNeeded: fmi2False,
-        terminateSimulation: fmi2False,
-        nominalsOfContinuousStatesChanged: fmi2False,
-        valuesOfContinuousStatesChanged: fmi2False,
-        nextEventTimeDefined: fmi2False,
-        nextEventTime: 0.0,
-    };
     let mut events = 0usize;
     let mut x = [0.0; STATES];
     let mut z = [0.0; INDICATORS];
-    unsafe {
-        ok(
-            (api.fmi2NewDiscreteStates)(c, &mut info),
-            "fmi2NewDiscreteStates",
-        )?;
-        ok(
-            (api.fmi2EnterContinuousTimeMode)(c),
-            "fmi2EnterContinuousTimeMode",
-        )?;
-        ok(
-            (api.fmi2GetContinuousStates)(c, x.as_mut_ptr(), STATES),
-            "fmi2GetContinuousStates",
-        )?;
-        ok(
-            (api.fmi2GetEventIndicators)(c, z.as_mut_ptr(), INDICATORS),
-            "fmi2GetEventIndicators",
-        )?;
-    }
+    instance.event_iteration(&mut x, &mut z, true)?;
     let steps = steps_of(6.0, RK4_STEP);
     let inputs = |t: f64| -> [(&str, f64); 3] {
         if t < 2.0 {
@@ -803,27 +819,8 @@ fn model_exchange(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
         let crossed = before.iter().zip(&z).any(|(a, b)| (*a > 0.0) != (*b > 0.0));
         if crossed {
             events += 1;
-            unsafe {
-                ok((api.fmi2EnterEventMode)(c), "fmi2EnterEventMode")?;
-                ok(
-                    (api.fmi2NewDiscreteStates)(c, &mut info),
-                    "fmi2NewDiscreteStates",
-                )?;
-                ok(
-                    (api.fmi2EnterContinuousTimeMode)(c),
-                    "fmi2EnterContinuousTimeMode",
-                )?;
-                if info.valuesOfContinuousStatesChanged == fmi2True {
-                    ok(
-                        (api.fmi2GetContinuousStates)(c, x.as_mut_ptr(), STATES),
-                        "fmi2GetContinuousStates",
-                    )?;
-                }
-                ok(
-                    (api.fmi2GetEventIndicators)(c, z.as_mut_ptr(), INDICATORS),
-                    "fmi2GetEventIndicators",
-                )?;
-            }
+            unsafe { ok((api.fmi2EnterEventMode)(c), "fmi2EnterEventMode")? };
+            instance.event_iteration(&mut x, &mut z, false)?;
             records.numbers(&format!("me.event.{events}"), &[t + h]);
         }
         if (k + 1) % 10 == 0 {
