@@ -401,6 +401,17 @@ fn home(variable: &Variable) -> &'static str {
     }
 }
 
+/// The `Role` of a variable: what it is to the model.
+fn role(variable: &Variable) -> &'static str {
+    match home(variable) {
+        "inputs" => "Input",
+        "parameters" => "Parameter",
+        "state" => "State",
+        "derivatives" => "Derivative",
+        _ => "Output",
+    }
+}
+
 /// The Rust name of a variable: its own, or `der_x` for `der(x)`.
 fn identifier(name: &str) -> String {
     match name.strip_prefix("der(").and_then(|n| n.strip_suffix(')')) {
@@ -544,13 +555,13 @@ fn generate(md: &ModelDescription) -> String {
     for v in &variables {
         writeln!(
             w,
-            "    Variable {{ name: {:?}, value_reference: {}, kind: Kind::{}, causality: Causality::{}, variability: Variability::{}, home: Home::{}, start: {}, min: {}, max: {}, nominal: {} }},",
+            "    Variable {{ name: {:?}, value_reference: {}, kind: Kind::{}, causality: Causality::{}, variability: Variability::{}, role: Role::{}, start: {}, min: {}, max: {}, nominal: {} }},",
             v.name,
             v.value_reference,
             v.kind,
             capitalised(&v.causality),
             capitalised(&v.variability),
-            capitalised(home(v)),
+            role(v),
             option_f64(&v.start),
             option_f64(&v.min),
             option_f64(&v.max),

@@ -59,20 +59,20 @@ pub enum Variability {
     Continuous,
 }
 
-/// Which of the model's structs holds a variable.
+/// What a variable is to the model, and so which of its structs holds it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Home {
+pub enum Role {
     /// A field of [`Parameters`].
-    Parameters,
+    Parameter,
     /// A field of [`Inputs`].
-    Inputs,
+    Input,
     /// A field of [`State`]: an output whose start value is the initial state.
     State,
     /// A field of [`Outputs`], computed from the others.
-    Outputs,
+    Output,
     /// A field of the time derivative of the [`State`], `der(x)` and so on,
     /// computed from the others.
-    Derivatives,
+    Derivative,
 }
 
 /// One `<ScalarVariable>`.
@@ -83,7 +83,7 @@ pub struct Variable {
     pub kind: Kind,
     pub causality: Causality,
     pub variability: Variability,
-    pub home: Home,
+    pub role: Role,
     pub start: Option<f64>,
     pub min: Option<f64>,
     pub max: Option<f64>,
@@ -203,9 +203,9 @@ mod tests {
                 &variables.inputs,
                 crate::model::Motion::Rolling,
             );
-            match v.home {
-                Home::Outputs => assert!(outputs.real(v.value_reference).is_some(), "{}", v.name),
-                Home::Derivatives => assert!(
+            match v.role {
+                Role::Output => assert!(outputs.real(v.value_reference).is_some(), "{}", v.name),
+                Role::Derivative => assert!(
                     derivatives.derivative(v.value_reference).is_some(),
                     "{}",
                     v.name

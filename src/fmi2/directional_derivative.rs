@@ -20,7 +20,7 @@
 use crate::fmi2::instance::{Instance, Outcome};
 use crate::fmi2::state_machine::Interface;
 use crate::fmi2::types::fmi2Status;
-use crate::interface::{Home, Kind, ValueReference, Variable, Variables};
+use crate::interface::{Kind, Role, ValueReference, Variable, Variables};
 use crate::model::{self, Inputs, State, StateVector};
 
 impl Instance {
@@ -83,9 +83,9 @@ impl Instance {
         let variable = Variable::find(vr)
             .ok_or_else(|| format!("value reference {vr} is not a variable of this FMU"))?;
         let name = variable.name;
-        let admissible = match (variable.home, self.interface) {
-            (Home::Inputs, _) => variable.kind == Kind::Real,
-            (Home::State, Interface::ModelExchange) => true,
+        let admissible = match (variable.role, self.interface) {
+            (Role::Input, _) => variable.kind == Kind::Real,
+            (Role::State, Interface::ModelExchange) => true,
             _ => false,
         };
         if admissible {
@@ -108,9 +108,9 @@ impl Instance {
 fn unknown(vr: ValueReference) -> Result<&'static Variable, String> {
     let variable = Variable::find(vr)
         .ok_or_else(|| format!("value reference {vr} is not a variable of this FMU"))?;
-    match variable.home {
-        Home::Outputs | Home::Derivatives | Home::State => Ok(variable),
-        Home::Inputs | Home::Parameters => Err(format!(
+    match variable.role {
+        Role::Output | Role::Derivative | Role::State => Ok(variable),
+        Role::Input | Role::Parameter => Err(format!(
             "{} (value reference {vr}) is no unknown of a directional derivative; \
              the unknowns are the outputs and the state derivatives",
             variable.name

@@ -12,7 +12,7 @@ use crate::fmi2::snapshot::FmuStates;
 use crate::fmi2::state_machine::{Interface, Phase};
 use crate::fmi2::types::{fmi2CoSimulation, fmi2ModelExchange, fmi2Status, fmi2Type};
 use crate::interface::{
-    Causality, DEFAULT_EXPERIMENT, GUID, Home, Kind, STATE_DERIVATIVES, VARIABLES, ValueReference,
+    Causality, DEFAULT_EXPERIMENT, GUID, Kind, Role, STATE_DERIVATIVES, VARIABLES, ValueReference,
     Variability, Variable,
 };
 use crate::model::{Motion, Outputs, State};
@@ -425,13 +425,13 @@ impl Instance {
         let variable = variable_of_kind(vr, kind)?;
         let phase = self.episode.phase;
         let name = variable.name;
-        match variable.home {
-            Home::Outputs => {
+        match variable.role {
+            Role::Output => {
                 return Err(format!(
                     "{name} (value reference {vr}) is an output computed by the model; it cannot be set"
                 ));
             }
-            Home::Derivatives => {
+            Role::Derivative => {
                 return Err(format!(
                     "{name} (value reference {vr}) is a state derivative computed by the model; it cannot be set"
                 ));
@@ -451,14 +451,14 @@ impl Instance {
                  call fmi2EnterEventMode first (setting it to its current value is accepted)"
             ));
         }
-        if phase == Phase::ContinuousTimeMode && variable.home == Home::State {
+        if phase == Phase::ContinuousTimeMode && variable.role == Role::State {
             return Err(format!(
                 "{name} (value reference {vr}) is a continuous state; in continuous-time mode \
                  the solver sets it with fmi2SetContinuousStates"
             ));
         }
         if initialized && variable.causality != Causality::Input {
-            let what = if variable.home == Home::State {
+            let what = if variable.role == Role::State {
                 "the initial value of a state"
             } else {
                 "a fixed parameter"

@@ -22,7 +22,7 @@ use std::ffi::c_void;
 
 use crate::fmi2::instance::{Episode, Experiment, MIN_TOLERANCE};
 use crate::fmi2::state_machine::Phase;
-use crate::interface::{GUID, Home, Kind, VARIABLES, Variables};
+use crate::interface::{GUID, Kind, Role, VARIABLES, Variables};
 use crate::model::{Heading, Motion};
 
 const MAGIC: &[u8; 4] = b"STFS";
@@ -101,7 +101,7 @@ fn payload_size() -> usize {
 fn stored_variables() -> impl Iterator<Item = &'static crate::interface::Variable> {
     VARIABLES
         .iter()
-        .filter(|v| !matches!(v.home, Home::Outputs | Home::Derivatives))
+        .filter(|v| !matches!(v.role, Role::Output | Role::Derivative))
 }
 
 /// Writes `episode` into `out`, which must be [`serialized_size`] bytes long.
