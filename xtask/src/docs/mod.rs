@@ -5,15 +5,13 @@
 //! rendered by [`markdown`], so that it exists once. Where the Markdown has a
 //! marker, the page inserts a block computed from the model description
 //! ([`BLOCKS`]: the variable tables of [`interface`], the lists of
-//! [`model_exchange`] and [`directional_derivatives`], the figures of
-//! [`model`]), so the page always matches the `modelDescription.xml` packed
-//! beside it.
+//! [`model_exchange`] and [`directional_derivatives`]), so the page always
+//! matches the `modelDescription.xml` packed beside it.
 
 mod directional_derivatives;
 mod html;
 mod interface;
 mod markdown;
-mod model;
 mod model_exchange;
 
 use crate::model_description::ModelDescription;
@@ -33,11 +31,7 @@ const IMAGES: [Image; 1] = [Image {
 
 /// Every block of the page, by the name of its marker
 /// `<!-- generated: NAME -->` in docs/*.md.
-const BLOCKS: [Block; 15] = [
-    Block {
-        name: "linear-model",
-        render: model::linear_model,
-    },
+const BLOCKS: [Block; 14] = [
     Block {
         name: "default-experiment",
         render: interface::default_experiment,

@@ -221,35 +221,59 @@ fn the_page_has_the_equations_of_motion_ii_constraints_and_parameter_sources() {
     assert!(page.contains("cAT1 = B*C*D/30"));
 }
 
+/// docs/model.md states the linear bicycle model's figures for the defaults in
+/// its own words; they are recomputed here from the start values of the model
+/// description, so that a changed default cannot leave the text behind.
 #[test]
-fn the_linear_model_figures_follow_the_parameter_defaults() {
-    // docs/model.md's defaults, written out: K = m/L*(l_r/c_f - l_f/c_r) in deg/g.
-    let understeer = |m: f64| {
-        let (l_f, l_r) = (1.19016, 1.37484);
-        let (c_f, c_r) = (10.96 * 1.3 * 4560.4, 12.67 * 1.3 * 3947.81);
-        m / (l_f + l_r) * (l_r / c_f - l_f / c_r) * 9.81_f64.to_degrees()
+fn the_linear_model_figures_of_model_md_are_those_of_the_defaults() {
+    let (_, description) = project_model_description();
+    let start = |name: &str| -> f64 {
+        description
+            .variables
+            .iter()
+            .find(|v| v.name == name)
+            .and_then(|v| v.start.as_deref())
+            .and_then(|start| start.parse().ok())
+            .unwrap_or_else(|| panic!("{name} has a numeric start value"))
     };
-    let (_, mut description) = project_model_description();
-    let page = render(&description);
-    assert!(
-        page.contains(&format!(
-            "= {:.2} deg/g at the front wheel",
-            understeer(1239.0)
-        )),
-        "{}",
-        understeer(1239.0)
-    );
-    let mass = description
-        .variables
-        .iter_mut()
-        .find(|v| v.name == "m")
-        .expect("a mass");
-    mass.start = Some("1800".into());
-    let heavier = render(&description);
-    assert!(heavier.contains(&format!(
-        "= {:.2} deg/g at the front wheel",
-        understeer(1800.0)
-    )));
+    let (m, l_f, l_r, g) = (start("m"), start("l_f"), start("l_r"), start("g"));
+    let wheel_base = l_f + l_r;
+    let c_f = start("B_f") * start("C_f") * start("D_f");
+    let c_r = start("B_r") * start("C_r") * start("D_r");
+    // K = m/L*(l_r/c_f - l_f/c_r) [rad/(m/s2)], times g and in degrees: deg/g.
+    let understeer = m / wheel_base * (l_r / c_f - l_f / c_r) * g.to_degrees();
+    let side_slip = m * l_f / (c_r * wheel_base) * g.to_degrees();
+    let at = |axle: &str| start(&format!("cAT1_{axle}")) * std::f64::consts::FRAC_PI_2;
+    let weight = m * g;
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/model.md"))
+        .expect("docs/model.md is readable");
+    let text = text.split_whitespace().collect::<Vec<_>>().join(" ");
+    for figure in [
+        format!("{c_f:.0} N/rad front and {c_r:.0} N/rad rear"),
+        format!("understeer gradient is {understeer:.2} deg/g at the front wheel"),
+        format!(
+            "({:.1} deg/g at the steering wheel)",
+            understeer * start("i_L")
+        ),
+        format!("side slip gradient {side_slip:.2} deg/g"),
+        format!(
+            "saturates at {:.0} N front and {:.0} N rear ({:.2} g)",
+            at("f"),
+            at("r"),
+            (at("f") + at("r")) / weight
+        ),
+        format!(
+            "magic formula at {:.0} N front and {:.0} N rear ({:.2} g)",
+            start("D_f"),
+            start("D_r"),
+            (start("D_f") + start("D_r")) / weight
+        ),
+    ] {
+        assert!(
+            text.contains(&figure),
+            "docs/model.md should say \"{figure}\", as the defaults give"
+        );
+    }
 }
 
 /// The HTML of the section with `id`, up to its end.
