@@ -11,9 +11,6 @@
 //! [`interface`] is generated from the model description and binds the
 //! variables of the XML to the fields of the model's structs.
 
-#![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
-#![warn(missing_debug_implementations)]
-
 pub mod fmi2;
 pub mod interface;
 pub mod model;

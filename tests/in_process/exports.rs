@@ -130,8 +130,8 @@ impl Fmu {
 
     fn integer(&self, vr: u32) -> i32 {
         let mut value = i32::MIN;
-        // SAFETY: one element each.
         assert_eq!(
+            // SAFETY: one element each.
             unsafe { fmi2GetInteger(self.c, &vr, 1, &mut value) },
             fmi2OK
         );
@@ -403,8 +403,8 @@ fn a_refused_value_among_several_changes_none_of_them() {
     let fmu = Fmu::initialized();
     let vrs = [vr::delta, vr::phi];
     let values = [0.2, f64::NAN];
-    // SAFETY: two elements each.
     assert_eq!(
+        // SAFETY: two elements each.
         unsafe { fmi2SetReal(fmu.c, vrs.as_ptr(), 2, values.as_ptr()) },
         fmi2Error
     );
@@ -461,13 +461,13 @@ fn unknown_and_mistyped_value_references_are_refused_with_their_names() {
             .contains("a_x (value reference 20) is an output")
     );
     let mut flag = 0;
-    // SAFETY: one element each.
     assert_eq!(
+        // SAFETY: one element each.
         unsafe { fmi2GetBoolean(fmu.c, &vr::v, 1, &mut flag) },
         fmi2Error
     );
-    // SAFETY: an empty request with null arrays is allowed.
     assert_eq!(
+        // SAFETY: an empty request with null arrays is allowed.
         unsafe { fmi2GetBoolean(fmu.c, null(), 0, null_mut()) },
         fmi2OK
     );
@@ -603,8 +603,8 @@ fn steps_must_start_at_the_fmu_time_and_have_a_positive_size() {
     }
     assert_eq!(fmu.step(0.3, 0.1), fmi2OK);
     let mut time = 0.0;
-    // SAFETY: one element.
     assert_eq!(
+        // SAFETY: one element.
         unsafe { fmi2GetRealStatus(fmu.c, fmi2LastSuccessfulTime, &mut time) },
         fmi2OK
     );
@@ -775,8 +775,8 @@ fn instances_are_independent() {
 fn an_unknown_log_category_is_refused() {
     let fmu = Fmu::instantiate();
     let categories = [c"logEvents".as_ptr(), c"logNothing".as_ptr()];
-    // SAFETY: two valid C strings.
     assert_eq!(
+        // SAFETY: two valid C strings.
         unsafe { fmi2SetDebugLogging(fmu.c, fmi2True, 2, categories.as_ptr()) },
         fmi2Error
     );
@@ -784,8 +784,8 @@ fn an_unknown_log_category_is_refused() {
         fmu.last_error()
             .contains("unknown log category \"logNothing\"")
     );
-    // SAFETY: one valid C string.
     assert_eq!(
+        // SAFETY: one valid C string.
         unsafe { fmi2SetDebugLogging(fmu.c, fmi2True, 1, categories.as_ptr()) },
         fmi2OK
     );

@@ -319,7 +319,7 @@ impl Drop for Instance<'_> {
     }
 }
 
-// SAFETY (for every method below): `self.c` is a live instance of the
+// The contract of every call below: `self.c` is a live instance of the
 // binary, every pointer passed points at as many values as the count says,
 // and the FMU keeps none of them after the call.
 impl Instance<'_> {
@@ -340,6 +340,7 @@ impl Instance<'_> {
         integers: &[(&str, fmi2Integer)],
     ) -> Result<(), String> {
         let plan = self.fmu.plan;
+        // SAFETY: `self.c` is live and each pointer covers its count (the contract above).
         unsafe {
             ok(
                 (self.api().fmi2SetupExperiment)(
@@ -366,6 +367,7 @@ impl Instance<'_> {
                 &format!("fmi2SetInteger({name})"),
             )?;
         }
+        // SAFETY: `self.c` is live and each pointer covers its count (the contract above).
         unsafe {
             ok(
                 (self.api().fmi2ExitInitializationMode)(self.c),
@@ -376,11 +378,13 @@ impl Instance<'_> {
 
     fn set_real(&self, name: &str, value: f64) -> fmi2Status {
         let reference = self.reference(name);
+        // SAFETY: `self.c` is live and each pointer covers its count (the contract above).
         unsafe { (self.api().fmi2SetReal)(self.c, &reference, 1, &value) }
     }
 
     fn set_integer(&self, name: &str, value: fmi2Integer) -> fmi2Status {
         let reference = self.reference(name);
+        // SAFETY: `self.c` is live and each pointer covers its count (the contract above).
         unsafe { (self.api().fmi2SetInteger)(self.c, &reference, 1, &value) }
     }
 
@@ -388,6 +392,7 @@ impl Instance<'_> {
         let references: Vec<fmi2ValueReference> =
             OUTPUTS.iter().map(|name| self.reference(name)).collect();
         let mut values = vec![0.0; references.len()];
+        // SAFETY: `self.c` is live and each pointer covers its count (the contract above).
         unsafe {
             ok(
                 (self.api().fmi2GetReal)(
@@ -405,6 +410,7 @@ impl Instance<'_> {
     fn real(&self, name: &str) -> Result<f64, String> {
         let reference = self.reference(name);
         let mut value = 0.0;
+        // SAFETY: `self.c` is live and each pointer covers its count (the contract above).
         unsafe {
             ok(
                 (self.api().fmi2GetReal)(self.c, &reference, 1, &mut value),
@@ -415,11 +421,13 @@ impl Instance<'_> {
     }
 
     fn do_step(&self, t: f64, h: f64) -> fmi2Status {
+        // SAFETY: `self.c` is live and each pointer covers its count (the contract above).
         unsafe { (self.api().fmi2DoStep)(self.c, t, h, fmi2True) }
     }
 
     fn get_state(&self) -> Result<fmi2FMUstate, String> {
         let mut state = null_mut();
+        // SAFETY: `self.c` is live and each pointer covers its count (the contract above).
         unsafe {
             ok(
                 (self.api().fmi2GetFMUstate)(self.c, &mut state),
@@ -430,6 +438,7 @@ impl Instance<'_> {
     }
 
     fn set_state(&self, state: fmi2FMUstate) -> Result<(), String> {
+        // SAFETY: `self.c` is live and `state` one of its FMU states (the contract above).
         unsafe {
             ok(
                 (self.api().fmi2SetFMUstate)(self.c, state),
@@ -439,6 +448,7 @@ impl Instance<'_> {
     }
 
     fn free_state(&self, mut state: fmi2FMUstate) -> Result<(), String> {
+        // SAFETY: `self.c` is live and `state` one of its FMU states, freed only here.
         unsafe {
             ok(
                 (self.api().fmi2FreeFMUstate)(self.c, &mut state),
@@ -449,6 +459,7 @@ impl Instance<'_> {
 
     fn serialize(&self, state: fmi2FMUstate) -> Result<Vec<u8>, String> {
         let mut size = 0;
+        // SAFETY: `self.c` is live, `state` one of its FMU states, `bytes` holds `size` bytes.
         unsafe {
             ok(
                 (self.api().fmi2SerializedFMUstateSize)(self.c, state, &mut size),
@@ -465,6 +476,7 @@ impl Instance<'_> {
 
     fn deserialize(&self, bytes: &[u8]) -> (fmi2Status, fmi2FMUstate) {
         let mut state = null_mut();
+        // SAFETY: `self.c` is live and `bytes` points at `bytes.len()` bytes.
         let status = unsafe {
             (self.api().fmi2DeSerializeFMUstate)(
                 self.c,
@@ -495,6 +507,7 @@ impl Instance<'_> {
             nextEventTime: 0.0,
         };
         let api = self.api();
+        // SAFETY: `self.c` is live, `x` holds STATES values and `z` INDICATORS.
         unsafe {
             ok(
                 (api.fmi2NewDiscreteStates)(self.c, &mut info),
@@ -588,6 +601,7 @@ fn default_experiment(fmu: &Fmu, records: &mut Records) -> Result<Vec<u8>, Strin
     instance.free_state(state)?;
     records.numbers("state.serialized_bytes", &[serialized.len() as f64]);
     records.numbers("state.restored_runs_identical", &[1.0]);
+    // SAFETY: `instance.c` is live until `instance` is dropped.
     unsafe { ok((fmu.api.fmi2Terminate)(instance.c), "fmi2Terminate")? };
     Ok(serialized)
 }
@@ -777,6 +791,7 @@ fn model_exchange(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
     // The derivatives at (t, x) with the inputs of the step that starts at t0.
     let derivatives = |t: f64, t0: f64, x: &[f64; STATES]| -> Result<[f64; STATES], String> {
         let mut dx = [0.0; STATES];
+        // SAFETY: `c` is live while `instance` is, and `x` holds STATES values.
         unsafe {
             ok((api.fmi2SetTime)(c, t), "fmi2SetTime")?;
             ok(
@@ -790,6 +805,7 @@ fn model_exchange(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
                 &format!("fmi2SetReal({name})"),
             )?;
         }
+        // SAFETY: `c` is live while `instance` is, and `dx` holds STATES values.
         unsafe {
             ok(
                 (api.fmi2GetDerivatives)(c, dx.as_mut_ptr(), STATES),
@@ -810,6 +826,7 @@ fn model_exchange(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
         }
         let dx = derivatives(t + h, t + h, &x)?;
         let before = z;
+        // SAFETY: `c` is live while `instance` is, and `z` holds INDICATORS values.
         unsafe {
             ok(
                 (api.fmi2GetEventIndicators)(c, z.as_mut_ptr(), INDICATORS),
@@ -819,6 +836,7 @@ fn model_exchange(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
         let crossed = before.iter().zip(&z).any(|(a, b)| (*a > 0.0) != (*b > 0.0));
         if crossed {
             events += 1;
+            // SAFETY: `c` is live while `instance` is.
             unsafe { ok((api.fmi2EnterEventMode)(c), "fmi2EnterEventMode")? };
             instance.event_iteration(&mut x, &mut z, false)?;
             records.numbers(&format!("me.event.{events}"), &[t + h]);
@@ -872,6 +890,7 @@ fn bad_calls(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
     let instance = fresh()?;
     let unknown: fmi2ValueReference = 999_999;
     let mut value = 0.0;
+    // SAFETY: `instance.c` is live; one value reference and one value.
     let status = unsafe { (api.fmi2GetReal)(instance.c, &unknown, 1, &mut value) };
     records.status("get_real_unknown_reference", status, fmi2Error)?;
 
@@ -903,6 +922,7 @@ fn bad_calls(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
     let instance = fresh()?;
     let category = c"noSuchCategory";
     let categories = [category.as_ptr()];
+    // SAFETY: `instance.c` is live; one category, a NUL-terminated string.
     let status = unsafe { (api.fmi2SetDebugLogging)(instance.c, fmi2True, 1, categories.as_ptr()) };
     records.status("set_debug_logging_unknown_category", status, fmi2Error)?;
 
@@ -910,8 +930,10 @@ fn bad_calls(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
     let state = instance.get_state()?;
     let mut bytes = instance.serialize(state)?;
     let mut size = 0;
+    // SAFETY: `instance.c` is live and `state` one of its FMU states.
     let status = unsafe { (api.fmi2SerializedFMUstateSize)(instance.c, state, &mut size) };
     ok(status, "fmi2SerializedFMUstateSize")?;
+    // SAFETY: `bytes` holds `size` bytes; the FMU may write only `size - 1`.
     let status = unsafe {
         (api.fmi2SerializeFMUstate)(instance.c, state, bytes.as_mut_ptr().cast(), size - 1)
     };
@@ -938,6 +960,7 @@ fn bad_calls(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
     let instance = fresh()?;
     records.status(
         "set_fmu_state_null",
+        // SAFETY: `instance.c` is live; the FMU must refuse the null state.
         unsafe { (api.fmi2SetFMUstate)(instance.c, null_mut()) },
         fmi2Error,
     )?;
@@ -946,6 +969,7 @@ fn bad_calls(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
     let wrong_length = [0.0; STATES + 1];
     records.status(
         "set_continuous_states_in_co_simulation",
+        // SAFETY: `instance.c` is live and `wrong_length` holds `len()` values.
         unsafe {
             (api.fmi2SetContinuousStates)(instance.c, wrong_length.as_ptr(), wrong_length.len())
         },
@@ -954,6 +978,7 @@ fn bad_calls(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
 
     records.status(
         "do_step_null_instance",
+        // SAFETY: a null instance, which the FMU must refuse without reading it.
         unsafe { (api.fmi2DoStep)(null_mut(), 0.0, 0.01, fmi2True) },
         fmi2Error,
     )?;
