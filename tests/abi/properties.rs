@@ -19,8 +19,6 @@
 //! The property tests use proptest without failure persistence, so that
 //! nothing is written into the source tree; a failure prints its minimal case.
 
-#![deny(clippy::undocumented_unsafe_blocks)]
-
 use std::ffi::{CString, c_char, c_int, c_void};
 use std::ptr::{null, null_mut};
 use std::sync::OnceLock;

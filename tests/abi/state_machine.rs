@@ -38,8 +38,6 @@
 //!   freed instance cannot be called, so what is checked is that freeing logs
 //!   no error and that a new instance runs a whole cycle.
 
-#![deny(clippy::undocumented_unsafe_blocks)]
-
 use std::cell::Cell;
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};

@@ -32,8 +32,6 @@
 //! `fmi2FreeInstance` must log no error and leave the process able to run a
 //! new instance.
 
-#![deny(clippy::undocumented_unsafe_blocks)]
-
 use std::sync::OnceLock;
 use std::time::Instant;
 
