@@ -1,22 +1,26 @@
 //! Generates the Rust side of the interface from `modelDescription/modelDescription.xml`.
 //!
 //! The model description is the single source of truth: this script reads it
-//! with quick-xml, checks it, and writes `$OUT_DIR/model_description.rs` with
-//! the GUID, the default experiment, one value-reference constant per variable
-//! (`vr::delta`, `vr::der_v` for `der(v)`), the variable table, the continuous
-//! states and their derivatives in the order of `ModelStructure/Derivatives`,
-//! the start values of the model's structs, and the accessors that map a value
-//! reference to a field. The field names are
-//! the variable names, so a variable without a field (or the reverse) fails to
-//! compile, and a variable the code needs that the XML lacks fails here with a
-//! message naming it.
+//! with the workspace's reader (`modelDescription/reader`), checks what the
+//! code relies on, and writes to `$OUT_DIR`:
+//!
+//! - `model_description.rs`: the GUID, the default experiment, one
+//!   value-reference constant per variable (`vr::delta`, `vr::der_v` for
+//!   `der(v)`), the variable table and the position of each value reference
+//!   in it, the continuous states, their nominals and their derivatives in the
+//!   order of `ModelStructure/Derivatives`, the start values of the model's
+//!   structs, and the accessors that map a value reference to a field;
+//! - `enumerations.rs`: a Rust enum for each `Enumeration` type, with its
+//!   conversions from and to the Integer code.
+//!
+//! The field names are the variable names, so a variable without a field (or
+//! the reverse) fails to compile, and a variable the code needs that the XML
+//! lacks fails here with a message naming it.
 
-use std::collections::{BTreeMap, HashSet};
 use std::fmt::Write as _;
 use std::path::Path;
 
-use quick_xml::Reader;
-use quick_xml::events::{BytesStart, Event};
+use model_description::{ModelDescription, ScalarVariable, SimpleType, number};
 
 const DESCRIPTION: &str = "modelDescription/modelDescription.xml";
 
@@ -39,9 +43,9 @@ const REQUIRED: &[(&str, &str, &str)] = &[
 ];
 
 /// The Integer variables the model keeps as a Rust enum rather than an `i32`,
-/// with that type: it converts with `TryFrom<i32>` and `From<T> for i32`. Such
-/// a variable needs min and max, so that the range check refuses every code
-/// the type lacks.
+/// with the `Enumeration` type of `TypeDefinitions` that names their codes:
+/// the Rust enum of that name is generated from its items. (The variable is
+/// an Integer because libcosim reads no Enumeration variable.)
 const CODED_INTEGERS: &[(&str, &str)] = &[("tyreModel", "TyreModel")];
 
 /// The continuous states in the order of the model's state vector
@@ -49,19 +53,25 @@ const CODED_INTEGERS: &[(&str, &str)] = &[("tyreModel", "TyreModel")];
 /// `der(x)` and so on, in this order, as Model Exchange exchanges them.
 const STATES: &[&str] = &["x", "y", "v", "beta", "psi", "w_z"];
 
+/// The largest value reference the position table of `Variable::find`
+/// covers: two bytes per value reference up to it.
+const LARGEST_TABLED_REFERENCE: u32 = 32_767;
+
 fn main() {
     println!("cargo:rerun-if-changed={DESCRIPTION}");
     println!("cargo:rerun-if-changed=build.rs");
     let result = std::fs::read_to_string(DESCRIPTION)
         .map_err(|e| format!("cannot read {DESCRIPTION}: {e}"))
-        .and_then(|xml| parse(&xml))
+        .and_then(|xml| ModelDescription::parse(&xml))
         .and_then(|md| check(&md).map(|()| md))
-        .map(|md| generate(&md));
+        .map(|md| (generate(&md), generate_enumerations(&md)));
     match result {
-        Ok(code) => {
-            let out = Path::new(&std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"))
-                .join("model_description.rs");
-            std::fs::write(&out, code).expect("OUT_DIR is writable");
+        Ok((interface, enumerations)) => {
+            let out = std::env::var("OUT_DIR").expect("cargo sets OUT_DIR");
+            let out = Path::new(&out);
+            std::fs::write(out.join("model_description.rs"), interface)
+                .expect("OUT_DIR is writable");
+            std::fs::write(out.join("enumerations.rs"), enumerations).expect("OUT_DIR is writable");
         }
         Err(message) => {
             eprintln!("error in {DESCRIPTION}: {message}");
@@ -70,180 +80,22 @@ fn main() {
     }
 }
 
-#[derive(Default)]
-struct ModelDescription {
-    guid: String,
-    /// The `version` and `license` attributes, which must be Cargo.toml's.
-    version: Option<String>,
-    license: Option<String>,
-    /// Set at packaging, from the commit: never in the source.
-    generation_date: Option<String>,
-    number_of_event_indicators: usize,
-    model_identifier: String,
-    model_exchange_identifier: Option<String>,
-    start_time: f64,
-    stop_time: Option<f64>,
-    tolerance: f64,
-    step_size: f64,
-    variables: Vec<Variable>,
-    /// The 1-based `ModelVariables` indices of `ModelStructure/Derivatives`.
-    derivatives: Vec<usize>,
+/// A `DefaultExperiment` attribute as a number, if it is given.
+fn experiment(md: &ModelDescription, key: &str) -> Result<Option<f64>, String> {
+    let attributes = md.default_experiment.as_deref().unwrap_or_default();
+    attributes
+        .iter()
+        .find(|(name, _)| name == key)
+        .map(|(_, text)| number(text).map_err(|error| format!("DefaultExperiment {key}{error}")))
+        .transpose()
 }
 
-struct Variable {
-    name: String,
-    value_reference: u32,
-    kind: String,
-    causality: String,
-    variability: String,
-    initial: Option<String>,
-    start: Option<String>,
-    min: Option<String>,
-    max: Option<String>,
-    nominal: Option<String>,
-    /// The 1-based index of the state this variable is the derivative of.
-    derivative: Option<usize>,
-}
-
-fn attributes(element: &BytesStart) -> Result<BTreeMap<String, String>, String> {
-    let mut map = BTreeMap::new();
-    for attribute in element.attributes() {
-        let attribute = attribute.map_err(|e| format!("malformed attribute: {e}"))?;
-        let key = String::from_utf8_lossy(attribute.key.as_ref()).into_owned();
-        let value = attribute
-            .unescape_value()
-            .map_err(|e| format!("malformed value of attribute {key}: {e}"))?;
-        map.insert(key, value.into_owned());
-    }
-    Ok(map)
-}
-
-fn required(map: &BTreeMap<String, String>, key: &str, element: &str) -> Result<String, String> {
-    map.get(key)
-        .cloned()
-        .ok_or_else(|| format!("<{element}> has no attribute {key}"))
-}
-
-fn number(text: &str, what: &str) -> Result<f64, String> {
-    text.trim()
-        .parse::<f64>()
-        .map_err(|_| format!("{what} = \"{text}\" is not a number"))
-}
-
-/// A 1-based `ModelVariables` index.
-fn index(text: &str) -> Result<usize, String> {
-    match text.trim().parse::<usize>() {
-        Ok(index) if index > 0 => Ok(index),
-        _ => Err(format!(
-            "index \"{text}\" is not a positive integer (indices count ModelVariables from 1)"
-        )),
-    }
-}
-
-fn parse(xml: &str) -> Result<ModelDescription, String> {
-    let mut reader = Reader::from_str(xml);
-    let mut md = ModelDescription::default();
-    let mut current_simple_type: Option<String> = None;
-    let mut in_derivatives = false;
-    loop {
-        let event = reader
-            .read_event()
-            .map_err(|e| format!("malformed XML at byte {}: {e}", reader.buffer_position()))?;
-        match event {
-            Event::Eof => break,
-            Event::Start(element) | Event::Empty(element) => {
-                let tag = String::from_utf8_lossy(element.name().as_ref()).into_owned();
-                let attrs = attributes(&element)?;
-                match tag.as_str() {
-                    "fmiModelDescription" => {
-                        md.guid = required(&attrs, "guid", &tag)?;
-                        md.version = attrs.get("version").cloned();
-                        md.license = attrs.get("license").cloned();
-                        md.generation_date = attrs.get("generationDateAndTime").cloned();
-                        let count = attrs.get("numberOfEventIndicators").map_or("0", |n| n);
-                        md.number_of_event_indicators = count.parse().map_err(|_| {
-                            format!(
-                                "numberOfEventIndicators \"{count}\" is not an unsigned integer"
-                            )
-                        })?;
-                    }
-                    "CoSimulation" => {
-                        md.model_identifier = required(&attrs, "modelIdentifier", &tag)?
-                    }
-                    "ModelExchange" => {
-                        md.model_exchange_identifier =
-                            Some(required(&attrs, "modelIdentifier", &tag)?)
-                    }
-                    "Derivatives" => in_derivatives = true,
-                    "Unknown" if in_derivatives => md
-                        .derivatives
-                        .push(index(&required(&attrs, "index", &tag)?)?),
-                    "DefaultExperiment" => {
-                        let get = |key: &str| -> Result<Option<f64>, String> {
-                            attrs.get(key).map(|t| number(t, key)).transpose()
-                        };
-                        md.start_time = get("startTime")?.unwrap_or(0.0);
-                        md.stop_time = get("stopTime")?;
-                        md.tolerance =
-                            get("tolerance")?.ok_or("DefaultExperiment needs a tolerance")?;
-                        md.step_size =
-                            get("stepSize")?.ok_or("DefaultExperiment needs a stepSize")?;
-                    }
-                    "SimpleType" => current_simple_type = Some(required(&attrs, "name", &tag)?),
-                    "ScalarVariable" => md.variables.push(Variable {
-                        name: required(&attrs, "name", &tag)?,
-                        value_reference: {
-                            let text = required(&attrs, "valueReference", &tag)?;
-                            text.parse().map_err(|_| {
-                                format!("valueReference \"{text}\" is not an unsigned integer")
-                            })?
-                        },
-                        kind: String::new(),
-                        causality: attrs.get("causality").cloned().unwrap_or("local".into()),
-                        variability: attrs
-                            .get("variability")
-                            .cloned()
-                            .unwrap_or("continuous".into()),
-                        initial: attrs.get("initial").cloned(),
-                        start: None,
-                        min: None,
-                        max: None,
-                        nominal: None,
-                        derivative: None,
-                    }),
-                    "Real" | "Integer" | "Boolean" | "String" | "Enumeration"
-                        if current_simple_type.is_none() =>
-                    {
-                        if let Some(variable) = md.variables.last_mut()
-                            && variable.kind.is_empty()
-                        {
-                            variable.kind = tag.clone();
-                            variable.start = attrs.get("start").cloned();
-                            variable.min = attrs.get("min").cloned();
-                            variable.max = attrs.get("max").cloned();
-                            variable.nominal = attrs.get("nominal").cloned();
-                            variable.derivative =
-                                attrs.get("derivative").map(|i| index(i)).transpose()?;
-                        }
-                    }
-                    _ => {}
-                }
-            }
-            Event::End(element) => match element.name().as_ref() {
-                b"SimpleType" => current_simple_type = None,
-                b"Derivatives" => in_derivatives = false,
-                _ => {}
-            },
-            _ => {}
-        }
-    }
-    Ok(md)
+/// The `Enumeration` type of `TypeDefinitions` named `name`, if there is one.
+fn enumeration<'a>(md: &'a ModelDescription, name: &str) -> Option<&'a SimpleType> {
+    md.simple_type(name).filter(|t| t.kind == "Enumeration")
 }
 
 fn check(md: &ModelDescription) -> Result<(), String> {
-    if md.guid.is_empty() {
-        return Err("fmiModelDescription has no guid".into());
-    }
     for (attribute, declared, cargo) in [
         ("version", &md.version, env!("CARGO_PKG_VERSION")),
         ("license", &md.license, env!("CARGO_PKG_LICENSE")),
@@ -255,73 +107,48 @@ fn check(md: &ModelDescription) -> Result<(), String> {
             ));
         }
     }
-    if let Some(date) = &md.generation_date {
+    if let Some(date) = &md.generation_date_and_time {
         return Err(format!(
             "fmiModelDescription has generationDateAndTime=\"{date}\": `cargo xtask fmu` sets it \
              from the commit when it packs the FMU, so the source must not"
         ));
     }
-    if md.model_identifier.is_empty() {
-        return Err("there is no <CoSimulation modelIdentifier=...>".into());
+    let (Some(co_simulation), Some(model_exchange)) = (&md.co_simulation, &md.model_exchange)
+    else {
+        return Err(
+            "the FMU implements both interfaces: the model description needs \
+             <CoSimulation modelIdentifier=...> and <ModelExchange modelIdentifier=...>"
+                .into(),
+        );
+    };
+    if model_exchange.model_identifier != co_simulation.model_identifier {
+        return Err(format!(
+            "<ModelExchange modelIdentifier=\"{}\"> differs from <CoSimulation modelIdentifier=\"{}\">; one binary implements both",
+            model_exchange.model_identifier, co_simulation.model_identifier
+        ));
     }
-    match &md.model_exchange_identifier {
-        None => return Err("there is no <ModelExchange modelIdentifier=...>".into()),
-        Some(id) if *id != md.model_identifier => {
-            return Err(format!(
-                "<ModelExchange modelIdentifier=\"{id}\"> differs from <CoSimulation modelIdentifier=\"{}\">; one binary implements both",
-                md.model_identifier
-            ));
+    for key in ["tolerance", "stepSize"] {
+        if experiment(md, key)?.is_none() {
+            return Err(format!("DefaultExperiment needs a {key}"));
         }
-        Some(_) => {}
     }
+    experiment(md, "startTime")?;
+    experiment(md, "stopTime")?;
     check_derivatives(md)?;
-    let mut references = HashSet::new();
-    let mut names = HashSet::new();
-    for variable in &md.variables {
-        if !references.insert(variable.value_reference) {
-            return Err(format!(
-                "value reference {} of variable {} is used twice; every variable needs its own",
-                variable.value_reference, variable.name
-            ));
-        }
-        if !names.insert(variable.name.as_str()) {
-            return Err(format!("variable {} is declared twice", variable.name));
-        }
-        if variable.kind.is_empty() {
-            return Err(format!(
-                "variable {} has no type element (Real, Integer, ...)",
-                variable.name
-            ));
-        }
-        if variable.kind == "Enumeration" {
-            return Err(format!(
-                "variable {} is an Enumeration, which libcosim ignores (a master could not set it); declare an Integer with min and max and name its codes in the description",
-                variable.name
-            ));
-        }
-        let needs_start = variable.causality == "input"
-            || variable.causality == "parameter"
-            || variable.initial.as_deref() == Some("exact");
-        if needs_start && variable.start.is_none() {
-            return Err(format!("variable {} needs a start value", variable.name));
-        }
-        for (what, value) in [
-            ("start", &variable.start),
-            ("min", &variable.min),
-            ("max", &variable.max),
-            ("nominal", &variable.nominal),
-        ] {
-            if let Some(text) = value {
-                number(text, &format!("{what} of {}", variable.name))?;
-            }
-        }
+    check_value_references_fit_the_position_table(md)?;
+    if let Some(variable) = md.variables.iter().find(|v| v.kind == "Enumeration") {
+        return Err(format!(
+            "variable {} is an Enumeration, which libcosim ignores (a master could not set it); \
+             declare an Integer with min and max, and its codes as an Enumeration type",
+            variable.name
+        ));
+    }
+    for simple_type in md.types.iter().filter(|t| t.kind == "Enumeration") {
+        check_enumeration(simple_type)?;
     }
     for (name, rust_type) in CODED_INTEGERS {
-        let coded = md.variables.iter().find(|v| v.name == *name);
-        if coded.is_some_and(|v| v.kind != "Integer" || v.min.is_none() || v.max.is_none()) {
-            return Err(format!(
-                "{name} holds a code of {rust_type}: it must be an Integer with min and max"
-            ));
+        if let Some(variable) = md.variables.iter().find(|v| v.name == *name) {
+            check_coded_integer(md, variable, rust_type)?;
         }
     }
     for (name, kind, causality) in REQUIRED {
@@ -343,14 +170,128 @@ fn check(md: &ModelDescription) -> Result<(), String> {
     Ok(())
 }
 
+/// `Variable::find` looks value references up in a table as long as the
+/// largest; it stays small if they do.
+fn check_value_references_fit_the_position_table(md: &ModelDescription) -> Result<(), String> {
+    match md
+        .variables
+        .iter()
+        .find(|v| v.value_reference > LARGEST_TABLED_REFERENCE)
+    {
+        Some(v) => Err(format!(
+            "variable {} has value reference {}; the lookup table of value references ends at \
+             {LARGEST_TABLED_REFERENCE}: give it a smaller one",
+            v.name, v.value_reference
+        )),
+        None => Ok(()),
+    }
+}
+
+/// An Enumeration type becomes a Rust enum: its name and its items' names
+/// must be Rust identifiers, its values distinct `i32` codes.
+fn check_enumeration(simple_type: &SimpleType) -> Result<(), String> {
+    let name = &simple_type.name;
+    let is_identifier = |text: &str| {
+        text.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+            && text.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+    };
+    if !is_identifier(name) {
+        return Err(format!(
+            "the Enumeration type \"{name}\" becomes a Rust enum: its name must be letters, digits and _"
+        ));
+    }
+    if simple_type.items.is_empty() {
+        return Err(format!("the Enumeration type {name} has no Item"));
+    }
+    let mut codes = Vec::new();
+    for item in &simple_type.items {
+        if !is_identifier(&item.name) {
+            return Err(format!(
+                "item \"{}\" of the Enumeration type {name} becomes a Rust variant: its name must be letters, digits and _",
+                item.name
+            ));
+        }
+        let code: i32 = item.value.trim().parse().map_err(|_| {
+            format!(
+                "item {} of the Enumeration type {name} has value=\"{}\"; it must be a 32-bit integer",
+                item.name, item.value
+            )
+        })?;
+        if codes.contains(&code) {
+            return Err(format!(
+                "the Enumeration type {name} gives the value {code} to two items; each needs its own"
+            ));
+        }
+        codes.push(code);
+    }
+    Ok(())
+}
+
+/// An Integer held as a Rust enum: its range must be exactly the codes of
+/// its Enumeration type, so that the range check refuses every code the enum
+/// lacks, and its description must name each code as `value = name`, which
+/// is what a master that reads no Enumeration shows its user.
+fn check_coded_integer(
+    md: &ModelDescription,
+    variable: &ScalarVariable,
+    rust_type: &str,
+) -> Result<(), String> {
+    let name = &variable.name;
+    let Some(codes) = enumeration(md, rust_type) else {
+        return Err(format!(
+            "{name} holds a code of {rust_type}: TypeDefinitions needs an Enumeration type \
+             {rust_type} with an Item for each code"
+        ));
+    };
+    let attributes = md.effective_attributes(variable);
+    let (min, max) = (attributes.min_number(), attributes.max_number());
+    let mut values: Vec<i32> = codes
+        .items
+        .iter()
+        .map(|item| {
+            item.value
+                .trim()
+                .parse()
+                .expect("checked in check_enumeration")
+        })
+        .collect();
+    values.sort_unstable();
+    let (first, last) = (values[0], values[values.len() - 1]);
+    let contiguous = values.windows(2).all(|pair| pair[1] == pair[0] + 1);
+    if variable.kind != "Integer"
+        || !contiguous
+        || min != Some(f64::from(first))
+        || max != Some(f64::from(last))
+    {
+        return Err(format!(
+            "{name} holds a code of {rust_type}, whose items have the values {values:?}: it must \
+             be an Integer with min=\"{first}\" and max=\"{last}\", and the values must follow \
+             each other without a gap"
+        ));
+    }
+    let description = variable.description.as_deref().unwrap_or("");
+    for item in &codes.items {
+        let named = format!("{} = {}", item.value.trim(), item.name);
+        if !description.contains(&named) {
+            return Err(format!(
+                "the description of {name} must name the code {} of {rust_type} as \"{named}\"",
+                item.value.trim()
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Checks that the state derivatives are `der(x)`, ... of [`STATES`], in
 /// that order in `ModelStructure/Derivatives`, each pointing to its state.
 fn check_derivatives(md: &ModelDescription) -> Result<(), String> {
-    let at = |index: usize| md.variables.get(index - 1);
     let listed: Vec<&str> = md
         .derivatives
         .iter()
-        .map(|&i| at(i).map_or("(no such variable)", |v| v.name.as_str()))
+        .map(|u| {
+            md.variable_at(u.index)
+                .map_or("(no such variable)", |v| v.name.as_str())
+        })
         .collect();
     let expected: Vec<String> = STATES.iter().map(|s| format!("der({s})")).collect();
     if listed != expected {
@@ -358,20 +299,24 @@ fn check_derivatives(md: &ModelDescription) -> Result<(), String> {
             "ModelStructure/Derivatives lists {listed:?}; the code's state vector needs {expected:?}, in this order"
         ));
     }
-    for (variable, state) in md.derivatives.iter().filter_map(|&i| at(i)).zip(STATES) {
-        let Some(state_variable) = variable.derivative.and_then(at) else {
+    let derivatives = md
+        .derivatives
+        .iter()
+        .filter_map(|u| md.variable_at(u.index));
+    for (variable, state) in derivatives.zip(STATES) {
+        let Some(state_variable) = variable.derivative.and_then(|i| md.variable_at(i)) else {
             return Err(format!(
                 "{} must have derivative=\"index of {state}\"",
                 variable.name
             ));
         };
-        if state_variable.name != *state || home(variable) != "derivatives" {
+        if state_variable.name != *state || role(variable) != "Derivative" {
             return Err(format!(
                 "{} must be a local Real with derivative=\"index of {state}\", not of {}",
                 variable.name, state_variable.name
             ));
         }
-        if home(state_variable) != "state" {
+        if role(state_variable) != "State" {
             return Err(format!(
                 "the state {state} must be an output with initial=\"exact\""
             ));
@@ -391,7 +336,7 @@ fn check_derivatives(md: &ModelDescription) -> Result<(), String> {
 }
 
 /// Where the instance keeps a variable's value: the model struct it is a field of.
-fn home(variable: &Variable) -> &'static str {
+fn home(variable: &ScalarVariable) -> &'static str {
     match (variable.causality.as_str(), variable.initial.as_deref()) {
         ("input", _) => "inputs",
         ("parameter", _) => "parameters",
@@ -402,7 +347,7 @@ fn home(variable: &Variable) -> &'static str {
 }
 
 /// The `Role` of a variable: what it is to the model.
-fn role(variable: &Variable) -> &'static str {
+fn role(variable: &ScalarVariable) -> &'static str {
     match home(variable) {
         "inputs" => "Input",
         "parameters" => "Parameter",
@@ -427,20 +372,48 @@ fn state_of_derivative(name: &str) -> &str {
         .unwrap_or(name)
 }
 
-fn rust_f64(text: &str) -> String {
-    let value: f64 = text.trim().parse().expect("checked in check()");
+fn rust_f64(value: f64) -> String {
     format!("{value:?}_f64")
 }
 
-fn option_f64(text: &Option<String>) -> String {
-    match text {
-        Some(t) => format!("Some({})", rust_f64(t)),
-        None => "None".into(),
+fn option_f64(value: Option<f64>) -> String {
+    value.map_or("None".into(), |v| format!("Some({})", rust_f64(v)))
+}
+
+/// A variable's `nominal` (its own or its declared type's), 1 where neither gives one.
+fn nominal(md: &ModelDescription, variable: &ScalarVariable) -> String {
+    let attributes = md.effective_attributes(variable);
+    rust_f64(attributes.nominal_number().unwrap_or(1.0))
+}
+
+/// `POSITIONS`, the position in `VARIABLES` (sorted by value reference) of
+/// each value reference up to the largest, `NO_VARIABLE` where none is.
+fn generate_positions(w: &mut String, variables: &[&ScalarVariable]) {
+    let largest = variables
+        .iter()
+        .map(|v| v.value_reference)
+        .max()
+        .unwrap_or(0);
+    let mut positions = vec!["NO_VARIABLE".to_string(); largest as usize + 1];
+    for (position, v) in variables.iter().enumerate() {
+        positions[v.value_reference as usize] = position.to_string();
     }
+    writeln!(
+        w,
+        "/// The position in [`VARIABLES`] of each value reference up to the largest, [`NO_VARIABLE`] where there is none."
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "const POSITIONS: [u16; {}] = [{}];\n",
+        positions.len(),
+        positions.join(", ")
+    )
+    .unwrap();
 }
 
 fn generate(md: &ModelDescription) -> String {
-    let mut variables: Vec<&Variable> = md.variables.iter().collect();
+    let mut variables: Vec<&ScalarVariable> = md.variables.iter().collect();
     variables.sort_by_key(|v| v.value_reference);
     let mut out = String::new();
     let w = &mut out;
@@ -463,7 +436,7 @@ fn generate(md: &ModelDescription) -> String {
     writeln!(
         w,
         "pub const MODEL_IDENTIFIER: &str = {:?};",
-        md.model_identifier
+        md.co_simulation.as_ref().expect("checked").model_identifier
     )
     .unwrap();
     writeln!(
@@ -477,17 +450,16 @@ fn generate(md: &ModelDescription) -> String {
         md.number_of_event_indicators
     )
     .unwrap();
-    let vr_at = |i: usize| md.variables[i - 1].value_reference;
-    let states: Vec<String> = md
-        .derivatives
+    let states = md.continuous_states();
+    let state_references: Vec<String> = states
         .iter()
-        .map(|&i| vr_at(md.variables[i - 1].derivative.expect("checked")).to_string())
+        .map(|pair| pair.state.value_reference.to_string())
         .collect();
-    let derivatives: Vec<String> = md
-        .derivatives
+    let derivatives: Vec<String> = states
         .iter()
-        .map(|&i| vr_at(i).to_string())
+        .map(|pair| pair.derivative.value_reference.to_string())
         .collect();
+    let nominals: Vec<String> = states.iter().map(|pair| nominal(md, pair.state)).collect();
     writeln!(
         w,
         "/// The value references of the continuous states, in the order of `ModelStructure/Derivatives` and of `StateVector`."
@@ -496,8 +468,20 @@ fn generate(md: &ModelDescription) -> String {
     writeln!(
         w,
         "pub const CONTINUOUS_STATES: [u32; {}] = [{}];",
-        states.len(),
-        states.join(", ")
+        state_references.len(),
+        state_references.join(", ")
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "/// The `nominal` of each continuous state, in the same order: the scale of its absolute tolerance."
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "pub const CONTINUOUS_STATE_NOMINALS: [f64; {}] = [{}];",
+        nominals.len(),
+        nominals.join(", ")
     )
     .unwrap();
     writeln!(
@@ -516,10 +500,10 @@ fn generate(md: &ModelDescription) -> String {
     writeln!(
         w,
         "pub const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {{ start_time: {}, stop_time: {}, tolerance: {}, step_size: {} }};\n",
-        rust_f64(&md.start_time.to_string()),
-        option_f64(&md.stop_time.map(|t| t.to_string())),
-        rust_f64(&md.tolerance.to_string()),
-        rust_f64(&md.step_size.to_string()),
+        rust_f64(experiment(md, "startTime").expect("checked").unwrap_or(0.0)),
+        option_f64(experiment(md, "stopTime").expect("checked")),
+        rust_f64(experiment(md, "tolerance").expect("checked").expect("checked")),
+        rust_f64(experiment(md, "stepSize").expect("checked").expect("checked")),
     )
     .unwrap();
 
@@ -553,6 +537,7 @@ fn generate(md: &ModelDescription) -> String {
     )
     .unwrap();
     for v in &variables {
+        let attributes = md.effective_attributes(v);
         writeln!(
             w,
             "    Variable {{ name: {:?}, value_reference: {}, kind: Kind::{}, causality: Causality::{}, variability: Variability::{}, role: Role::{}, start: {}, min: {}, max: {}, nominal: {} }},",
@@ -562,17 +547,67 @@ fn generate(md: &ModelDescription) -> String {
             capitalised(&v.causality),
             capitalised(&v.variability),
             role(v),
-            option_f64(&v.start),
-            option_f64(&v.min),
-            option_f64(&v.max),
-            rust_f64(v.nominal.as_deref().unwrap_or("1")),
+            option_f64(v.start_number()),
+            option_f64(attributes.min_number()),
+            option_f64(attributes.max_number()),
+            nominal(md, v),
         )
         .unwrap();
     }
     writeln!(w, "];\n").unwrap();
+    generate_positions(w, &variables);
 
     generate_start_values(w, &variables);
     generate_accessors(w, &variables);
+    out
+}
+
+/// `enumerations.rs`: for each Enumeration type, a Rust enum of the same
+/// name whose discriminants are the items' values, and its conversions from
+/// and to the Integer code.
+fn generate_enumerations(md: &ModelDescription) -> String {
+    let mut out = format!("// Generated by build.rs from {DESCRIPTION}. Do not edit.\n\n");
+    let w = &mut out;
+    for simple_type in md.types.iter().filter(|t| t.kind == "Enumeration") {
+        let name = &simple_type.name;
+        let description = simple_type.description.as_deref().unwrap_or(name);
+        writeln!(w, "/// {description}").unwrap();
+        writeln!(
+            w,
+            "///\n/// The model description's Enumeration type `{name}`."
+        )
+        .unwrap();
+        writeln!(w, "#[derive(Clone, Copy, Debug, PartialEq, Eq)]").unwrap();
+        writeln!(w, "pub enum {name} {{").unwrap();
+        for item in &simple_type.items {
+            if let Some(description) = &item.description {
+                writeln!(w, "    /// {description}").unwrap();
+            }
+            writeln!(w, "    {} = {},", item.name, item.value.trim()).unwrap();
+        }
+        writeln!(w, "}}\n").unwrap();
+        writeln!(w, "impl TryFrom<i32> for {name} {{").unwrap();
+        writeln!(w, "    /// The code that names no item.").unwrap();
+        writeln!(w, "    type Error = i32;\n").unwrap();
+        writeln!(w, "    fn try_from(code: i32) -> Result<Self, i32> {{").unwrap();
+        writeln!(w, "        match code {{").unwrap();
+        for item in &simple_type.items {
+            writeln!(
+                w,
+                "            {} => Ok({name}::{}),",
+                item.value.trim(),
+                item.name
+            )
+            .unwrap();
+        }
+        writeln!(w, "            _ => Err(code),\n        }}\n    }}\n}}\n").unwrap();
+        writeln!(w, "impl From<{name}> for i32 {{").unwrap();
+        writeln!(
+            w,
+            "    fn from(value: {name}) -> i32 {{\n        value as i32\n    }}\n}}\n"
+        )
+        .unwrap();
+    }
     out
 }
 
@@ -593,7 +628,7 @@ fn coded_type(name: &str) -> Option<&'static str> {
 }
 
 /// The Rust expression of a variable's start value, typed for its field.
-fn start_expression(v: &Variable) -> String {
+fn start_expression(v: &ScalarVariable) -> String {
     let start = v.start.as_deref().expect("checked in check()");
     match (v.kind.as_str(), coded_type(&v.name)) {
         ("Integer", Some(rust_type)) => format!(
@@ -601,14 +636,14 @@ fn start_expression(v: &Variable) -> String {
             start.trim(),
             v.name
         ),
-        ("Real", _) => rust_f64(start),
+        ("Real", _) => rust_f64(v.start_number().expect("checked by the reader")),
         ("Integer", _) => format!("{}_i32", start.trim()),
         ("Boolean", _) => (start.trim() == "true" || start.trim() == "1").to_string(),
         _ => format!("{start:?}"),
     }
 }
 
-fn generate_start_values(w: &mut String, variables: &[&Variable]) {
+fn generate_start_values(w: &mut String, variables: &[&ScalarVariable]) {
     for (home_name, type_name) in [
         ("parameters", "Parameters"),
         ("inputs", "Inputs"),
@@ -624,7 +659,7 @@ fn generate_start_values(w: &mut String, variables: &[&Variable]) {
     }
 }
 
-fn generate_accessors(w: &mut String, variables: &[&Variable]) {
+fn generate_accessors(w: &mut String, variables: &[&ScalarVariable]) {
     let settable_reals = variables
         .iter()
         .filter(|v| v.kind == "Real" && !matches!(home(v), "outputs" | "derivatives"));
@@ -673,7 +708,8 @@ fn generate_accessors(w: &mut String, variables: &[&Variable]) {
     }
     writeln!(w, "            _ => None,\n        }}\n    }}\n").unwrap();
 
-    let integers: Vec<&&Variable> = variables.iter().filter(|v| v.kind == "Integer").collect();
+    let integers: Vec<&&ScalarVariable> =
+        variables.iter().filter(|v| v.kind == "Integer").collect();
     writeln!(w, "    /// The value of a stored Integer variable.").unwrap();
     writeln!(
         w,

@@ -64,6 +64,13 @@
     <SimpleType name="Mass"><Real quantity="Mass" unit="kg"/></SimpleType>
     <SimpleType name="MomentOfInertia"><Real quantity="MomentOfInertia" unit="kg.m2"/></SimpleType>
     <SimpleType name="Torque"><Real quantity="Torque" unit="N.m"/></SimpleType>
+    <!-- The codes of the Integer parameter tyreModel (libcosim reads no Enumeration variable) -->
+    <SimpleType name="TyreModel" description="The lateral tyre force law (docs/model.md, &quot;Lateral tyre forces&quot;); its value is the code of the Integer parameter tyreModel">
+      <Enumeration>
+        <Item name="AT" value="1" description="The arctangent law F_s = cAT1*arctan(cAT2*alpha)"/>
+        <Item name="Pacejka" value="2" description="The magic formula of Pacejka"/>
+      </Enumeration>
+    </SimpleType>
     <SimpleType name="Velocity"><Real quantity="Velocity" unit="m/s"/></SimpleType>
   </TypeDefinitions>
 

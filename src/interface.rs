@@ -2,11 +2,10 @@
 //!
 //! `modelDescription/modelDescription.xml` is the single source of truth: its
 //! variables become the [`VARIABLES`] table, the `vr` constants, the start
-//! values (`Parameters::default()` and friends) and the accessors that map a
+//! values (`Parameters::default()` and friends), the table of the position of
+//! each value reference, the states' nominals and the accessors that map a
 //! value reference to the field of the same name. Nothing here repeats the XML
 //! by hand.
-
-use std::sync::LazyLock;
 
 use crate::model::{Inputs, Outputs, Parameters, State, TyreModel};
 
@@ -92,21 +91,11 @@ pub struct Variable {
 }
 
 impl Variable {
-    /// The variable with this value reference, if there is one.
-    ///
-    /// Looked up in a table indexed by value reference, since `fmi2GetReal`
-    /// and `fmi2SetReal` look up every value reference they are given at
-    /// every communication step; a binary search in `VARIABLES` if the value
-    /// references are too far apart for a table.
+    /// The variable with this value reference, if there is one: one lookup
+    /// in a table that build.rs writes, since `fmi2GetReal` and
+    /// `fmi2SetReal` look up every value reference at every step.
     pub fn find(vr: ValueReference) -> Option<&'static Variable> {
-        let positions = &*POSITIONS;
-        if positions.is_empty() {
-            return VARIABLES
-                .binary_search_by_key(&vr, |v| v.value_reference)
-                .ok()
-                .map(|i| &VARIABLES[i]);
-        }
-        match positions.get(usize::try_from(vr).ok()?) {
+        match POSITIONS.get(usize::try_from(vr).ok()?) {
             Some(&NO_VARIABLE) | None => None,
             Some(&position) => Some(&VARIABLES[usize::from(position)]),
         }
@@ -114,9 +103,7 @@ impl Variable {
 
     /// Where this variable stands in [`VARIABLES`].
     pub fn index(&self) -> usize {
-        VARIABLES
-            .binary_search_by_key(&self.value_reference, |v| v.value_reference)
-            .expect("a Variable comes from VARIABLES")
+        usize::from(POSITIONS[self.value_reference as usize])
     }
 
     /// Whether a value lies within `[min, max]`.
@@ -138,26 +125,8 @@ impl Variable {
     }
 }
 
-/// The entry of [`POSITIONS`] for a value reference that names no variable.
+/// The entry of `POSITIONS` for a value reference that names no variable.
 const NO_VARIABLE: u16 = u16::MAX;
-
-/// The position in [`VARIABLES`] of each value reference up to the largest,
-/// [`NO_VARIABLE`] where there is none; empty if the largest is beyond
-/// `u16::MAX`, and [`Variable::find`] searches then.
-static POSITIONS: LazyLock<Vec<u16>> = LazyLock::new(|| {
-    let largest = VARIABLES.iter().map(|v| v.value_reference).max();
-    let Some(size) = largest.and_then(|vr| usize::try_from(vr).ok()) else {
-        return Vec::new();
-    };
-    if size >= usize::from(NO_VARIABLE) || VARIABLES.len() >= usize::from(NO_VARIABLE) {
-        return Vec::new();
-    }
-    let mut positions = vec![NO_VARIABLE; size + 1];
-    for (position, variable) in VARIABLES.iter().enumerate() {
-        positions[variable.value_reference as usize] = position as u16;
-    }
-    positions
-});
 
 /// The `<DefaultExperiment>`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -280,5 +249,37 @@ mod tests {
         let s = State::default();
         assert_eq!((s.v, s.x, s.beta), (20.0, 0.0, 0.0));
         assert_eq!(Inputs::default().gear, 3);
+    }
+
+    /// docs/fmu.md, "States": 1 m for the positions, 10 m/s for `v`, 0.1 rad
+    /// for the angles and 0.1 rad/s for `w_z`, in the order x, y, v, beta,
+    /// psi, w_z.
+    #[test]
+    fn the_state_nominals_are_those_of_the_specification() {
+        assert_eq!(CONTINUOUS_STATE_NOMINALS, [1.0, 1.0, 10.0, 0.1, 0.1, 0.1]);
+        let contract = include_str!("../docs/fmu.md");
+        assert!(contract.contains(
+            "1 m for the positions, 10 m/s for `v`, 0.1 rad for the\nangles and 0.1 rad/s for `w_z`"
+        ));
+    }
+
+    /// docs/model.md, "Lateral tyre forces": AT is tyreModel = 1, Pacejka 2.
+    #[test]
+    fn the_tyre_model_codes_are_those_of_the_specification() {
+        let model = include_str!("../docs/model.md");
+        assert!(model.contains("AT (arctangent) model, tyreModel = 1"));
+        assert!(model.contains("Magic formula of Pacejka, tyreModel = 2"));
+        assert_eq!(i32::from(TyreModel::AT), 1);
+        assert_eq!(i32::from(TyreModel::Pacejka), 2);
+        assert_eq!(TyreModel::try_from(1), Ok(TyreModel::AT));
+        assert_eq!(TyreModel::try_from(2), Ok(TyreModel::Pacejka));
+    }
+
+    /// The generated position table agrees with the order of `VARIABLES`.
+    #[test]
+    fn every_variable_stands_at_its_index() {
+        for (position, v) in VARIABLES.iter().enumerate() {
+            assert_eq!(v.index(), position, "{}", v.name);
+        }
     }
 }

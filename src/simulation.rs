@@ -4,9 +4,10 @@
 //! No FMI here: the FMI layer wraps this with its state machines.
 
 use std::cell::Cell;
-use std::sync::LazyLock;
 
-use crate::interface::{NUMBER_OF_EVENT_INDICATORS, Variable, Variables, vr};
+use nalgebra::ArrayStorage;
+
+use crate::interface::{CONTINUOUS_STATE_NOMINALS, NUMBER_OF_EVENT_INDICATORS, Variables};
 use crate::model::{
     self, Evaluation, Heading, HeldInputs, Inputs, Motion, Outputs, Parameters, STATES, State,
     StateVector,
@@ -272,7 +273,7 @@ impl Simulation {
         } = &self.variables;
         let tolerances = Tolerances {
             relative: relative_tolerance,
-            absolute: *STATE_NOMINALS * relative_tolerance,
+            absolute: STATE_NOMINALS * relative_tolerance,
         };
         let held = HeldInputs::new(parameters, inputs);
         let mut integrator = self.integrator;
@@ -346,23 +347,9 @@ impl Simulation {
     }
 }
 
-/// The `nominal` of each state variable in the model description, as a
-/// state vector: looked up once, not at every communication step.
-pub static STATE_NOMINALS: LazyLock<StateVector> = LazyLock::new(state_nominals);
-
 /// The `nominal` of each state variable in the model description, as a state vector.
-fn state_nominals() -> StateVector {
-    let nominal = |vr| Variable::find(vr).map_or(1.0, |v| v.nominal);
-    State {
-        x: nominal(vr::x),
-        y: nominal(vr::y),
-        v: nominal(vr::v),
-        beta: nominal(vr::beta),
-        psi: nominal(vr::psi),
-        w_z: nominal(vr::w_z),
-    }
-    .to_vector()
-}
+pub const STATE_NOMINALS: StateVector =
+    StateVector::from_array_storage(ArrayStorage([CONTINUOUS_STATE_NOMINALS]));
 
 #[cfg(test)]
 mod tests {

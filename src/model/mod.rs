@@ -50,34 +50,10 @@ pub const STATES: usize = 6;
 /// A state vector as the integrator sees it: `[x, y, v, beta, psi, w_z]`.
 pub type StateVector = SVector<f64, STATES>;
 
-/// The lateral tyre force law (`docs/model.md`, "Lateral tyre forces"); its
-/// value is the code of the Integer parameter `tyreModel`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum TyreModel {
-    /// `F_s = cAT1 * arctan(cAT2 * alpha)`.
-    AT = 1,
-    /// The magic formula of Pacejka.
-    Pacejka = 2,
-}
-
-impl TryFrom<i32> for TyreModel {
-    /// The code that names no tyre model.
-    type Error = i32;
-
-    fn try_from(code: i32) -> Result<Self, i32> {
-        match code {
-            1 => Ok(TyreModel::AT),
-            2 => Ok(TyreModel::Pacejka),
-            _ => Err(code),
-        }
-    }
-}
-
-impl From<TyreModel> for i32 {
-    fn from(model: TyreModel) -> i32 {
-        model as i32
-    }
-}
+// `TyreModel`, the lateral tyre force law, and its conversions from and to
+// the code of the Integer parameter `tyreModel`: build.rs generates them from
+// the model description's Enumeration type of that name.
+include!(concat!(env!("OUT_DIR"), "/enumerations.rs"));
 
 /// The vehicle's parameters, named and in the order of `docs/model.md`'s table.
 #[allow(non_snake_case)]

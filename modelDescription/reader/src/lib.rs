@@ -27,7 +27,10 @@ pub struct ModelDescription {
     pub guid: String,
     pub description: Option<String>,
     pub version: Option<String>,
+    pub license: Option<String>,
     pub generation_tool: Option<String>,
+    /// Set when the FMU is packed, from the commit.
+    pub generation_date_and_time: Option<String>,
     /// `numberOfEventIndicators`; 0 when the attribute is absent.
     pub number_of_event_indicators: usize,
     pub model_exchange: Option<Interface>,
@@ -407,7 +410,9 @@ impl Parser {
             guid: header.required("guid", "fmiModelDescription")?,
             description: header.take("description"),
             version: header.take("version"),
+            license: header.take("license"),
             generation_tool: header.take("generationTool"),
+            generation_date_and_time: header.take("generationDateAndTime"),
             number_of_event_indicators: header
                 .take("numberOfEventIndicators")
                 .map(|text| parse_count(&text))
