@@ -270,8 +270,11 @@ pub struct Variable {
     pub derivative: Option<usize>,
 }
 
-/// What the archive's `modelDescription.xml` says.
+/// What the archive's `modelDescription.xml` says, as the numbers and
+/// names these tests look up.
 pub struct ModelDescription {
+    /// The whole description, as the workspace's reader gives it.
+    pub read: model_description::ModelDescription,
     pub guid: String,
     pub variables: Vec<Variable>,
     pub number_of_event_indicators: usize,
@@ -329,94 +332,40 @@ pub fn vr(name: &str) -> u32 {
     model().variable(name).value_reference
 }
 
+/// Reads the archive's description with the workspace's reader, the one
+/// the build script generates the FMU's tables with.
 fn parse_model_description(xml: &str) -> ModelDescription {
-    use quick_xml::events::Event;
-    let mut reader = quick_xml::Reader::from_str(xml);
-    let mut guid = String::new();
-    let mut number_of_event_indicators = 0;
-    let mut variables = Vec::new();
-    let mut derivatives = Vec::new();
-    let mut in_derivatives = false;
-    let mut current: Option<Variable> = None;
-    loop {
-        let event = reader.read_event().expect("well-formed XML");
-        let (element, closed) = match &event {
-            Event::Start(e) => (e.clone(), false),
-            Event::Empty(e) => (e.clone(), true),
-            Event::End(e) if e.name().as_ref() == b"ScalarVariable" => {
-                variables.extend(current.take());
-                continue;
+    let read = model_description::ModelDescription::parse(xml)
+        .unwrap_or_else(|error| panic!("the archive's modelDescription.xml: {error}"));
+    let variables = read
+        .variables
+        .iter()
+        .map(|variable| {
+            let attributes = read.effective_attributes(variable);
+            Variable {
+                name: variable.name.clone(),
+                value_reference: variable.value_reference,
+                causality: variable.causality.clone(),
+                variability: variable.variability.clone(),
+                kind: variable.kind.clone(),
+                start: variable.start_number(),
+                min: attributes.min_number(),
+                max: attributes.max_number(),
+                nominal: attributes.nominal_number(),
+                derivative: variable.derivative,
             }
-            Event::End(e) if e.name().as_ref() == b"Derivatives" => {
-                in_derivatives = false;
-                continue;
-            }
-            Event::Eof => break,
-            _ => continue,
-        };
-        let attribute = |name: &str| {
-            element
-                .try_get_attribute(name)
-                .expect("a valid attribute")
-                .map(|a| a.unescape_value().expect("text").into_owned())
-        };
-        let number = |name: &str| attribute(name).map(|v| v.parse::<f64>().expect("a number"));
-        match element.name().as_ref() {
-            b"fmiModelDescription" => {
-                guid = attribute("guid").expect("a GUID");
-                number_of_event_indicators = attribute("numberOfEventIndicators")
-                    .map_or(0, |n| n.parse().expect("a number"));
-            }
-            b"Derivatives" => in_derivatives = !closed,
-            b"Unknown" if in_derivatives => derivatives.push(
-                attribute("index")
-                    .expect("an index")
-                    .parse()
-                    .expect("a number"),
-            ),
-            b"ScalarVariable" => {
-                current = Some(Variable {
-                    name: attribute("name").expect("a name"),
-                    value_reference: attribute("valueReference")
-                        .expect("a value reference")
-                        .parse()
-                        .expect("a number"),
-                    causality: attribute("causality").unwrap_or_else(|| "local".into()),
-                    variability: attribute("variability").unwrap_or_else(|| "continuous".into()),
-                    kind: String::new(),
-                    start: None,
-                    min: None,
-                    max: None,
-                    nominal: None,
-                    derivative: None,
-                });
-                if closed {
-                    variables.extend(current.take());
-                }
-            }
-            kind @ (b"Real" | b"Integer" | b"Boolean" | b"String") => {
-                if let Some(variable) = current.as_mut() {
-                    variable.kind = String::from_utf8_lossy(kind).into_owned();
-                    variable.start = match attribute("start").as_deref() {
-                        Some("true") => Some(1.0),
-                        Some("false") => Some(0.0),
-                        Some(text) => text.parse().ok(),
-                        None => None,
-                    };
-                    variable.min = number("min");
-                    variable.max = number("max");
-                    variable.nominal = number("nominal");
-                    variable.derivative = number("derivative").map(|i| i as usize);
-                }
-            }
-            _ => {}
-        }
-    }
+        })
+        .collect();
     ModelDescription {
-        guid,
+        guid: read.guid.clone(),
         variables,
-        number_of_event_indicators,
-        derivatives,
+        number_of_event_indicators: read.number_of_event_indicators,
+        derivatives: read
+            .derivatives
+            .iter()
+            .map(|unknown| unknown.index)
+            .collect(),
+        read,
     }
 }
 
