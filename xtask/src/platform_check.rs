@@ -143,7 +143,8 @@ pub fn run(workspace: &Workspace, archive: &Path) -> Result<String, String> {
 }
 
 /// The plan the driver reads: the GUID, the default experiment and every
-/// variable's value reference.
+/// variable's value reference and causality (the driver records every
+/// output, in the order of the description).
 fn plan(description: &ModelDescription) -> Result<String, String> {
     let experiment = |key: &str, default: &str| -> String {
         description
@@ -167,8 +168,8 @@ fn plan(description: &ModelDescription) -> Result<String, String> {
         }
         let _ = writeln!(
             plan,
-            "variable {} {}",
-            variable.name, variable.value_reference
+            "variable {} {} {}",
+            variable.name, variable.value_reference, variable.causality
         );
     }
     Ok(plan)

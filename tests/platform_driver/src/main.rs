@@ -118,11 +118,6 @@ functions! {
 /// The continuous states and event indicators of the model (docs/fmu.md).
 const STATES: usize = 6;
 const INDICATORS: usize = 2;
-/// The outputs recorded, in this order.
-const OUTPUTS: [&str; 17] = [
-    "x", "y", "v", "beta", "psi", "w_z", "a_x", "a_y", "alpha_f", "alpha_r", "F_sf", "F_sr",
-    "F_lf", "F_lr", "w_mot", "M_mot", "delta_w",
-];
 /// The communication step of the maneuvers [s].
 const MANEUVER_STEP: f64 = 0.01;
 /// The fixed step of the driver's Runge-Kutta integrator in Model Exchange [s].
@@ -180,6 +175,9 @@ struct Plan {
     step: f64,
     tolerance: f64,
     references: BTreeMap<String, fmi2ValueReference>,
+    /// The value references of the outputs, in the order of the model
+    /// description: what the checks record.
+    outputs: Vec<fmi2ValueReference>,
 }
 
 impl Plan {
@@ -188,6 +186,7 @@ impl Plan {
         let mut guid = None;
         let mut experiment = None;
         let mut references = BTreeMap::new();
+        let mut outputs = Vec::new();
         for line in text.lines() {
             let words: Vec<&str> = line.split_whitespace().collect();
             match words.as_slice() {
@@ -196,11 +195,14 @@ impl Plan {
                     let parsed: Result<Vec<f64>, _> = numbers.iter().map(|n| n.parse()).collect();
                     experiment = parsed.ok();
                 }
-                ["variable", name, reference] => {
+                ["variable", name, reference, causality] => {
                     let reference = reference
                         .parse()
                         .map_err(|_| format!("{path}: bad value reference in `{line}`"))?;
                     references.insert(name.to_string(), reference);
+                    if *causality == "output" {
+                        outputs.push(reference);
+                    }
                 }
                 _ => return Err(format!("{path}: unexpected line `{line}`")),
             }
@@ -213,6 +215,7 @@ impl Plan {
             step: experiment[2],
             tolerance: experiment[3],
             references,
+            outputs,
         })
     }
 
@@ -389,8 +392,7 @@ impl Instance<'_> {
     }
 
     fn outputs(&self) -> Result<Vec<f64>, String> {
-        let references: Vec<fmi2ValueReference> =
-            OUTPUTS.iter().map(|name| self.reference(name)).collect();
+        let references = &self.fmu.plan.outputs;
         let mut values = vec![0.0; references.len()];
         // SAFETY: `self.c` is live and each pointer covers its count (the contract above).
         unsafe {
