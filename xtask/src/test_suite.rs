@@ -140,8 +140,9 @@ fn package_and_locate(workspace: &Workspace) -> Result<PathBuf, String> {
 /// Each package's tests in its own cargo invocation: built together, the FMU
 /// crate's dev-dependencies (the fmi crate's zip with every codec) would
 /// change the xtask's features, and `cargo xtask` would then rebuild it.
+/// `model-description` is the reader of modelDescription.xml they share.
 fn cargo_test(workspace: &Workspace, fmu: &Path) -> Result<(), String> {
-    for package in [FMU_PACKAGE, "xtask"] {
+    for package in [FMU_PACKAGE, "model-description", "xtask"] {
         let mut cargo = workspace.cargo();
         cargo
             .args(["test", "--package", package, "--all-targets"])
