@@ -305,7 +305,7 @@ impl Run {
 
     /// The status of `call`, or `None` for the calls that return none.
     fn invoke(&mut self, c: fmi2Component, call: &Call, now: Option<f64>) -> Option<fmi2Status> {
-        // SAFETY (for every call below): `c` is the live instance or null;
+        // SAFETY: for every call below, `c` is the live instance or null;
         // every array is valid for its announced length or null; every out
         // pointer is writable or null; FMU states are looked up, not read.
         unsafe {
@@ -771,8 +771,8 @@ fuzz_target!(|input: Input| {
         run.make(*on_null, call);
     }
     run.make(false, &Call::GetAllReals);
-    // SAFETY: the other instance's live state, freed once.
     assert_eq!(
+        // SAFETY: the other instance's live state, freed once.
         unsafe { fmi2FreeFMUstate(run.other.c, &mut run.foreign) },
         fmi2OK
     );
