@@ -118,11 +118,6 @@ functions! {
 /// The continuous states and event indicators of the model (docs/fmu.md).
 const STATES: usize = 6;
 const INDICATORS: usize = 2;
-/// The outputs recorded, in this order.
-const OUTPUTS: [&str; 17] = [
-    "x", "y", "v", "beta", "psi", "w_z", "a_x", "a_y", "alpha_f", "alpha_r", "F_sf", "F_sr",
-    "F_lf", "F_lr", "w_mot", "M_mot", "delta_w",
-];
 /// The communication step of the maneuvers [s].
 const MANEUVER_STEP: f64 = 0.01;
 /// The fixed step of the driver's Runge-Kutta integrator in Model Exchange [s].
@@ -180,6 +175,9 @@ struct Plan {
     step: f64,
     tolerance: f64,
     references: BTreeMap<String, fmi2ValueReference>,
+    /// The value references of the outputs, in the order of the model
+    /// description: what the checks record.
+    outputs: Vec<fmi2ValueReference>,
 }
 
 impl Plan {
@@ -188,6 +186,7 @@ impl Plan {
         let mut guid = None;
         let mut experiment = None;
         let mut references = BTreeMap::new();
+        let mut outputs = Vec::new();
         for line in text.lines() {
             let words: Vec<&str> = line.split_whitespace().collect();
             match words.as_slice() {
@@ -196,11 +195,14 @@ impl Plan {
                     let parsed: Result<Vec<f64>, _> = numbers.iter().map(|n| n.parse()).collect();
                     experiment = parsed.ok();
                 }
-                ["variable", name, reference] => {
+                ["variable", name, reference, causality] => {
                     let reference = reference
                         .parse()
                         .map_err(|_| format!("{path}: bad value reference in `{line}`"))?;
                     references.insert(name.to_string(), reference);
+                    if *causality == "output" {
+                        outputs.push(reference);
+                    }
                 }
                 _ => return Err(format!("{path}: unexpected line `{line}`")),
             }
@@ -213,6 +215,7 @@ impl Plan {
             step: experiment[2],
             tolerance: experiment[3],
             references,
+            outputs,
         })
     }
 
@@ -319,7 +322,7 @@ impl Drop for Instance<'_> {
     }
 }
 
-// SAFETY (for every method below): `self.c` is a live instance of the
+// The contract of every call below: `self.c` is a live instance of the
 // binary, every pointer passed points at as many values as the count says,
 // and the FMU keeps none of them after the call.
 impl Instance<'_> {
@@ -340,6 +343,7 @@ impl Instance<'_> {
         integers: &[(&str, fmi2Integer)],
     ) -> Result<(), String> {
         let plan = self.fmu.plan;
+        // SAFETY: `self.c` is live and each pointer covers its count (the contract above).
         unsafe {
             ok(
                 (self.api().fmi2SetupExperiment)(
@@ -366,6 +370,7 @@ impl Instance<'_> {
                 &format!("fmi2SetInteger({name})"),
             )?;
         }
+        // SAFETY: `self.c` is live and each pointer covers its count (the contract above).
         unsafe {
             ok(
                 (self.api().fmi2ExitInitializationMode)(self.c),
@@ -376,18 +381,20 @@ impl Instance<'_> {
 
     fn set_real(&self, name: &str, value: f64) -> fmi2Status {
         let reference = self.reference(name);
+        // SAFETY: `self.c` is live and each pointer covers its count (the contract above).
         unsafe { (self.api().fmi2SetReal)(self.c, &reference, 1, &value) }
     }
 
     fn set_integer(&self, name: &str, value: fmi2Integer) -> fmi2Status {
         let reference = self.reference(name);
+        // SAFETY: `self.c` is live and each pointer covers its count (the contract above).
         unsafe { (self.api().fmi2SetInteger)(self.c, &reference, 1, &value) }
     }
 
     fn outputs(&self) -> Result<Vec<f64>, String> {
-        let references: Vec<fmi2ValueReference> =
-            OUTPUTS.iter().map(|name| self.reference(name)).collect();
+        let references = &self.fmu.plan.outputs;
         let mut values = vec![0.0; references.len()];
+        // SAFETY: `self.c` is live and each pointer covers its count (the contract above).
         unsafe {
             ok(
                 (self.api().fmi2GetReal)(
@@ -405,6 +412,7 @@ impl Instance<'_> {
     fn real(&self, name: &str) -> Result<f64, String> {
         let reference = self.reference(name);
         let mut value = 0.0;
+        // SAFETY: `self.c` is live and each pointer covers its count (the contract above).
         unsafe {
             ok(
                 (self.api().fmi2GetReal)(self.c, &reference, 1, &mut value),
@@ -415,11 +423,13 @@ impl Instance<'_> {
     }
 
     fn do_step(&self, t: f64, h: f64) -> fmi2Status {
+        // SAFETY: `self.c` is live and each pointer covers its count (the contract above).
         unsafe { (self.api().fmi2DoStep)(self.c, t, h, fmi2True) }
     }
 
     fn get_state(&self) -> Result<fmi2FMUstate, String> {
         let mut state = null_mut();
+        // SAFETY: `self.c` is live and each pointer covers its count (the contract above).
         unsafe {
             ok(
                 (self.api().fmi2GetFMUstate)(self.c, &mut state),
@@ -430,6 +440,7 @@ impl Instance<'_> {
     }
 
     fn set_state(&self, state: fmi2FMUstate) -> Result<(), String> {
+        // SAFETY: `self.c` is live and `state` one of its FMU states (the contract above).
         unsafe {
             ok(
                 (self.api().fmi2SetFMUstate)(self.c, state),
@@ -439,6 +450,7 @@ impl Instance<'_> {
     }
 
     fn free_state(&self, mut state: fmi2FMUstate) -> Result<(), String> {
+        // SAFETY: `self.c` is live and `state` one of its FMU states, freed only here.
         unsafe {
             ok(
                 (self.api().fmi2FreeFMUstate)(self.c, &mut state),
@@ -449,6 +461,7 @@ impl Instance<'_> {
 
     fn serialize(&self, state: fmi2FMUstate) -> Result<Vec<u8>, String> {
         let mut size = 0;
+        // SAFETY: `self.c` is live, `state` one of its FMU states, `bytes` holds `size` bytes.
         unsafe {
             ok(
                 (self.api().fmi2SerializedFMUstateSize)(self.c, state, &mut size),
@@ -465,6 +478,7 @@ impl Instance<'_> {
 
     fn deserialize(&self, bytes: &[u8]) -> (fmi2Status, fmi2FMUstate) {
         let mut state = null_mut();
+        // SAFETY: `self.c` is live and `bytes` points at `bytes.len()` bytes.
         let status = unsafe {
             (self.api().fmi2DeSerializeFMUstate)(
                 self.c,
@@ -495,6 +509,7 @@ impl Instance<'_> {
             nextEventTime: 0.0,
         };
         let api = self.api();
+        // SAFETY: `self.c` is live, `x` holds STATES values and `z` INDICATORS.
         unsafe {
             ok(
                 (api.fmi2NewDiscreteStates)(self.c, &mut info),
@@ -588,6 +603,7 @@ fn default_experiment(fmu: &Fmu, records: &mut Records) -> Result<Vec<u8>, Strin
     instance.free_state(state)?;
     records.numbers("state.serialized_bytes", &[serialized.len() as f64]);
     records.numbers("state.restored_runs_identical", &[1.0]);
+    // SAFETY: `instance.c` is live until `instance` is dropped.
     unsafe { ok((fmu.api.fmi2Terminate)(instance.c), "fmi2Terminate")? };
     Ok(serialized)
 }
@@ -777,6 +793,7 @@ fn model_exchange(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
     // The derivatives at (t, x) with the inputs of the step that starts at t0.
     let derivatives = |t: f64, t0: f64, x: &[f64; STATES]| -> Result<[f64; STATES], String> {
         let mut dx = [0.0; STATES];
+        // SAFETY: `c` is live while `instance` is, and `x` holds STATES values.
         unsafe {
             ok((api.fmi2SetTime)(c, t), "fmi2SetTime")?;
             ok(
@@ -790,6 +807,7 @@ fn model_exchange(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
                 &format!("fmi2SetReal({name})"),
             )?;
         }
+        // SAFETY: `c` is live while `instance` is, and `dx` holds STATES values.
         unsafe {
             ok(
                 (api.fmi2GetDerivatives)(c, dx.as_mut_ptr(), STATES),
@@ -810,6 +828,7 @@ fn model_exchange(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
         }
         let dx = derivatives(t + h, t + h, &x)?;
         let before = z;
+        // SAFETY: `c` is live while `instance` is, and `z` holds INDICATORS values.
         unsafe {
             ok(
                 (api.fmi2GetEventIndicators)(c, z.as_mut_ptr(), INDICATORS),
@@ -819,6 +838,7 @@ fn model_exchange(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
         let crossed = before.iter().zip(&z).any(|(a, b)| (*a > 0.0) != (*b > 0.0));
         if crossed {
             events += 1;
+            // SAFETY: `c` is live while `instance` is.
             unsafe { ok((api.fmi2EnterEventMode)(c), "fmi2EnterEventMode")? };
             instance.event_iteration(&mut x, &mut z, false)?;
             records.numbers(&format!("me.event.{events}"), &[t + h]);
@@ -872,6 +892,7 @@ fn bad_calls(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
     let instance = fresh()?;
     let unknown: fmi2ValueReference = 999_999;
     let mut value = 0.0;
+    // SAFETY: `instance.c` is live; one value reference and one value.
     let status = unsafe { (api.fmi2GetReal)(instance.c, &unknown, 1, &mut value) };
     records.status("get_real_unknown_reference", status, fmi2Error)?;
 
@@ -903,6 +924,7 @@ fn bad_calls(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
     let instance = fresh()?;
     let category = c"noSuchCategory";
     let categories = [category.as_ptr()];
+    // SAFETY: `instance.c` is live; one category, a NUL-terminated string.
     let status = unsafe { (api.fmi2SetDebugLogging)(instance.c, fmi2True, 1, categories.as_ptr()) };
     records.status("set_debug_logging_unknown_category", status, fmi2Error)?;
 
@@ -910,8 +932,10 @@ fn bad_calls(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
     let state = instance.get_state()?;
     let mut bytes = instance.serialize(state)?;
     let mut size = 0;
+    // SAFETY: `instance.c` is live and `state` one of its FMU states.
     let status = unsafe { (api.fmi2SerializedFMUstateSize)(instance.c, state, &mut size) };
     ok(status, "fmi2SerializedFMUstateSize")?;
+    // SAFETY: `bytes` holds `size` bytes; the FMU may write only `size - 1`.
     let status = unsafe {
         (api.fmi2SerializeFMUstate)(instance.c, state, bytes.as_mut_ptr().cast(), size - 1)
     };
@@ -938,6 +962,7 @@ fn bad_calls(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
     let instance = fresh()?;
     records.status(
         "set_fmu_state_null",
+        // SAFETY: `instance.c` is live; the FMU must refuse the null state.
         unsafe { (api.fmi2SetFMUstate)(instance.c, null_mut()) },
         fmi2Error,
     )?;
@@ -946,6 +971,7 @@ fn bad_calls(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
     let wrong_length = [0.0; STATES + 1];
     records.status(
         "set_continuous_states_in_co_simulation",
+        // SAFETY: `instance.c` is live and `wrong_length` holds `len()` values.
         unsafe {
             (api.fmi2SetContinuousStates)(instance.c, wrong_length.as_ptr(), wrong_length.len())
         },
@@ -954,6 +980,7 @@ fn bad_calls(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
 
     records.status(
         "do_step_null_instance",
+        // SAFETY: a null instance, which the FMU must refuse without reading it.
         unsafe { (api.fmi2DoStep)(null_mut(), 0.0, 0.01, fmi2True) },
         fmi2Error,
     )?;
