@@ -1,7 +1,8 @@
-//! One evaluation of the model's right-hand side, equations of motion I, for
-//! each lateral tyre model: `<tyre>` is what the integrator pays per stage
-//! (the inputs' share, [`HeldInputs`], is computed once per communication
-//! step), `<tyre>_from_inputs` is one evaluation from scratch.
+//! One evaluation of the model, [`model::evaluate`]: equations of motion I
+//! and the outputs, for each lateral tyre model. `<tyre>` is what the
+//! integrator pays per stage (the inputs' share, [`HeldInputs`], is computed
+//! once per communication step), `<tyre>_from_inputs` is one evaluation from
+//! scratch.
 //!
 //! The state is a car cornering at 20 m/s with some throttle, in the regime
 //! where the note's equations hold exactly (`v >= v_blend`).
@@ -41,22 +42,19 @@ fn right_hand_side(c: &mut Criterion) {
         let held = HeldInputs::new(&parameters, &inputs);
         group.bench_function(name, |b| {
             b.iter(|| {
-                model::derivatives_held(
+                model::evaluate(
                     black_box(&parameters),
-                    black_box(&held),
                     black_box(&state),
+                    black_box(&held),
                     Motion::Rolling,
                 )
             })
         });
         group.bench_function(format!("{name}_from_inputs"), |b| {
             b.iter(|| {
-                model::derivatives(
-                    black_box(&parameters),
-                    black_box(&state),
-                    black_box(&inputs),
-                    Motion::Rolling,
-                )
+                let parameters = black_box(&parameters);
+                let held = HeldInputs::new(parameters, black_box(&inputs));
+                model::evaluate(parameters, black_box(&state), &held, Motion::Rolling)
             })
         });
     }

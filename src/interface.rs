@@ -194,19 +194,25 @@ mod tests {
     #[test]
     fn every_stored_real_has_an_accessor_and_every_output_and_derivative_a_value() {
         let mut variables = Variables::default();
-        let outputs =
-            crate::model::outputs(&variables.parameters, &variables.state, &variables.inputs);
+        let p = &variables.parameters;
+        let evaluation = crate::model::evaluate(
+            p,
+            &variables.state,
+            &crate::model::HeldInputs::new(p, &variables.inputs),
+            crate::model::Motion::Rolling,
+        );
         for v in VARIABLES.iter().filter(|v| v.kind == Kind::Real) {
-            let derivatives = crate::model::derivatives(
-                &variables.parameters,
-                &variables.state,
-                &variables.inputs,
-                crate::model::Motion::Rolling,
-            );
             match v.role {
-                Role::Output => assert!(outputs.real(v.value_reference).is_some(), "{}", v.name),
+                Role::Output => assert!(
+                    evaluation.outputs.real(v.value_reference).is_some(),
+                    "{}",
+                    v.name
+                ),
                 Role::Derivative => assert!(
-                    derivatives.derivative(v.value_reference).is_some(),
+                    evaluation
+                        .derivatives
+                        .derivative(v.value_reference)
+                        .is_some(),
                     "{}",
                     v.name
                 ),

@@ -3,15 +3,13 @@
 //! derivative, the event indicators and the event iteration (Model Exchange).
 //! No FMI here: the FMI layer wraps this with its state machines.
 
-use std::cell::Cell;
 use std::sync::LazyLock;
 
 use crate::interface::{NUMBER_OF_EVENT_INDICATORS, Variable, Variables, vr};
 use crate::model::{
-    self, Evaluation, Heading, HeldInputs, Inputs, Motion, Outputs, Parameters, STATES, State,
-    StateVector,
+    self, Evaluation, Heading, HeldInputs, Inputs, Motion, Parameters, STATES, State, StateVector,
 };
-use crate::solver::{DormandPrince, OdeSystem, SolverError, Statistics, Tolerances};
+use crate::solver::{self, DormandPrince, OdeSystem, SolverError, Statistics, Tolerances};
 
 /// The model's right-hand side for fixed parameters, inputs and mode, as the solver sees it.
 struct Vehicle<'a> {
@@ -20,32 +18,27 @@ struct Vehicle<'a> {
     /// What the inputs fix for every stage of every step of this call.
     held: HeldInputs,
     motion: Motion,
-    /// The latest evaluation at the end of a trial step: after an
-    /// integration that took a step, the one at its end state.
-    latest: Cell<Option<Evaluation>>,
+}
+
+impl solver::Evaluation<STATES> for Evaluation {
+    fn derivative(&self) -> StateVector {
+        self.derivatives.to_vector()
+    }
 }
 
 impl OdeSystem<STATES> for Vehicle<'_> {
-    fn derivative(&self, _t: f64, y: &StateVector) -> StateVector {
-        model::derivatives_held(
+    type Evaluation = Evaluation;
+
+    // Inlined, like model::evaluate, so that a stage that reads only the
+    // derivative does not compute the outputs.
+    #[inline(always)]
+    fn evaluate(&self, _t: f64, y: &StateVector) -> Evaluation {
+        model::evaluate(
             self.parameters,
-            &self.held,
             &State::from_vector(y),
+            &self.held,
             self.motion,
         )
-        .to_vector()
-    }
-
-    /// Keeps the forces at the end of the step, where the outputs need them.
-    fn end_derivative(&self, _t: f64, y: &StateVector) -> StateVector {
-        let (derivative, evaluation) = model::evaluate_held(
-            self.parameters,
-            &self.held,
-            &State::from_vector(y),
-            self.motion,
-        );
-        self.latest.set(Some(evaluation));
-        derivative.to_vector()
     }
 
     /// Rolling, the car stops where `v` reaches 0; stopped, it pulls away
@@ -59,49 +52,16 @@ impl OdeSystem<STATES> for Vehicle<'_> {
     }
 }
 
-/// The derivative at the end of the last call of [`Simulation::advance_to`],
-/// with everything it was computed from: the first stage of the next call,
-/// if that starts from the same variables in the same mode (first same as
-/// last across communication steps). Any change of an input, a parameter or
-/// the state between the calls, or a restored FMU state with other values,
-/// makes the variables differ, and the next call evaluates the derivative
-/// itself. The memo also keeps the outputs at that point, computed from the
-/// forces of the same stage, for `fmi2GetReal`. The results are bit for bit
-/// the same either way, so the memo is no part of the simulation's value: all
-/// memos compare equal.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct FirstStage(Option<Memo>);
-
-#[derive(Clone, Copy, Debug)]
-struct Memo {
+/// The model evaluated at a simulation's variables in one mode: what the
+/// last stage of [`Simulation::advance_to`]'s last step computed. It serves
+/// while the variables stay as they were: as the outputs and derivatives
+/// `fmi2GetReal` reads, and as the first stage of the next step (first same
+/// as last across communication steps).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EvaluationAt {
     variables: Variables,
-    motion: Motion,
-    derivative: StateVector,
-    outputs: Option<Outputs>,
-}
-
-impl PartialEq for FirstStage {
-    fn eq(&self, _other: &Self) -> bool {
-        true
-    }
-}
-
-impl FirstStage {
-    /// The derivative remembered for `variables` in mode `motion`, if any.
-    fn for_start(&self, variables: &Variables, motion: Motion) -> Option<StateVector> {
-        self.0
-            .as_ref()
-            .filter(|memo| memo.motion == motion && memo.variables == *variables)
-            .map(|memo| memo.derivative)
-    }
-
-    /// The outputs remembered for `variables`, if any.
-    fn outputs_for(&self, variables: &Variables) -> Option<Outputs> {
-        self.0
-            .as_ref()
-            .filter(|memo| memo.variables == *variables)
-            .and_then(|memo| memo.outputs)
-    }
+    mode: (Motion, Option<Heading>),
+    evaluation: Evaluation,
 }
 
 /// A change of mode inside a step, as [`Simulation::advance_to`] reports it.
@@ -126,8 +86,10 @@ pub struct Simulation {
     pub variables: Variables,
     pub time: f64,
     pub integrator: DormandPrince<STATES>,
-    /// The last stage of the last step, for the next call.
-    pub first_stage: FirstStage,
+    /// The last stage of the last step, if it was evaluated at the end
+    /// point in the mode the simulation is in there. It is not serialized:
+    /// the next step or read evaluates it again, to the same bits.
+    pub last_stage: Option<EvaluationAt>,
     /// The mode as a discrete state, which only [`Simulation::update_mode`]
     /// changes: Model Exchange's, from the end of its initialization on, so
     /// that the importer's solver sees one smooth right-hand side between
@@ -152,23 +114,25 @@ pub struct ModeUpdate {
 }
 
 impl Simulation {
-    /// The outputs consistent with the current state, inputs and mode.
-    pub fn outputs(&self) -> Outputs {
-        if let Some(outputs) = self.first_stage.outputs_for(&self.variables) {
-            return outputs;
-        }
-        let v = &self.variables;
-        match self.discrete_motion {
-            Some(motion) => model::outputs_held_in(&v.parameters, &self.held(), &v.state, motion),
-            None => model::outputs(&v.parameters, &v.state, &v.inputs),
-        }
+    /// The model at the current variables and mode: the state derivative
+    /// and the outputs.
+    // Inlined, so that a caller that reads only the derivatives
+    // (fmi2GetDerivatives) does not compute the outputs.
+    #[inline(always)]
+    pub fn evaluation(&self) -> Evaluation {
+        let mode = self.mode();
+        self.stored_evaluation(mode).unwrap_or_else(|| {
+            let v = &self.variables;
+            let held = HeldInputs::new(&v.parameters, &v.inputs).with_heading(mode.1);
+            model::evaluate(&v.parameters, &v.state, &held, mode.0)
+        })
     }
 
-    /// The inputs' share of an evaluation, with the discrete heading if
-    /// there is one.
-    fn held(&self) -> HeldInputs {
-        let v = &self.variables;
-        HeldInputs::new(&v.parameters, &v.inputs).with_heading(self.discrete_heading)
+    /// The last stage's evaluation, if it was made at the current variables in `mode`.
+    fn stored_evaluation(&self, mode: (Motion, Option<Heading>)) -> Option<Evaluation> {
+        self.last_stage
+            .filter(|stored| stored.mode == mode && stored.variables == self.variables)
+            .map(|stored| stored.evaluation)
     }
 
     /// The discrete states of Model Exchange: the mode and the heading.
@@ -182,12 +146,6 @@ impl Simulation {
         let v = &self.variables;
         self.discrete_motion
             .unwrap_or_else(|| Motion::of(&v.parameters, &v.state, &v.inputs))
-    }
-
-    /// The time derivative of the state in the current mode and heading.
-    pub fn derivatives(&self) -> State {
-        let v = &self.variables;
-        model::derivatives_held(&v.parameters, &self.held(), &v.state, self.motion())
     }
 
     /// The event indicators of Model Exchange, whose zero crossings are its
@@ -285,40 +243,27 @@ impl Simulation {
         }
         // Only the first integration of a call can start where the last call
         // ended; after an event, the state or the mode is new.
-        let mut known = self.first_stage.for_start(&self.variables, motion);
-        let (last_derivative, end_outputs) = loop {
+        let mut first = self.stored_evaluation((motion, None));
+        let last = loop {
             let vehicle = Vehicle {
                 parameters,
                 inputs,
                 held,
                 motion,
-                latest: Cell::new(None),
             };
-            let arrival = integrator.integrate_from(
+            let end = integrator.integrate_from(
                 &vehicle,
                 time,
                 state.to_vector(),
-                known.take(),
+                first.take(),
                 t_end,
                 &tolerances,
             )?;
-            statistics += arrival.statistics;
-            time = arrival.t;
-            state = State::from_vector(&arrival.y);
-            if !arrival.event {
-                // The outputs at the end state, from the last stage's forces,
-                // if that stage was evaluated there in the mode the outputs see.
-                let end = vehicle
-                    .latest
-                    .get()
-                    .filter(|e| {
-                        e.state == state && Motion::of(parameters, &state, inputs) == motion
-                    })
-                    .map(|e| model::outputs_of(parameters, &held, &e));
-                break (
-                    arrival.derivative.map(|derivative| (motion, derivative)),
-                    end,
-                );
+            statistics += end.statistics;
+            time = end.t;
+            state = State::from_vector(&end.y);
+            if !end.event {
+                break end.evaluation;
             }
             if motion == Motion::Rolling {
                 state.v = 0.0;
@@ -336,12 +281,16 @@ impl Simulation {
         self.variables.state = state;
         self.integrator = integrator;
         self.time = t_end;
-        self.first_stage = FirstStage(last_derivative.map(|(motion, derivative)| Memo {
-            variables: self.variables,
-            motion,
-            derivative,
-            outputs: end_outputs,
-        }));
+        // Kept only in the mode the simulation is in at the end point, which
+        // is the one every later read and step compares with.
+        let mode = (motion, None);
+        self.last_stage = last
+            .filter(|_| self.mode() == mode)
+            .map(|evaluation| EvaluationAt {
+                variables: self.variables,
+                mode,
+                evaluation,
+            });
         Ok(statistics)
     }
 }
@@ -401,7 +350,8 @@ mod tests {
         let (before, after) = (spinning(-h), spinning(h));
         // Decided at each evaluation, as in Co-Simulation, the friction
         // forces flip and the drive is cut between the two: a jump.
-        let jump = (after.derivatives().beta - before.derivatives().beta).abs();
+        let jump =
+            (after.evaluation().derivatives.beta - before.evaluation().derivatives.beta).abs();
         assert!(jump > 0.1, "{jump}");
         // Held forwards across it, as Model Exchange does between events,
         // the derivative moves by no more than its slope times 2h.
@@ -411,7 +361,10 @@ mod tests {
         let mut at_the_event = before;
         at_the_event.update_mode();
         assert_eq!(at_the_event.discrete_heading, Some(Heading::Forwards));
-        let (d0, d1) = (at_the_event.derivatives(), held.derivatives());
+        let (d0, d1) = (
+            at_the_event.evaluation().derivatives,
+            held.evaluation().derivatives,
+        );
         for (a, b) in [(d0.v, d1.v), (d0.beta, d1.beta), (d0.w_z, d1.w_z)] {
             assert!((a - b).abs() < 1e-6, "{a} vs {b}");
         }
@@ -422,7 +375,7 @@ mod tests {
         let update = held.update_mode();
         assert_eq!(update.heading_change, Some((0.0, Heading::TailFirst)));
         assert_eq!(held.discrete_heading, Some(Heading::TailFirst));
-        assert_eq!(held.derivatives(), after.derivatives());
+        assert_eq!(held.evaluation(), after.evaluation());
         assert_eq!(
             held.update_mode().heading_change,
             None,
@@ -431,7 +384,7 @@ mod tests {
     }
 
     #[test]
-    fn outputs_from_the_last_stage_are_bitwise_those_computed_afresh() {
+    fn the_last_stages_evaluation_is_bitwise_the_one_computed_afresh() {
         let cases = [
             // cornering, creeping below v_blend, braking to a stop, parked
             (20.0, 0.04, 0.0, 0.3, 3),
@@ -459,13 +412,16 @@ mod tests {
                     .advance_to(f64::from(k) * 1e-3, 1e-6, |_| {})
                     .unwrap();
                 let v = &simulation.variables;
-                let afresh = model::outputs(&v.parameters, &v.state, &v.inputs);
-                if let Some(memo) = simulation.first_stage.outputs_for(v) {
+                let held = HeldInputs::new(&v.parameters, &v.inputs);
+                let motion = Motion::of(&v.parameters, &v.state, &v.inputs);
+                let afresh = model::evaluate(&v.parameters, &v.state, &held, motion);
+                if let Some(stored) = simulation.stored_evaluation(simulation.mode()) {
                     remembered += 1;
-                    let (memo, afresh) = (format!("{memo:?}"), format!("{afresh:?}"));
-                    assert_eq!(memo, afresh, "{v:?}");
+                    // Debug tells -0.0 from 0.0, which == does not.
+                    let (stored, afresh) = (format!("{stored:?}"), format!("{afresh:?}"));
+                    assert_eq!(stored, afresh, "{v:?}");
                 }
-                assert_eq!(simulation.outputs(), afresh);
+                assert_eq!(simulation.evaluation(), afresh);
             }
             assert!(remembered > 400, "{v} m/s: remembered {remembered} of 500");
         }

@@ -20,21 +20,30 @@ use nalgebra::SVector;
 
 /// A system of ordinary differential equations `y' = f(t, y)`.
 pub trait OdeSystem<const N: usize> {
-    /// The derivative `f(t, y)`.
-    fn derivative(&self, t: f64, y: &SVector<f64, N>) -> SVector<f64, N>;
+    /// What one evaluation of `f` gives: the derivative, and whatever else
+    /// the system computes with it and its caller wants at the end point.
+    type Evaluation: Evaluation<N>;
 
-    /// The derivative at the end point of a trial step: its last stage, which
-    /// is the next step's first (first same as last). After an integration,
-    /// the last call of this was at the point where it ended, so a system may
-    /// keep what it computed there; by default this is [`Self::derivative`].
-    fn end_derivative(&self, t: f64, y: &SVector<f64, N>) -> SVector<f64, N> {
-        self.derivative(t, y)
-    }
+    /// Evaluates `f(t, y)`.
+    fn evaluate(&self, t: f64, y: &SVector<f64, N>) -> Self::Evaluation;
 
     /// The event function: an integration ends where it falls from zero or
     /// above to below zero. Without events, it is always positive.
     fn event(&self, _y: &SVector<f64, N>) -> f64 {
         f64::INFINITY
+    }
+}
+
+/// One evaluation of a right-hand side, as the integrator reads it.
+pub trait Evaluation<const N: usize>: Copy {
+    /// The derivative `f(t, y)`.
+    fn derivative(&self) -> SVector<f64, N>;
+}
+
+/// A system that computes nothing but its derivative.
+impl<const N: usize> Evaluation<N> for SVector<f64, N> {
+    fn derivative(&self) -> SVector<f64, N> {
+        *self
     }
 }
 
@@ -49,17 +58,18 @@ pub struct Tolerances<const N: usize> {
 
 /// Where one call of [`DormandPrince::integrate`] ended.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Arrival<const N: usize> {
+pub struct IntegrationEnd<E, const N: usize> {
     /// The end time, or the time of the event.
     pub t: f64,
     /// The state at `t`.
     pub y: SVector<f64, N>,
     /// Whether the integration ended at an event, before the end time.
     pub event: bool,
-    /// The derivative at `(t, y)` when the integration reached the end time:
-    /// the last stage of the last step, which the next call may take as its
-    /// first (first same as last across calls, see [`DormandPrince::integrate_from`]).
-    pub derivative: Option<SVector<f64, N>>,
+    /// The system's evaluation at `(t, y)` when the integration reached the
+    /// end time: the last stage of the last step, which the next call may
+    /// take as its first (first same as last across calls, see
+    /// [`DormandPrince::integrate_from`]).
+    pub evaluation: Option<E>,
     /// What it took.
     pub statistics: Statistics,
 }
@@ -172,9 +182,10 @@ const MIN_FACTOR: f64 = 0.2;
 const MAX_FACTOR: f64 = 5.0;
 
 /// The result of one trial step.
-struct Trial<const N: usize> {
+struct Trial<E, const N: usize> {
     y_new: SVector<f64, N>,
-    k_new: SVector<f64, N>,
+    /// The evaluation at `y_new`, the step's last stage.
+    last: E,
     error: f64,
 }
 
@@ -194,43 +205,44 @@ impl<const N: usize> DormandPrince<N> {
         y0: SVector<f64, N>,
         t_end: f64,
         tolerances: &Tolerances<N>,
-    ) -> Result<Arrival<N>, SolverError> {
+    ) -> Result<IntegrationEnd<S::Evaluation, N>, SolverError> {
         self.integrate_from(system, t0, y0, None, t_end, tolerances)
     }
 
-    /// [`Self::integrate`] given the derivative `k0 = f(t0, y0)` if the caller
-    /// knows it: the [`Arrival::derivative`] of the call that ended at
-    /// `(t0, y0)` with the same system. The caller decides that the system is
-    /// the same (inputs, parameters, mode); the result is then bit for bit
-    /// that of [`Self::integrate`], one evaluation cheaper.
+    /// [`Self::integrate`] given the evaluation `first = f(t0, y0)` if the
+    /// caller knows it: the [`IntegrationEnd::evaluation`] of the call that
+    /// ended at `(t0, y0)` with the same system. The caller decides that the
+    /// system is the same (inputs, parameters, mode); the result is then bit
+    /// for bit that of [`Self::integrate`], one evaluation cheaper.
     pub fn integrate_from<S: OdeSystem<N>>(
         &mut self,
         system: &S,
         t0: f64,
         y0: SVector<f64, N>,
-        k0: Option<SVector<f64, N>>,
+        first: Option<S::Evaluation>,
         t_end: f64,
         tolerances: &Tolerances<N>,
-    ) -> Result<Arrival<N>, SolverError> {
+    ) -> Result<IntegrationEnd<S::Evaluation, N>, SolverError> {
         let mut stats = Statistics::default();
         let (mut t, mut y) = (t0, y0);
         if t_end <= t0 {
-            return Ok(Arrival {
+            return Ok(IntegrationEnd {
                 t: t_end.max(t0),
                 y,
                 event: false,
-                derivative: k0,
+                evaluation: first,
                 statistics: stats,
             });
         }
         let mut g = system.event(&y);
-        let mut k1 = match k0 {
-            Some(k0) => k0,
+        let mut first = match first {
+            Some(first) => first,
             None => {
                 stats.evaluations += 1;
-                system.derivative(t, &y)
+                system.evaluate(t, &y)
             }
         };
+        let mut k1 = first.derivative();
         if !is_finite(&k1) {
             return Err(SolverError::NotFinite { t });
         }
@@ -252,7 +264,8 @@ impl<const N: usize> DormandPrince<N> {
             let trial = step(system, t, &y, &k1, h, tolerances);
             stats.evaluations += 6;
             if trial.error <= 1.0 && is_finite(&trial.y_new) {
-                if !is_finite(&trial.k_new) {
+                let k_new = trial.last.derivative();
+                if !is_finite(&k_new) {
                     return Err(SolverError::NotFinite { t: t + h });
                 }
                 stats.accepted += 1;
@@ -267,26 +280,26 @@ impl<const N: usize> DormandPrince<N> {
                     stats.evaluations += 5 * u64::from(event.iterations);
                     self.step_size = proposed;
                     let at_end = last && event.h == h;
-                    return Ok(Arrival {
+                    return Ok(IntegrationEnd {
                         t: if at_end { t_end } else { t + event.h },
                         y: event.y,
                         event: true,
-                        derivative: None,
+                        evaluation: None,
                         statistics: stats,
                     });
                 }
                 g = g_new;
                 y = trial.y_new;
-                k1 = trial.k_new;
+                (first, k1) = (trial.last, k_new);
                 if last {
                     // A step shortened to land on t_end says little about the
                     // step size the solution allows: keep the larger proposal.
                     self.step_size = (h * factor).max(proposed);
-                    return Ok(Arrival {
+                    return Ok(IntegrationEnd {
                         t: t_end,
                         y,
                         event: false,
-                        derivative: Some(k1),
+                        evaluation: Some(first),
                         statistics: stats,
                     });
                 }
@@ -396,7 +409,7 @@ fn step<S: OdeSystem<N>, const N: usize>(
     k1: &SVector<f64, N>,
     h: f64,
     tolerances: &Tolerances<N>,
-) -> Trial<N> {
+) -> Trial<S::Evaluation, N> {
     let Stages {
         y_new,
         k3,
@@ -404,14 +417,11 @@ fn step<S: OdeSystem<N>, const N: usize>(
         k5,
         k6,
     } = stages(system, t, y, k1, h);
-    let k7 = system.end_derivative(t + C[6] * h, &y_new);
+    let last = system.evaluate(t + C[6] * h, &y_new);
+    let k7 = last.derivative();
     let local_error = (k1 * E[0] + k3 * E[2] + k4 * E[3] + k5 * E[4] + k6 * E[5] + k7 * E[6]) * h;
     let error = scaled_norm(&local_error, y, &y_new, tolerances);
-    Trial {
-        y_new,
-        k_new: k7,
-        error,
-    }
+    Trial { y_new, last, error }
 }
 
 /// The fifth-order end point of a step and the stages its error estimate
@@ -433,19 +443,17 @@ fn stages<S: OdeSystem<N>, const N: usize>(
     k1: &SVector<f64, N>,
     h: f64,
 ) -> Stages<N> {
-    let k2 = system.derivative(t + C[1] * h, &(y + k1 * (h * A2[0])));
-    let k3 = system.derivative(t + C[2] * h, &(y + (k1 * A3[0] + k2 * A3[1]) * h));
-    let k4 = system.derivative(
-        t + C[3] * h,
-        &(y + (k1 * A4[0] + k2 * A4[1] + k3 * A4[2]) * h),
-    );
-    let k5 = system.derivative(
+    let k = |t_i: f64, y_i: SVector<f64, N>| system.evaluate(t_i, &y_i).derivative();
+    let k2 = k(t + C[1] * h, y + k1 * (h * A2[0]));
+    let k3 = k(t + C[2] * h, y + (k1 * A3[0] + k2 * A3[1]) * h);
+    let k4 = k(t + C[3] * h, y + (k1 * A4[0] + k2 * A4[1] + k3 * A4[2]) * h);
+    let k5 = k(
         t + C[4] * h,
-        &(y + (k1 * A5[0] + k2 * A5[1] + k3 * A5[2] + k4 * A5[3]) * h),
+        y + (k1 * A5[0] + k2 * A5[1] + k3 * A5[2] + k4 * A5[3]) * h,
     );
-    let k6 = system.derivative(
+    let k6 = k(
         t + C[5] * h,
-        &(y + (k1 * A6[0] + k2 * A6[1] + k3 * A6[2] + k4 * A6[3] + k5 * A6[4]) * h),
+        y + (k1 * A6[0] + k2 * A6[1] + k3 * A6[2] + k4 * A6[3] + k5 * A6[4]) * h,
     );
     let y_new = y + (k1 * B[0] + k3 * B[2] + k4 * B[3] + k5 * B[4] + k6 * B[5]) * h;
     Stages {
@@ -494,7 +502,7 @@ fn initial_step<S: OdeSystem<N>, const N: usize>(
     } else {
         0.01 * d0 / d1
     };
-    let f1 = system.derivative(t + h0, &(y + f0 * h0));
+    let f1 = system.evaluate(t + h0, &(y + f0 * h0)).derivative();
     let d2 = scaled_norm(&(f1 - f0), &zero, y, tolerances) / h0;
     if !d2.is_finite() {
         return (h0, 1);
@@ -517,7 +525,8 @@ mod tests {
     struct Oscillator;
 
     impl OdeSystem<2> for Oscillator {
-        fn derivative(&self, _t: f64, y: &Vector2<f64>) -> Vector2<f64> {
+        type Evaluation = Vector2<f64>;
+        fn evaluate(&self, _t: f64, y: &Vector2<f64>) -> Vector2<f64> {
             Vector2::new(y[1], -y[0])
         }
     }
@@ -575,7 +584,8 @@ mod tests {
     fn exponential_growth_matches_exp_within_tolerance() {
         struct Growth;
         impl OdeSystem<1> for Growth {
-            fn derivative(&self, _t: f64, y: &SVector<f64, 1>) -> SVector<f64, 1> {
+            type Evaluation = SVector<f64, 1>;
+            fn evaluate(&self, _t: f64, y: &SVector<f64, 1>) -> SVector<f64, 1> {
                 *y
             }
         }
@@ -595,7 +605,8 @@ mod tests {
     struct FallingBall;
 
     impl OdeSystem<2> for FallingBall {
-        fn derivative(&self, _t: f64, y: &Vector2<f64>) -> Vector2<f64> {
+        type Evaluation = Vector2<f64>;
+        fn evaluate(&self, _t: f64, y: &Vector2<f64>) -> Vector2<f64> {
             Vector2::new(y[1], -9.81)
         }
         fn event(&self, y: &Vector2<f64>) -> f64 {
@@ -634,8 +645,9 @@ mod tests {
         // The oscillator's first component cos(t) falls through 0 at pi/2.
         struct Crossing;
         impl OdeSystem<2> for Crossing {
-            fn derivative(&self, t: f64, y: &Vector2<f64>) -> Vector2<f64> {
-                Oscillator.derivative(t, y)
+            type Evaluation = Vector2<f64>;
+            fn evaluate(&self, t: f64, y: &Vector2<f64>) -> Vector2<f64> {
+                Oscillator.evaluate(t, y)
             }
             fn event(&self, y: &Vector2<f64>) -> f64 {
                 y[0]
@@ -683,7 +695,8 @@ mod tests {
     fn a_singular_right_hand_side_is_an_error_not_a_nan() {
         struct Singular;
         impl OdeSystem<1> for Singular {
-            fn derivative(&self, _t: f64, y: &SVector<f64, 1>) -> SVector<f64, 1> {
+            type Evaluation = SVector<f64, 1>;
+            fn evaluate(&self, _t: f64, y: &SVector<f64, 1>) -> SVector<f64, 1> {
                 // y' = -1/y reaches y = 0 at t = 0.5 and is singular there.
                 SVector::<f64, 1>::repeat(-1.0 / y[0])
             }

@@ -1,6 +1,6 @@
 //! `fmi2GetDirectionalDerivative`: the Jacobian of the unknowns with respect to
 //! the knowns, times the importer's seed, exact to rounding (forward-mode
-//! automatic differentiation of the model, see [`crate::model::directional_derivatives`]).
+//! automatic differentiation of the model, see [`crate::model::tangent`]).
 //!
 //! The knowns and unknowns are those of the standard (FMI 2.0.4, 2.1.9), at
 //! the instance's current time, state, inputs and mode:
@@ -51,18 +51,20 @@ impl Instance {
         }
         let simulation = &self.episode.simulation;
         let v = &simulation.variables;
-        let (d_derivatives, d_outputs) = model::directional_derivatives(
+        let d = model::tangent(
             &v.parameters,
             &v.state,
             &v.inputs,
             simulation.mode(),
             &seed.state,
             &seed.inputs,
-        );
+        )
+        .directional;
         for (&vr, value) in unknowns.iter().zip(dv_unknown.iter_mut()) {
-            let derivative = d_outputs
+            let derivative = d
+                .outputs
                 .real(vr)
-                .or_else(|| d_derivatives.derivative(vr))
+                .or_else(|| d.derivatives.derivative(vr))
                 .or_else(|| seed.real(vr))
                 .ok_or_else(|| format!("value reference {vr} has no directional derivative"))?;
             if !derivative.is_finite() {

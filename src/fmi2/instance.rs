@@ -15,7 +15,7 @@ use crate::interface::{
     Causality, DEFAULT_EXPERIMENT, GUID, Kind, Role, STATE_DERIVATIVES, VARIABLES, ValueReference,
     Variability, Variable,
 };
-use crate::model::{Motion, Outputs, State};
+use crate::model::{Evaluation, Motion};
 use crate::simulation::Simulation;
 
 /// What a call that went through returns: `fmi2OK` or `fmi2Warning`; the
@@ -243,16 +243,19 @@ impl Instance {
             }
         }
         let simulation = &self.episode.simulation;
-        let mut outputs: Option<Outputs> = None;
-        let mut derivatives: Option<State> = None;
+        let mut evaluation: Option<Evaluation> = None;
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
-            // Each computed kind is evaluated once per call, and only if asked for.
+            // The model is evaluated once per call, and only if a computed value is asked for.
             let found = match simulation.variables.real(vr) {
                 Some(stored) => Some(stored),
-                None if STATE_DERIVATIVES.contains(&vr) => derivatives
-                    .get_or_insert_with(|| simulation.derivatives())
-                    .derivative(vr),
-                None => outputs.get_or_insert_with(|| simulation.outputs()).real(vr),
+                None => {
+                    let e = evaluation.get_or_insert_with(|| simulation.evaluation());
+                    if STATE_DERIVATIVES.contains(&vr) {
+                        e.derivatives.derivative(vr)
+                    } else {
+                        e.outputs.real(vr)
+                    }
+                }
             };
             *value = found.ok_or_else(|| format!("value reference {vr} has no value"))?;
             if !value.is_finite() {

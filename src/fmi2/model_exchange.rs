@@ -124,7 +124,7 @@ impl Instance {
     /// `fmi2GetDerivatives`, in the current mode.
     pub fn get_derivatives(&self, derivatives: &mut [f64]) -> Outcome {
         check_length(derivatives.len(), "nx")?;
-        let d = self.episode.simulation.derivatives().to_vector();
+        let d = self.episode.simulation.evaluation().derivatives.to_vector();
         if let Some(i) = d.iter().position(|value| !value.is_finite()) {
             return Err(format!(
                 "{} = {}: the state, inputs and parameters are beyond what f64 can evaluate \

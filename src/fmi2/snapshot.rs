@@ -365,7 +365,17 @@ mod tests {
     #[test]
     fn a_serialized_state_reads_back_as_the_same_episode() {
         let episode = stepped_episode();
-        assert_eq!(deserialize(&serialized(&episode)), Ok(episode));
+        let restored = deserialize(&serialized(&episode)).unwrap();
+        // The last stage's evaluation is not serialized: the restored
+        // simulation evaluates the model again, to the same numbers.
+        assert!(episode.simulation.last_stage.is_some());
+        assert_eq!(
+            restored.simulation.evaluation(),
+            episode.simulation.evaluation()
+        );
+        let mut expected = episode;
+        expected.simulation.last_stage = None;
+        assert_eq!(restored, expected);
     }
 
     #[test]

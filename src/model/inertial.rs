@@ -8,7 +8,7 @@
 
 use nalgebra::SVector;
 
-use super::{Inputs, Parameters, State, body_accelerations, forces, yaw_acceleration};
+use super::{Inputs, Parameters, Scalar, State, body_accelerations, forces, yaw_acceleration};
 
 /// The number of states of equations of motion II.
 pub const INERTIAL_STATES: usize = 6;
@@ -91,7 +91,8 @@ impl InertialState {
 /// acceleration of equations of motion I.
 pub fn inertial_derivatives(p: &Parameters, z: &InertialState, u: &Inputs) -> InertialState {
     let f = forces(p, &z.to_state(), u);
-    let (a_x, a_y) = body_accelerations(p, &f, u.delta);
+    let delta = u.delta.sine_cosine();
+    let (a_x, a_y) = body_accelerations(p, &f, delta);
     let (sin_psi, cos_psi) = libm::sincos(z.psi);
     InertialState {
         x: z.x_dot,
@@ -99,7 +100,7 @@ pub fn inertial_derivatives(p: &Parameters, z: &InertialState, u: &Inputs) -> In
         x_dot: a_x * cos_psi - a_y * sin_psi,
         y_dot: a_x * sin_psi + a_y * cos_psi,
         psi: z.psi_dot,
-        psi_dot: yaw_acceleration(p, &f, u.delta),
+        psi_dot: yaw_acceleration(p, &f, delta),
     }
 }
 

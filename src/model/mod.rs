@@ -7,7 +7,8 @@
 //!
 //! Inputs, state, forces and outputs are generic over the number type,
 //! [`Scalar`]: `f64`, the default, for simulation, and a dual number for
-//! exact directional derivatives ([`directional_derivatives`]). The
+//! exact directional derivatives ([`tangent`]). One call, [`evaluate`],
+//! gives the state derivative and the outputs at a point, an [`Evaluation`]. The
 //! parameters are always `f64`: nothing is differentiated with respect to
 //! them.
 //!
@@ -35,12 +36,9 @@ pub use low_speed::{
     Motion, dynamic_weight, kinematic_acceleration, kinematic_rate, kinematic_side_slip,
     rest_acceleration,
 };
-pub use motion::{
-    Evaluation, body_accelerations, derivatives, derivatives_held, evaluate_held, outputs,
-    outputs_held_in, outputs_in, outputs_of, outputs_of_in, yaw_acceleration,
-};
+pub use motion::{Evaluation, body_accelerations, evaluate, yaw_acceleration};
 pub use scalar::Scalar;
-pub use tangent::{Tangent, directional_derivatives, tangent};
+pub use tangent::{Tangent, tangent};
 
 use nalgebra::SVector;
 

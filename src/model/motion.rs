@@ -1,47 +1,99 @@
 //! Equations of motion I, blended into the kinematic model at low speed, and
-//! the outputs derived from one evaluation of the forces.
+//! the outputs, from one evaluation of the forces.
 
 use super::forces::{HeldInputs, forces_held};
 use super::low_speed::{Motion, kinematic_derivatives};
-use super::{Forces, Inputs, Outputs, Parameters, Scalar, State};
+use super::{Forces, Outputs, Parameters, Scalar, State};
 
-/// The time derivative of the state in mode `motion`: equations of motion I
-/// at and above `v_blend`, their blend with the kinematic model below it
-/// (see [`super::low_speed`]).
-pub fn derivatives<T: Scalar>(
-    p: &Parameters,
-    s: &State<T>,
-    u: &Inputs<T>,
-    motion: Motion,
-) -> State<T> {
-    derivatives_held(p, &HeldInputs::new(p, u), s, motion)
+/// The model evaluated at one point (parameters, state, inputs and mode):
+/// the state derivative and the outputs, from one computation of the forces.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Evaluation<T = f64> {
+    /// The time derivative of the state.
+    pub derivatives: State<T>,
+    /// The outputs.
+    pub outputs: Outputs<T>,
 }
 
-/// [`derivatives`] for inputs whose share is computed already: what the
-/// integrator evaluates at each stage of a step.
-pub fn derivatives_held<T: Scalar>(
+impl<T: Copy> Evaluation<T> {
+    /// The evaluation with `f` applied to each of its numbers.
+    pub(super) fn map<U>(&self, f: impl Fn(T) -> U) -> Evaluation<U> {
+        Evaluation {
+            derivatives: self.derivatives.map(&f),
+            outputs: self.outputs.map(&f),
+        }
+    }
+}
+
+/// The model at state `s` with the inputs `held` in mode `motion`:
+/// equations of motion I at and above `v_blend`, their blend with the
+/// kinematic model below it (see [`super::low_speed`]).
+///
+/// Below `v_blend` the tyre laws' lateral forces act with the weight of the
+/// note's equations, and the accelerations are those of the blended motion:
+/// the centre of gravity moves with speed `v` along the course `psi - beta`,
+/// so in the body frame `a_x = v'*cos(beta) + v*(w_z - beta')*sin(beta)` and
+/// `a_y = -v'*sin(beta) + v*(w_z - beta')*cos(beta)`.
+//
+// Inlined into the integrator's stages, which read only the derivative, so
+// that the compiler drops the outputs they do not need.
+#[inline(always)]
+pub fn evaluate<T: Scalar>(
     p: &Parameters,
-    held: &HeldInputs<T>,
     s: &State<T>,
+    held: &HeldInputs<T>,
     motion: Motion,
-) -> State<T> {
+) -> Evaluation<T> {
     let beta = s.beta.sine_cosine();
     let f = forces_held(p, held, s, beta);
-    derivatives_from_forces(p, held, s, &f, beta, motion)
+    let weight = motion.weight(p, s.v);
+    let (derivatives, (a_x, a_y)) = if weight.re() == 1.0 {
+        let delta = (held.sin_delta, held.cos_delta);
+        (
+            note_derivatives(p, held, s, &f, beta),
+            body_accelerations(p, &f, delta),
+        )
+    } else {
+        let d = blended_derivatives(p, held, s, &f, beta, motion, weight);
+        let (sin_beta, cos_beta) = beta;
+        let turning = s.v * (s.w_z - d.beta);
+        (
+            d,
+            (
+                d.v * cos_beta + turning * sin_beta,
+                -d.v * sin_beta + turning * cos_beta,
+            ),
+        )
+    };
+    Evaluation {
+        derivatives,
+        outputs: Outputs {
+            a_x,
+            a_y,
+            alpha_f: f.alpha_f,
+            alpha_r: f.alpha_r,
+            F_sf: weight * f.F_sf,
+            F_sr: weight * f.F_sr,
+            F_lf: f.F_lf,
+            F_lr: f.F_lr,
+            w_mot: f.w_mot,
+            M_mot: f.M_mot,
+            delta_w: held.inputs.delta * p.i_L,
+        },
+    }
 }
 
-fn derivatives_from_forces<T: Scalar>(
+/// The derivative below `v_blend`, where the note's equations have the
+/// weight `weight < 1`: the kinematic model's alone at rest.
+fn blended_derivatives<T: Scalar>(
     p: &Parameters,
     held: &HeldInputs<T>,
     s: &State<T>,
     f: &Forces<T>,
     beta: (T, T),
     motion: Motion,
+    weight: T,
 ) -> State<T> {
-    let weight = motion.weight(p, s.v);
-    if weight.re() == 1.0 {
-        return note_derivatives(p, held, s, f, beta);
-    }
     let (v_dot, beta_dot, w_z_dot) = kinematic_derivatives(p, s, &held.inputs, f, motion);
     let (sin_course, cos_course) = (s.psi - s.beta).sine_cosine();
     let mut blended = State {
@@ -97,169 +149,45 @@ fn note_derivatives<T: Scalar>(
         v: v_dot,
         beta: beta_dot,
         psi: s.w_z,
-        w_z: yaw_acceleration_of(p, f, sin_delta, cos_delta),
+        w_z: yaw_acceleration(p, f, (sin_delta, cos_delta)),
     }
 }
 
 /// `w_z' = psi'' = [F_sf*l_f*cos(delta) - F_sr*l_r - F_Ay*e_SP + F_lf*l_f*sin(delta)] / I_zz`,
-/// the same in both forms of the equations of motion.
-pub fn yaw_acceleration<T: Scalar>(p: &Parameters, f: &Forces<T>, delta: T) -> T {
-    let (sin_delta, cos_delta) = delta.sine_cosine();
-    yaw_acceleration_of(p, f, sin_delta, cos_delta)
-}
-
-fn yaw_acceleration_of<T: Scalar>(p: &Parameters, f: &Forces<T>, sin_delta: T, cos_delta: T) -> T {
+/// the same in both forms of the equations of motion; `delta` is given by
+/// its sine and cosine.
+pub fn yaw_acceleration<T: Scalar>(
+    p: &Parameters,
+    f: &Forces<T>,
+    (sin_delta, cos_delta): (T, T),
+) -> T {
     (f.F_sf * p.l_f * cos_delta - f.F_sr * p.l_r - f.F_Ay * p.e_SP + f.F_lf * p.l_f * sin_delta)
         / p.I_zz
 }
 
 /// Body-frame accelerations of the centre of gravity (`docs/model.md`, "Equations of
 /// motion II"): `a_x = (F_lr - F_Ax + F_lf*cos(delta) - F_sf*sin(delta)) / m`,
-/// `a_y = (F_sr - F_Ay + F_lf*sin(delta) + F_sf*cos(delta)) / m`.
-pub fn body_accelerations<T: Scalar>(p: &Parameters, f: &Forces<T>, delta: T) -> (T, T) {
-    let (sin_delta, cos_delta) = delta.sine_cosine();
-    body_accelerations_of(p, f, sin_delta, cos_delta)
-}
-
-fn body_accelerations_of<T: Scalar>(
+/// `a_y = (F_sr - F_Ay + F_lf*sin(delta) + F_sf*cos(delta)) / m`; `delta` is
+/// given by its sine and cosine.
+pub fn body_accelerations<T: Scalar>(
     p: &Parameters,
     f: &Forces<T>,
-    sin_delta: T,
-    cos_delta: T,
+    (sin_delta, cos_delta): (T, T),
 ) -> (T, T) {
     let a_x = (f.F_lr - f.F_Ax + f.F_lf * cos_delta - f.F_sf * sin_delta) / p.m;
     let a_y = (f.F_sr - f.F_Ay + f.F_lf * sin_delta + f.F_sf * cos_delta) / p.m;
     (a_x, a_y)
 }
 
-/// The outputs for one state and set of inputs, in the mode [`Motion::of`]
-/// gives them: [`outputs_in`] that mode.
-pub fn outputs<T: Scalar>(p: &Parameters, s: &State<T>, u: &Inputs<T>) -> Outputs<T> {
-    outputs_in(p, s, u, Motion::of(p, s, u))
-}
-
-/// The outputs for one state and set of inputs in mode `motion`, which a
-/// caller that keeps the mode (the integrator's, until an event switches it)
-/// passes rather than have it computed from the state again.
-///
-/// Below `v_blend` the tyre laws' lateral forces act with the weight of the
-/// note's equations, and the accelerations are those of the blended motion:
-/// the centre of gravity moves with speed `v` along the course `psi - beta`,
-/// so in the body frame `a_x = v'*cos(beta) + v*(w_z - beta')*sin(beta)` and
-/// `a_y = -v'*sin(beta) + v*(w_z - beta')*cos(beta)`.
-pub fn outputs_in<T: Scalar>(
-    p: &Parameters,
-    s: &State<T>,
-    u: &Inputs<T>,
-    motion: Motion,
-) -> Outputs<T> {
-    outputs_held_in(p, &HeldInputs::new(p, u), s, motion)
-}
-
-/// [`outputs_in`] for inputs whose share is computed already.
-pub fn outputs_held_in<T: Scalar>(
-    p: &Parameters,
-    held: &HeldInputs<T>,
-    s: &State<T>,
-    motion: Motion,
-) -> Outputs<T> {
-    let beta = s.beta.sine_cosine();
-    let f = forces_held(p, held, s, beta);
-    outputs_of_in(
-        p,
-        held,
-        &Evaluation {
-            state: *s,
-            forces: f,
-            sin_cos_beta: beta,
-        },
-        motion,
-    )
-}
-
-/// The forces at one state, with the sine and cosine of its side slip angle:
-/// what an evaluation of the derivative leaves for the outputs.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Evaluation<T = f64> {
-    pub state: State<T>,
-    pub forces: Forces<T>,
-    pub sin_cos_beta: (T, T),
-}
-
-/// [`derivatives_held`], and the evaluation it made.
-pub fn evaluate_held<T: Scalar>(
-    p: &Parameters,
-    held: &HeldInputs<T>,
-    s: &State<T>,
-    motion: Motion,
-) -> (State<T>, Evaluation<T>) {
-    let beta = s.beta.sine_cosine();
-    let f = forces_held(p, held, s, beta);
-    let derivative = derivatives_from_forces(p, held, s, &f, beta, motion);
-    let evaluation = Evaluation {
-        state: *s,
-        forces: f,
-        sin_cos_beta: beta,
-    };
-    (derivative, evaluation)
-}
-
-/// [`outputs`] from an evaluation with the inputs `held`: the same numbers,
-/// bit for bit, without evaluating the forces again.
-pub fn outputs_of<T: Scalar>(
-    p: &Parameters,
-    held: &HeldInputs<T>,
-    evaluation: &Evaluation<T>,
-) -> Outputs<T> {
-    let motion = Motion::of(p, &evaluation.state, &held.inputs);
-    outputs_of_in(p, held, evaluation, motion)
-}
-
-/// [`outputs_in`] mode `motion` from an evaluation with the inputs `held`:
-/// the same numbers, bit for bit, without evaluating the forces again.
-pub fn outputs_of_in<T: Scalar>(
-    p: &Parameters,
-    held: &HeldInputs<T>,
-    evaluation: &Evaluation<T>,
-    motion: Motion,
-) -> Outputs<T> {
-    let (s, f, beta) = (
-        &evaluation.state,
-        &evaluation.forces,
-        evaluation.sin_cos_beta,
-    );
-    let u = &held.inputs;
-    let weight = motion.weight(p, s.v);
-    let (a_x, a_y) = if weight.re() == 1.0 {
-        body_accelerations_of(p, f, held.sin_delta, held.cos_delta)
-    } else {
-        let d = derivatives_from_forces(p, held, s, f, beta, motion);
-        let (sin_beta, cos_beta) = beta;
-        let turning = s.v * (s.w_z - d.beta);
-        (
-            d.v * cos_beta + turning * sin_beta,
-            -d.v * sin_beta + turning * cos_beta,
-        )
-    };
-    Outputs {
-        a_x,
-        a_y,
-        alpha_f: f.alpha_f,
-        alpha_r: f.alpha_r,
-        F_sf: weight * f.F_sf,
-        F_sr: weight * f.F_sr,
-        F_lf: f.F_lf,
-        F_lr: f.F_lr,
-        w_mot: f.w_mot,
-        M_mot: f.M_mot,
-        delta_w: u.delta * p.i_L,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::TyreModel;
+    use crate::model::{Inputs, TyreModel};
+
+    /// The model at `s` with inputs `u` in mode `motion`.
+    fn at(p: &Parameters, s: &State, u: &Inputs, motion: Motion) -> Evaluation {
+        evaluate(p, s, &HeldInputs::new(p, u), motion)
+    }
 
     /// The mirror image of a state in the x axis.
     fn mirrored(s: &State) -> State {
@@ -294,8 +222,8 @@ mod tests {
                 v_wind: 4.0,
                 gear: 3,
             };
-            let left = derivatives(&p, &s, &u, Motion::Rolling);
-            let right = derivatives(
+            let left = at(&p, &s, &u, Motion::Rolling).derivatives;
+            let right = at(
                 &p,
                 &mirrored(&s),
                 &Inputs {
@@ -304,7 +232,8 @@ mod tests {
                     ..u
                 },
                 Motion::Rolling,
-            );
+            )
+            .derivatives;
             let expected = mirrored(&left);
             for (got, want) in [
                 (right.x, expected.x),
@@ -340,9 +269,10 @@ mod tests {
         let rolling = f_r * 1239.0 * 9.81;
         let drag = 0.5 * 0.3 * 1.249512 * 1.4378946874 * 400.0;
         let expected = (wheel_force - rolling - drag) / 1239.0;
-        let got = derivatives(&p, &s, &u, Motion::Rolling).v;
+        let evaluation = at(&p, &s, &u, Motion::of(&p, &s, &u));
+        let got = evaluation.derivatives.v;
         assert!((got - expected).abs() < 1e-12, "{got} vs {expected}");
-        assert_eq!(outputs(&p, &s, &u).a_x, got);
+        assert_eq!(evaluation.outputs.a_x, got);
     }
 
     #[test]
@@ -367,8 +297,10 @@ mod tests {
                         };
                         for u in admissible_inputs() {
                             let motion = Motion::of(&p, &s, &u);
-                            let d = derivatives(&p, &s, &u, motion);
-                            let o = outputs(&p, &s, &u);
+                            let Evaluation {
+                                derivatives: d,
+                                outputs: o,
+                            } = at(&p, &s, &u, motion);
                             let values = [d.x, d.y, d.v, d.beta, d.psi, d.w_z, o.a_x, o.a_y];
                             let forces = [o.alpha_f, o.alpha_r, o.F_sf, o.F_sr, o.F_lf, o.F_lr];
                             assert!(
@@ -426,7 +358,7 @@ mod tests {
                 w_z: 0.05 * v,
                 ..State::default()
             };
-            derivatives(&p, &s, &u, Motion::Rolling)
+            at(&p, &s, &u, Motion::Rolling).derivatives
         };
         for (v, below) in [(p.v_blend, p.v_blend * (1.0 - 1e-9)), (1e-9, 0.0)] {
             let (a, b) = (at(v), at(below));

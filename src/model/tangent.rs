@@ -12,28 +12,23 @@ use num_dual::Dual64;
 
 use super::forces::{Heading, HeldInputs};
 use super::low_speed::Motion;
-use super::motion::{evaluate_held, outputs_of_in};
-use super::{Inputs, Outputs, Parameters, State};
+use super::motion::{Evaluation, evaluate};
+use super::{Inputs, Parameters, State};
 
-/// The state derivative and the outputs at one point, with their directional
-/// derivatives along one direction `(ds, du)`.
+/// The model's evaluation at one point and its directional derivative along
+/// one direction `(ds, du)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tangent {
-    /// The state derivative, [`derivatives`](super::derivatives), bit for bit.
-    pub derivatives: State,
-    /// The outputs, [`outputs_in`](super::outputs_in), bit for bit.
-    pub outputs: Outputs,
-    /// The Jacobian of the state derivative times `(ds, du)`.
-    pub d_derivatives: State,
-    /// The Jacobian of the outputs times `(ds, du)`.
-    pub d_outputs: Outputs,
+    /// The evaluation on `f64`, [`evaluate`], bit for bit.
+    pub value: Evaluation,
+    /// The Jacobians of the state derivative and of the outputs times `(ds, du)`.
+    pub directional: Evaluation,
 }
 
-/// The state derivative `derivatives(p, s, u, motion)` and the outputs
-/// `outputs_in(p, s, u, motion)`, with their directional derivatives along
-/// the change `ds` of the state and `du` of the inputs (`du.gear` is
-/// ignored), in one forward pass on dual numbers; with the heading held at
-/// `heading` if that is given (see [`HeldInputs::heading`]).
+/// [`evaluate`] at `(p, s, u)` in mode `motion`, with the heading held at
+/// `heading` if that is given (see [`HeldInputs::heading`]), and its
+/// directional derivative along the change `ds` of the state and `du` of
+/// the inputs (`du.gear` is ignored), in one forward pass on dual numbers.
 pub fn tangent(
     p: &Parameters,
     s: &State,
@@ -58,38 +53,22 @@ pub fn tangent(
         gear: u.gear,
     };
     let held = HeldInputs::new(p, &u).with_heading(heading);
-    let (derivatives, evaluation) = evaluate_held(p, &held, &s, motion);
-    let outputs = outputs_of_in(p, &held, &evaluation, motion);
+    let evaluation = evaluate(p, &s, &held, motion);
     Tangent {
-        derivatives: derivatives.map(|x| x.re),
-        outputs: outputs.map(|x| x.re),
-        d_derivatives: derivatives.map(|x| x.eps),
-        d_outputs: outputs.map(|x| x.eps),
+        value: evaluation.map(|x| x.re),
+        directional: evaluation.map(|x| x.eps),
     }
-}
-
-/// The directional derivatives of the state derivative
-/// `derivatives(p, s, u, motion)` and of the outputs
-/// `outputs_in(p, s, u, motion)` along `(ds, du)`: their Jacobians with
-/// respect to the state and the continuous inputs times that direction
-/// (`du.gear` is ignored), with the heading held at `heading` if that is
-/// given. [`tangent`] gives the values too.
-pub fn directional_derivatives(
-    p: &Parameters,
-    s: &State,
-    u: &Inputs,
-    mode: (Motion, Option<Heading>),
-    ds: &State,
-    du: &Inputs,
-) -> (State, Outputs) {
-    let t = tangent(p, s, u, mode, ds, du);
-    (t.d_derivatives, t.d_outputs)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{TyreModel, derivatives, outputs, outputs_in};
+    use crate::model::TyreModel;
+
+    /// The `f64` model at `s` with inputs `u` in mode `motion`.
+    fn model(p: &Parameters, s: &State, u: &Inputs, motion: Motion) -> Evaluation {
+        evaluate(p, s, &HeldInputs::new(p, u), motion)
+    }
 
     /// The differentiated variables, in the order of a [`Point`]'s array:
     /// the state, then the continuous inputs.
@@ -212,7 +191,8 @@ mod tests {
     }
 
     /// The state derivative and the outputs as one named list.
-    fn quantities(d: &State, o: &Outputs) -> [(&'static str, f64); 17] {
+    fn quantities(e: &Evaluation) -> [(&'static str, f64); 17] {
+        let (d, o) = (&e.derivatives, &e.outputs);
         [
             ("x'", d.x),
             ("y'", d.y),
@@ -237,18 +217,14 @@ mod tests {
     /// The f64 model at `values`: state derivative and outputs.
     fn model_at(p: &Parameters, point: &Point, values: &[f64; 10]) -> [(&'static str, f64); 17] {
         let (s, u) = split(values, point.gear);
-        quantities(
-            &derivatives(p, &s, &u, point.motion),
-            &outputs_in(p, &s, &u, point.motion),
-        )
+        quantities(&model(p, &s, &u, point.motion))
     }
 
     /// The automatic derivative along `direction`.
     fn ad(p: &Parameters, point: &Point, direction: &[f64; 10]) -> [(&'static str, f64); 17] {
         let (s, u) = split(&point.values, point.gear);
         let (ds, du) = split(direction, 0);
-        let (d, o) = directional_derivatives(p, &s, &u, (point.motion, None), &ds, &du);
-        quantities(&d, &o)
+        quantities(&tangent(p, &s, &u, (point.motion, None), &ds, &du).directional)
     }
 
     /// The directions at a point: each variable alone, and the mixed one.
@@ -376,40 +352,17 @@ mod tests {
         for p in tyre_models() {
             for point in points(&p) {
                 let (s, u) = split(&point.values, point.gear);
-                let expected_derivatives = derivatives(&p, &s, &u, point.motion);
-                let expected_outputs = outputs_in(&p, &s, &u, point.motion);
+                let expected = model(&p, &s, &u, point.motion).map(f64::to_bits);
                 for (name, direction) in directions(&point) {
                     let (ds, du) = split(&direction, 0);
                     let t = tangent(&p, &s, &u, (point.motion, None), &ds, &du);
                     assert_eq!(
-                        t.derivatives.map(f64::to_bits),
-                        expected_derivatives.map(f64::to_bits),
-                        "{}, along {name}",
-                        point.name
-                    );
-                    assert_eq!(
-                        t.outputs.map(f64::to_bits),
-                        expected_outputs.map(f64::to_bits),
+                        t.value.map(f64::to_bits),
+                        expected,
                         "{}, along {name}",
                         point.name
                     );
                 }
-            }
-        }
-    }
-
-    #[test]
-    fn outputs_are_those_in_the_mode_of_the_state() {
-        for p in tyre_models() {
-            for point in points(&p) {
-                let (s, u) = split(&point.values, point.gear);
-                let motion = Motion::of(&p, &s, &u);
-                assert_eq!(
-                    outputs(&p, &s, &u).map(f64::to_bits),
-                    outputs_in(&p, &s, &u, motion).map(f64::to_bits),
-                    "{}",
-                    point.name
-                );
             }
         }
     }
@@ -422,8 +375,8 @@ mod tests {
         let (ds, du) = split(&directions(&point)[10].1, 0);
         let shifted = Inputs { gear: 5, ..du };
         assert_eq!(
-            directional_derivatives(&p, &s, &u, (point.motion, None), &ds, &du),
-            directional_derivatives(&p, &s, &u, (point.motion, None), &ds, &shifted)
+            tangent(&p, &s, &u, (point.motion, None), &ds, &du),
+            tangent(&p, &s, &u, (point.motion, None), &ds, &shifted)
         );
     }
 }

@@ -4,8 +4,8 @@
 //! implementation, since the two share the forces but not the kinematics.
 
 use singletrack::model::{
-    self, INERTIAL_STATES, InertialState, InertialVector, Inputs, Motion, Parameters, STATES,
-    State, StateVector, TyreModel,
+    self, HeldInputs, INERTIAL_STATES, InertialState, InertialVector, Inputs, Motion, Parameters,
+    STATES, State, StateVector, TyreModel,
 };
 use singletrack::solver::{DormandPrince, OdeSystem, Tolerances};
 
@@ -13,8 +13,13 @@ use singletrack::solver::{DormandPrince, OdeSystem, Tolerances};
 struct FormI<'a>(&'a Parameters, &'a Inputs);
 
 impl OdeSystem<STATES> for FormI<'_> {
-    fn derivative(&self, _t: f64, y: &StateVector) -> StateVector {
-        model::derivatives(self.0, &State::from_vector(y), self.1, Motion::Rolling).to_vector()
+    type Evaluation = StateVector;
+
+    fn evaluate(&self, _t: f64, y: &StateVector) -> StateVector {
+        let held = HeldInputs::new(self.0, self.1);
+        model::evaluate(self.0, &State::from_vector(y), &held, Motion::Rolling)
+            .derivatives
+            .to_vector()
     }
 }
 
@@ -22,7 +27,9 @@ impl OdeSystem<STATES> for FormI<'_> {
 struct FormII<'a>(&'a Parameters, &'a Inputs);
 
 impl OdeSystem<INERTIAL_STATES> for FormII<'_> {
-    fn derivative(&self, _t: f64, z: &InertialVector) -> InertialVector {
+    type Evaluation = InertialVector;
+
+    fn evaluate(&self, _t: f64, z: &InertialVector) -> InertialVector {
         model::inertial_derivatives(self.0, &InertialState::from_vector(z), self.1).to_vector()
     }
 }
