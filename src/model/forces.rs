@@ -14,9 +14,9 @@ pub struct Forces<T = f64> {
     pub F_sf: T,
     /// Rear lateral tyre force [N].
     pub F_sr: T,
-    /// Front longitudinal tyre force [N] (the note's `F_uv`).
+    /// Front longitudinal tyre force [N] (Gerdts's `F_uv`).
     pub F_lf: T,
-    /// Rear longitudinal tyre force [N] (the note's `F_uh`).
+    /// Rear longitudinal tyre force [N] (Gerdts's `F_uh`).
     pub F_lr: T,
     /// Longitudinal air resistance [N].
     pub F_Ax: T,
@@ -66,7 +66,7 @@ pub struct HeldInputs<T = f64> {
 /// of the friction forces and whether the engine drives (see [`forces`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Heading {
-    /// `cos(beta) > 0`: the note's case.
+    /// `cos(beta) > 0`: the case `docs/model.md`'s formulas are written for.
     Forwards,
     /// `cos(beta) <= 0`: a spinning car sliding tail first.
     TailFirst,
@@ -117,7 +117,7 @@ impl<T: Scalar> HeldInputs<T> {
 /// All forces for one state and set of inputs.
 ///
 /// While the car moves forwards (`cos(beta) >= 0`) and its front wheel rolls
-/// forwards, these are `docs/model.md`'s formulas. The note writes its friction
+/// forwards, these are `docs/model.md`'s formulas. Gerdts writes the friction
 /// forces for a car moving forwards, and this FMU keeps them friction when a
 /// spinning car slides tail first: brakes, rolling resistance and air drag
 /// then act forwards, against the car's motion along its axis, and no engine
@@ -255,7 +255,7 @@ fn contact_velocities<T: Scalar>(
 ///
 /// These hold while both wheels roll forwards. In general the slip angle of
 /// a wheel is `-arctan(across / |along|)` with its contact point's velocity
-/// across and along it, which is the note's formula when `along > 0`, turns
+/// across and along it, which is `docs/model.md`'s formula when `along > 0`, turns
 /// the tyre force against the wheel's sideways slip when it rolls backwards,
 /// and is continuous where it changes direction. At rest, or where a contact
 /// point does not move sideways, the slip angle is 0.
@@ -375,7 +375,7 @@ mod tests {
     }
 
     #[test]
-    fn slip_angles_are_the_notes_while_the_wheels_roll_forwards() {
+    fn slip_angles_are_the_formulas_of_model_md_while_the_wheels_roll_forwards() {
         let p = Parameters::default();
         for (v, beta, w_z, delta) in [
             (20.0, 0.02, 0.1, 0.05),
@@ -389,9 +389,9 @@ mod tests {
                 ..State::default()
             };
             let (sin_beta, cos_beta) = libm::sincos(beta);
-            let note_f = delta - libm::atan((p.l_f * w_z - v * sin_beta) / (v * cos_beta));
-            let note_r = libm::atan((p.l_r * w_z + v * sin_beta) / (v * cos_beta));
-            assert_eq!(slip_angles(&p, &s, delta), (note_f, note_r));
+            let formula_f = delta - libm::atan((p.l_f * w_z - v * sin_beta) / (v * cos_beta));
+            let formula_r = libm::atan((p.l_r * w_z + v * sin_beta) / (v * cos_beta));
+            assert_eq!(slip_angles(&p, &s, delta), (formula_f, formula_r));
         }
     }
 

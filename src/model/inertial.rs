@@ -4,7 +4,8 @@
 //!
 //! The FMU integrates equations of motion I; this form exists to check them:
 //! integrated from the same initial state, the two must give the same
-//! trajectory. Like the note, it holds for `v > 0` and has no low-speed blend.
+//! trajectory. Like `docs/model.md`'s form, it holds for `v > 0` and has no
+//! low-speed blend.
 
 use nalgebra::SVector;
 

@@ -2,17 +2,18 @@
 //! the kinematic single track model below `v_blend`, and the two longitudinal
 //! modes, rolling and stopped.
 //!
-//! The note's equations divide by `v`. Their limit for `v -> 0` is the
-//! kinematic model, in which neither axle slips: `alpha_f = alpha_r = 0`
-//! gives `beta = -arctan(l_r*tan(delta)/(l_f+l_r))` and
-//! `w_z = v*cos(beta)*tan(delta)/(l_f+l_r)`. Below `v_blend` the derivative is
-//! `lambda*(note) + (1 - lambda)*(kinematic)` with the weight
+//! The dynamic model's equations (equations of motion I) divide by `v`.
+//! Their limit for `v -> 0` is the kinematic model, in which neither axle
+//! slips: `alpha_f = alpha_r = 0` gives `beta = -arctan(l_r*tan(delta)/(l_f+l_r))`
+//! and `w_z = v*cos(beta)*tan(delta)/(l_f+l_r)`. Below `v_blend` the
+//! derivative is `lambda*(dynamic) + (1 - lambda)*(kinematic)` with the weight
 //! `lambda = s^2*(3 - 2*s)`, `s = v/v_blend`, which is 1 at and above `v_blend`
-//! (the note's equations exactly), 0 at rest, and continuously differentiable
+//! (the dynamic model exactly), 0 at rest, and continuously differentiable
 //! in `v` everywhere. The kinematic part draws `beta` and `w_z` to the
-//! kinematic values at the rate the note's lateral dynamics have at `v_blend`,
-//! `(c_f + c_r)/(m*v_blend)` with the axles' cornering stiffnesses, instead of
-//! their rate `(c_f + c_r)/(m*v)`, which grows without bound as the car stops.
+//! kinematic values at the rate the dynamic model's lateral dynamics have at
+//! `v_blend`, `(c_f + c_r)/(m*v_blend)` with the axles' cornering
+//! stiffnesses, instead of their rate `(c_f + c_r)/(m*v)`, which grows
+//! without bound as the car stops.
 //!
 //! Brakes, rolling resistance and engine drag are friction: while the car
 //! rolls they act against the motion; at rest they hold it, up to their size.
@@ -32,7 +33,7 @@ pub enum Motion {
 }
 
 impl Motion {
-    /// The weight of the note's equations in this mode at speed `v`:
+    /// The weight of the dynamic model in this mode at speed `v`:
     /// [`dynamic_weight`] while rolling, 0 while stopped.
     pub fn weight<T: Scalar>(self, p: &Parameters, v: T) -> T {
         match self {
@@ -51,7 +52,7 @@ impl Motion {
     }
 }
 
-/// The weight `lambda` of the note's equations at speed `v`:
+/// The weight `lambda` of the dynamic model at speed `v`:
 /// `s^2*(3 - 2*s)` with `s = clamp(v/v_blend, 0, 1)`.
 pub fn dynamic_weight<T: Scalar>(p: &Parameters, v: T) -> T {
     let s = (v / p.v_blend).clamped(0.0, 1.0);

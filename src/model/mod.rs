@@ -1,5 +1,7 @@
 //! The single track model of `docs/model.md`: parameters, inputs, state, forces and
-//! equations of motion.
+//! equations of motion. Above `v_blend` it is the dynamic single track model
+//! of M. Gerdts's lecture note, with tyre slip; below, a blend into the
+//! kinematic one ([`low_speed`]).
 //!
 //! Plain Rust: no FMI types, no `unsafe`, no allocation. The names of the
 //! fields are those of `docs/model.md` and of the model description, which is

@@ -30,7 +30,7 @@ impl<T: Copy> Evaluation<T> {
 /// kinematic model below it (see [`super::low_speed`]).
 ///
 /// Below `v_blend` the tyre laws' lateral forces act with the weight of the
-/// note's equations, and the accelerations are those of the blended motion:
+/// dynamic model, and the accelerations are those of the blended motion:
 /// the centre of gravity moves with speed `v` along the course `psi - beta`,
 /// so in the body frame `a_x = v'*cos(beta) + v*(w_z - beta')*sin(beta)` and
 /// `a_y = -v'*sin(beta) + v*(w_z - beta')*cos(beta)`.
@@ -50,7 +50,7 @@ pub fn evaluate<T: Scalar>(
     let (derivatives, (a_x, a_y)) = if weight.re() == 1.0 {
         let delta = (held.sin_delta, held.cos_delta);
         (
-            note_derivatives(p, held, s, &f, beta),
+            dynamic_derivatives(p, held, s, &f, beta),
             body_accelerations(p, &f, delta),
         )
     } else {
@@ -83,8 +83,9 @@ pub fn evaluate<T: Scalar>(
     }
 }
 
-/// The derivative below `v_blend`, where the note's equations have the
-/// weight `weight < 1`: the kinematic model's alone at rest.
+/// The derivative below `v_blend`, where the dynamic model has the weight
+/// `weight < 1` and the kinematic model the rest: the kinematic model alone
+/// at rest.
 fn blended_derivatives<T: Scalar>(
     p: &Parameters,
     held: &HeldInputs<T>,
@@ -105,19 +106,21 @@ fn blended_derivatives<T: Scalar>(
         w_z: w_z_dot,
     };
     if weight.re() > 0.0 {
-        let note = note_derivatives(p, held, s, f, beta);
-        let blend = |note: T, kinematic: T| weight * note + (T::from(1.0) - weight) * kinematic;
-        blended.v = blend(note.v, v_dot);
-        blended.beta = blend(note.beta, beta_dot);
-        blended.w_z = blend(note.w_z, w_z_dot);
+        let dynamic = dynamic_derivatives(p, held, s, f, beta);
+        let blend =
+            |dynamic: T, kinematic: T| weight * dynamic + (T::from(1.0) - weight) * kinematic;
+        blended.v = blend(dynamic.v, v_dot);
+        blended.beta = blend(dynamic.beta, beta_dot);
+        blended.w_z = blend(dynamic.w_z, w_z_dot);
     }
     blended
 }
 
-/// Equations of motion I of `docs/model.md`, for `v > 0`. The sine and cosine of
+/// Equations of motion I of `docs/model.md`, the dynamic single track model
+/// with tyre slip, for `v > 0`. The sine and cosine of
 /// `delta + beta` come from those of `delta` and `beta` by the addition
 /// theorems, which saves two transcendental functions per evaluation.
-fn note_derivatives<T: Scalar>(
+fn dynamic_derivatives<T: Scalar>(
     p: &Parameters,
     held: &HeldInputs<T>,
     s: &State<T>,
