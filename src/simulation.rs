@@ -159,20 +159,11 @@ impl Simulation {
         ]
     }
 
-    /// The event indicator of the mode: positive while the car rolls, at
-    /// most 0 while it is held at rest, and continuous in time within each
-    /// mode.
-    ///
-    /// Stopped, it is the acceleration the drive would give the car at rest
-    /// [m/s2] ([`model::rest_acceleration`]), negative while brakes, rolling
-    /// resistance and engine drag hold it, and rising through 0 where it
-    /// pulls away. Rolling, it is `v + PULL_AWAY_TIME * max(that, 0)` [m/s]:
-    /// the speed, which falls through 0 where the car comes to rest, and
-    /// positive at rest too while the drive pulls it away, which is the rule
-    /// of [`Motion::of`] made continuous. So the indicator keeps its side of
-    /// 0 across both events (rolling to rest: from 0 to the negative force
-    /// at rest; pulling away: from 0 to just above it) and a solver that
-    /// restarts after an event sees no crossing there.
+    /// The event indicator of the mode (`docs/fmu.md`): stopped, the
+    /// acceleration at rest [`model::rest_acceleration`], rising through 0
+    /// where the car pulls away; rolling, `v + PULL_AWAY_TIME * max(that, 0)`,
+    /// falling through 0 where it comes to rest. It keeps its side of 0
+    /// across both events, so a solver restarting after one sees no crossing.
     pub fn motion_indicator(&self) -> f64 {
         let v = &self.variables;
         let at_rest = model::rest_acceleration(&v.parameters, &v.state, &v.inputs);

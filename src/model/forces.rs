@@ -114,18 +114,12 @@ impl<T: Scalar> HeldInputs<T> {
     }
 }
 
-/// All forces for one state and set of inputs.
-///
-/// While the car moves forwards (`cos(beta) >= 0`) and its front wheel rolls
-/// forwards, these are `docs/model.md`'s formulas. Gerdts writes the friction
-/// forces for a car moving forwards, and this FMU keeps them friction when a
-/// spinning car slides tail first: brakes, rolling resistance and air drag
-/// then act forwards, against the car's motion along its axis, and no engine
-/// torque reaches rear wheels that roll backwards (the clutch slips). Their
-/// direction follows the car's axis, not each wheel's: a braked front wheel
-/// turned across a slowly sliding car would otherwise flip its force with
-/// every change of sign of its own small velocity along it, and the
-/// integrator would grind through that chattering.
+/// All forces for one state and set of inputs: `docs/model.md`'s formulas
+/// while the car and its front wheel roll forwards. Sliding tail first,
+/// brakes, rolling resistance and air drag still act against the motion and
+/// no drive reaches the rear wheels (the clutch slips); friction follows
+/// the car's axis, not each wheel's, which would chatter with a braked front
+/// wheel turned across a slowly sliding car.
 pub fn forces<T: Scalar>(p: &Parameters, s: &State<T>, u: &Inputs<T>) -> Forces<T> {
     forces_held(p, &HeldInputs::new(p, u), s, s.beta.sine_cosine())
 }
