@@ -216,13 +216,17 @@ def deviations(ad, fd, values, unknown_names, known_names, known_values):
 
 
 def worst_entries(dev, unknown_names, known_names, ad, fd, limit, count=5):
-    order = np.argsort(dev, axis=None)[::-1][:count]
+    """The entries whose deviation is above `limit` or not a number (a NaN in
+    AD or FD makes the deviation NaN, which must fail, not pass), worst first."""
+    failing = ~(dev <= limit)
+    # NaN sorts last in argsort: rank it above every number.
+    ranked = np.where(np.isnan(dev), np.inf, dev)
+    order = [flat for flat in np.argsort(ranked, axis=None)[::-1] if failing.flat[flat]][:count]
     lines = []
     for flat in order:
         i, k = np.unravel_index(flat, dev.shape)
-        if dev[i, k] > limit:
-            lines.append(f"d {unknown_names[i]} / d {known_names[k]}: AD {ad[i, k]:.12g}, "
-                         f"FD {fd[i, k]:.12g}, deviation {dev[i, k]:.2e}")
+        lines.append(f"d {unknown_names[i]} / d {known_names[k]}: AD {ad[i, k]:.12g}, "
+                     f"FD {fd[i, k]:.12g}, deviation {dev[i, k]:.2e}")
     return lines
 
 
@@ -263,6 +267,7 @@ def test_model_exchange_jacobian_equals_central_differences(
     i, k = np.unravel_index(np.argmax(dev), dev.shape)
     jacobian_table.add(table_row(tyre_name, point_name), "ME", dev[i, k],
                        f"{unknowns[i]}/{knowns[k]}", JACOBIAN_RTOL)
+    assert np.all(np.isfinite(ad)) and np.all(np.isfinite(fd)), (ad, fd)
     bad = worst_entries(dev, unknowns, knowns, ad, fd, JACOBIAN_RTOL)
     assert not bad, f"{tyre_name}, {point_name}:\n" + "\n".join(bad)
 
@@ -280,6 +285,7 @@ def test_co_simulation_jacobian_equals_central_differences(
     i, k = np.unravel_index(np.argmax(dev), dev.shape)
     jacobian_table.add(table_row(tyre_name, point_name), "CS", dev[i, k],
                        f"{OUTPUTS[i]}/{REAL_INPUTS[k]}", JACOBIAN_RTOL)
+    assert np.all(np.isfinite(ad)) and np.all(np.isfinite(fd)), (ad, fd)
     bad = worst_entries(dev, OUTPUTS, REAL_INPUTS, ad, fd, JACOBIAN_RTOL)
     assert not bad, f"{tyre_name}, {point_name}:\n" + "\n".join(bad)
 
@@ -324,8 +330,10 @@ def test_a_mixed_seed_gives_the_sum_of_the_single_columns(open_model, open_insta
                     unknown_vrs, [variables[n].valueReference], [1.0])) * MIXED_SEED[n]
                 for n in knowns])
         summed, size = terms.sum(axis=0), np.abs(terms).sum(axis=0)
+        assert np.all(np.isfinite(mixed)) and np.all(np.isfinite(terms)), \
+            f"{interface}, {point_name}: mixed {mixed}, columns {terms}"
         off = {n: (m, s) for n, m, s, z in zip(unknowns, mixed, summed, size)
-               if abs(m - s) > LINEARITY_RTOL * z}
+               if not abs(m - s) <= LINEARITY_RTOL * z}
         assert not off, f"{interface}, {point_name}: (mixed seed, sum of the columns) {off}"
 
 
@@ -369,19 +377,41 @@ def errors_logged(log):
     return [message for status, _, message in log if status == fmi2Error]
 
 
-def names(variable, messages):
-    """Whether one of the messages names the variable (as a word)."""
-    return any(re.search(rf"(?<![\w(]){re.escape(variable)}(?![\w)])", m) for m in messages)
+def says(pattern, messages):
+    """Whether one of the messages matches the regular expression."""
+    return any(re.search(pattern, m) for m in messages)
+
+
+def word(name):
+    """A variable's name as a word of a message (not part of der(v) or m/s)."""
+    return rf"(?<![\w(]){re.escape(name)}(?![\w)/])"
+
+
+def refusal(variable, variables, what):
+    """docs/fmu.md, "Directional derivatives": a value reference that is no
+    known (or no unknown) is refused; the message names the variable, its
+    value reference, and what it is not."""
+    vr = variables[variable].valueReference
+    return rf"{word(variable)} \(value reference {vr}\) is {what}\b"
+
+
+def seed_refusal(variable, variables):
+    """A seed that is NaN or Inf is refused; the message names the known and the value."""
+    return rf"{word(variable)} is (NaN|-?inf)\b.*finite"
 
 
 BAD_CALLS = {
-    # name: (unknowns, knowns, seed, the variable the logged message names)
-    "a parameter as known": (["a_y"], ["m"], [1.0], "m"),
-    "the Integer input gear as known": (["a_y"], ["gear"], [1.0], "gear"),
-    "an input as unknown": (["delta"], ["delta"], [1.0], "delta"),
-    "a parameter as unknown": (["m"], ["delta"], [1.0], "m"),
-    "a NaN seed": (["a_y"], ["delta"], [math.nan], "delta"),
-    "an infinite seed": (["a_y"], ["delta"], [math.inf], "delta"),
+    # name: (unknowns, knowns, seed, what the logged message must say)
+    "a parameter as known": (["a_y"], ["m"], [1.0],
+                             lambda v: refusal("m", v, "no known")),
+    "the Integer input gear as known": (["a_y"], ["gear"], [1.0],
+                                        lambda v: refusal("gear", v, "no known")),
+    "an input as unknown": (["delta"], ["delta"], [1.0],
+                            lambda v: refusal("delta", v, "no unknown")),
+    "a parameter as unknown": (["m"], ["delta"], [1.0],
+                               lambda v: refusal("m", v, "no unknown")),
+    "a NaN seed": (["a_y"], ["delta"], [math.nan], lambda v: seed_refusal("delta", v)),
+    "an infinite seed": (["a_y"], ["delta"], [math.inf], lambda v: seed_refusal("delta", v)),
 }
 
 
@@ -389,14 +419,15 @@ BAD_CALLS = {
 @pytest.mark.parametrize("call", BAD_CALLS)
 def test_what_is_no_known_or_no_unknown_is_an_error(open_model, open_instance, variables,
                                                     fmu_log, interface, call):
-    unknowns, knowns, seed, named = BAD_CALLS[call]
+    unknowns, knowns, seed, message = BAD_CALLS[call]
     opener = open_model if interface == "ME" else open_instance
     with opener(start_values(POINTS["cornering 30 m/s"], ref.PACEJKA)) as fmu:
         fmu_log.clear()
         with pytest.raises(FMICallException) as refused:
             fmu.getDirectionalDerivative(vrs(variables, unknowns), vrs(variables, knowns), seed)
     assert refused.value.status == fmi2Error
-    assert names(named, errors_logged(fmu_log)), errors_logged(fmu_log)
+    assert says(message(variables), errors_logged(fmu_log)), \
+        (message(variables), errors_logged(fmu_log))
 
 
 def test_in_co_simulation_a_state_is_no_known(open_instance, variables, fmu_log):
@@ -405,4 +436,5 @@ def test_in_co_simulation_a_state_is_no_known(open_instance, variables, fmu_log)
         with pytest.raises(FMICallException) as refused:
             fmu.getDirectionalDerivative(vrs(variables, ["a_y"]), vrs(variables, ["beta"]), [1.0])
     assert refused.value.status == fmi2Error
-    assert names("beta", errors_logged(fmu_log)), errors_logged(fmu_log)
+    expected = refusal("beta", variables, "no known")
+    assert says(expected, errors_logged(fmu_log)), (expected, errors_logged(fmu_log))
