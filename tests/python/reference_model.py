@@ -280,3 +280,168 @@ def integrate(state0: dict, schedule, t_end: float, p: dict, tyre: int,
     result = {n: out[:, i] for i, n in enumerate(STATE_NAMES)}
     result["time"] = t_eval
     return result
+
+
+# --- Beyond the note: a spinning car and the low-speed blend ------------------------
+#
+# docs/model.md, "Beyond the note": below v_blend the derivatives blend into
+# the kinematic single track model ("Standstill and low speed"), and a car
+# sliding tail first (cos(beta) <= 0, docs/fmu.md "Event indicators") keeps
+# its friction forces friction ("A spinning car"). Written from those
+# sections alone; valid for a rolling car, v > 0 (the stop is not modelled).
+
+def tail_first(beta: float) -> bool:
+    """The heading docs/fmu.md's event iteration sets: tail first when cos(beta) <= 0."""
+    return math.cos(beta) <= 0.0
+
+
+def wheel_slip_angle(across: float, along: float) -> float:
+    """A wheel's slip angle from its contact point's velocity across and along
+    it: -arctan(across / |along|) (docs/model.md, "A spinning car")."""
+    return -math.atan(across / abs(along))
+
+
+def spinning_forces(state: dict, u: dict, p: dict, tyre: int, backwards: bool) -> Forces:
+    """The forces of docs/model.md with the rules of "A spinning car": with
+    `backwards` (tail first) brakes, rolling resistance and air drag act
+    forwards, against the motion along the car's axis, and no engine torque
+    reaches the rear wheels. The slip angles are the wheels' general ones."""
+    v, beta, w_z = state["v"], state["beta"], state["w_z"]
+    delta, F_B, phi, v_R, gear = u["delta"], u["F_B"], u["phi"], u["v_wind"], u["gear"]
+
+    # Contact points' velocities in the body frame (x forwards, y to the left):
+    # the CoG moves at v*cos(beta) forwards and v*sin(beta) to the right.
+    along_body = v * math.cos(beta)
+    front_left = p["l_f"] * w_z - v * math.sin(beta)
+    rear_left = -p["l_r"] * w_z - v * math.sin(beta)
+    # The front wheel is turned by delta.
+    front_along = along_body * math.cos(delta) + front_left * math.sin(delta)
+    front_across = -along_body * math.sin(delta) + front_left * math.cos(delta)
+    alpha_f = wheel_slip_angle(front_across, front_along)
+    alpha_r = wheel_slip_angle(rear_left, along_body)
+
+    sign = 1.0 if backwards else -1.0  # direction of a friction force along the car
+    w_mot = engine_speed(v, gear, p)
+    M_mot = engine_torque(phi, w_mot)
+    M_wheel = 0.0 if backwards else gear_ratio(gear, p) * p["i_t"] * M_mot
+    F_zf, F_zr = axle_loads(p)
+    f_R = rolling_resistance_coefficient(v, p)
+    F_lf = sign * (2.0 / 3.0 * F_B + f_R * F_zf)
+    F_lr = M_wheel / p["R"] + sign * (1.0 / 3.0 * F_B + f_R * F_zr)
+    F_sf = lateral_force(alpha_f, "f", p, tyre)
+    F_sr = lateral_force(alpha_r, "r", p, tyre)
+    # F_Ax enters equations of motion I as -F_Ax: positive is backwards.
+    F_Ax = -sign * 0.5 * p["c_w"] * p["rho"] * p["A"] * v**2
+    F_Ay = 0.5 * p["c_y"] * p["rho"] * p["A"] * v_R * abs(v_R)
+    return Forces(alpha_f, alpha_r, F_sf, F_sr, F_lf, F_lr, F_Ax, F_Ay, w_mot, M_mot)
+
+
+def _eom1_from(f: Forces, v: float, beta: float, w_z: float, u: dict, p: dict):
+    """(v', beta', w_z') of equations of motion I for the forces f."""
+    delta, m = u["delta"], p["m"]
+    long = f.F_lr - f.F_Ax
+    lat = f.F_sr - f.F_Ay
+    dv = (long * math.cos(beta) + f.F_lf * math.cos(delta + beta)
+          - lat * math.sin(beta) - f.F_sf * math.sin(delta + beta)) / m
+    dbeta = w_z - (long * math.sin(beta) + f.F_lf * math.sin(delta + beta)
+                   + lat * math.cos(beta) + f.F_sf * math.cos(delta + beta)) / (m * v)
+    dw_z = (f.F_sf * p["l_f"] * math.cos(delta) - f.F_sr * p["l_r"]
+            - f.F_Ay * p["e_SP"] + f.F_lf * p["l_f"] * math.sin(delta)) / p["I_zz"]
+    return dv, dbeta, dw_z
+
+
+def blend_weight(v: float, p: dict) -> float:
+    """lambda = s^2 (3 - 2 s), s = min(v / v_blend, 1)."""
+    s = min(v / p["v_blend"], 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+def _extended(state_vec, u: dict, p: dict, tyre: int, backwards: bool):
+    """(derivatives, outputs) of a rolling car (v > 0) anywhere: docs/model.md's
+    equations with the spinning car's rules, blended below v_blend."""
+    x, y, v, beta, psi, w_z = state_vec
+    if not v > 0.0:
+        raise ValueError(f"v = {v}: the reference covers a rolling car, v > 0")
+    f = spinning_forces({"v": v, "beta": beta, "w_z": w_z}, u, p, tyre, backwards)
+    dv, dbeta, dw_z = _eom1_from(f, v, beta, w_z, u, p)
+    lam = blend_weight(v, p)
+    F_sf, F_sr = f.F_sf, f.F_sr
+    delta = u["delta"]
+    if lam < 1.0:
+        L = p["l_f"] + p["l_r"]
+        beta_k = -math.atan(p["l_r"] * math.tan(delta) / L)
+        w_z_k = v * math.cos(beta_k) * math.tan(delta) / L
+        k = (cornering_stiffness("f", p, tyre) + cornering_stiffness("r", p, tyre)) / (
+            p["m"] * p["v_blend"])
+        a_kin = ((f.F_lr - f.F_Ax) * math.cos(beta) + f.F_lf * math.cos(delta + beta)
+                 + f.F_Ay * math.sin(beta)) / p["m"]
+        dv = lam * dv + (1.0 - lam) * a_kin
+        dbeta = lam * dbeta + (1.0 - lam) * k * (beta_k - beta)
+        dw_z = lam * dw_z + (1.0 - lam) * (a_kin * math.cos(beta_k) * math.tan(delta) / L
+                                           + k * (w_z_k - w_z))
+        F_sf, F_sr = lam * F_sf, lam * F_sr
+    # The body-frame acceleration of the CoG, whose velocity points at -beta
+    # from the car's axis: v' along it and v*(w_z - beta') across it.
+    turn = v * (w_z - dbeta)
+    a_x = dv * math.cos(beta) + turn * math.sin(beta)
+    a_y = -dv * math.sin(beta) + turn * math.cos(beta)
+    derivatives = np.array([v * math.cos(psi - beta), v * math.sin(psi - beta),
+                            dv, dbeta, w_z, dw_z])
+    outputs_ = {
+        "a_x": a_x, "a_y": a_y, "alpha_f": f.alpha_f, "alpha_r": f.alpha_r,
+        "F_sf": F_sf, "F_sr": F_sr, "F_lf": f.F_lf, "F_lr": f.F_lr,
+        "w_mot": f.w_mot, "M_mot": f.M_mot, "delta_w": p["i_L"] * delta,
+    }
+    return derivatives, outputs_
+
+
+def rhs_extended(state_vec, u: dict, p: dict, tyre: int, backwards: bool) -> np.ndarray:
+    """x', y', v', beta', psi', w_z' of a rolling car, the heading held."""
+    return _extended(state_vec, u, p, tyre, backwards)[0]
+
+
+def outputs_extended(state_vec, u: dict, p: dict, tyre: int) -> dict:
+    """The outputs of a rolling car, its heading that of its side slip angle."""
+    return _extended(state_vec, u, p, tyre, tail_first(state_vec[3]))[1]
+
+
+def integrate_extended(state0: dict, schedule, t_end: float, p: dict, tyre: int,
+                       t_eval, rtol: float = 1e-12, atol: float = 1e-12) -> dict:
+    """Like `integrate` (restarted at every time of t_eval, DOP853), with
+    rhs_extended: below v_blend too, and through the instants where
+    cos(beta) crosses 0, located as events of solve_ivp, where the heading
+    changes and the integration restarts. Returns also 'tail_first' (the
+    heading at each time) and 'heading_changes' (their times)."""
+    t_eval = np.asarray(t_eval, dtype=float)
+    breaks = sorted({0.0, t_end, *[t for t, _ in schedule if 0.0 < t < t_end]})
+    breaks = sorted({*breaks, *[t for t in t_eval if 0.0 < t < t_end
+                                and not _near(breaks, t).any()]})
+    y = np.array([state0.get(n, 0.0) for n in STATE_NAMES], dtype=float)
+    backwards = tail_first(y[3])
+    out = {0.0: (y, backwards)}
+    changes = []
+    for t0, t1 in zip(breaks[:-1], breaks[1:]):
+        u = schedule_inputs(schedule, t0)
+        t = t0
+        while t < t1:
+            def heading_changes(_t, z):
+                return math.cos(z[3])
+            heading_changes.terminal = True
+            heading_changes.direction = 1.0 if backwards else -1.0
+            sol = solve_ivp(lambda _t, z, b=backwards: rhs_extended(z, u, p, tyre, b),
+                            (t, t1), y, method="DOP853", rtol=rtol, atol=atol,
+                            events=heading_changes)
+            assert sol.success, sol.message
+            y, t = sol.y[:, -1], sol.t[-1]
+            if sol.status == 1:  # the heading's event
+                changes.append(t)
+                backwards = not backwards
+        out[t1] = (y, backwards)
+    times = np.array(sorted(out))
+    at = [sorted(out)[int(np.argmin(np.abs(times - te)))] for te in t_eval]
+    assert all(_near([s], te)[0] for s, te in zip(at, t_eval)), "t_eval outside [0, t_end]"
+    result = {n: np.array([out[s][0][i] for s in at]) for i, n in enumerate(STATE_NAMES)}
+    result["tail_first"] = np.array([out[s][1] for s in at])
+    result["time"] = t_eval
+    result["heading_changes"] = changes
+    return result

@@ -5,9 +5,9 @@ it, at crawl speed it follows the kinematic model's circle, the blend into
 that model is continuous, and a stop-and-go cycle runs cleanly ten times.
 
 Every expected value is computed here from docs/model.md's formulas and the FMU's
-parameter defaults (the `params` fixture), written out again in this file
-(not taken from reference_model, which only covers v >= v_blend), and never
-from the FMU's output.
+parameter defaults (the `params` fixture), written out again in this file,
+or, for the crawl and the passage through v_blend, by reference_model's
+low-speed extension; never from the FMU's output.
 """
 
 from __future__ import annotations
@@ -17,9 +17,13 @@ import math
 import numpy as np
 import pytest
 
+import reference_model as ref
 from fmu_helpers import report
 
 STATES = ("x", "y", "v", "beta", "psi", "w_z")
+#: The states' nominals in the model description: the FMU's absolute
+#: tolerance is its rtol times these.
+NOMINALS = {"x": 1.0, "y": 1.0, "v": 10.0, "beta": 0.1, "psi": 0.1, "w_z": 0.1}
 
 #: A car at rest at the origin, heading along x.
 AT_REST = {"x": 0.0, "y": 0.0, "v": 0.0, "beta": 0.0, "psi": 0.0, "w_z": 0.0}
@@ -166,22 +170,22 @@ def test_full_throttle_pulls_away_from_rest_at_the_idle_speed_torque(simulate, p
 
     # Mean acceleration over 0.5 s. Against the value at rest it differs only
     # by the growth of f_R with speed (f_R1 term: ~1 N at 1.4 m/s) and air
-    # drag (~0.5 N), ~0.05 % of the ~3500 N net force, and by the integrator
-    # (rtol 1e-6): 1 % is the brief's bound and leaves a 20-fold margin.
+    # drag (~0.5 N), ~0.05 % of the ~3500 N net force (measured: 0.023 %),
+    # and by the integrator (rtol 1e-6): bound 0.1 %.
     k = np.searchsorted(t, 0.5 - 1e-9)
     assert t[k] == pytest.approx(0.5)
-    assert v[k] / t[k] == pytest.approx(expected, rel=0.01)
+    assert v[k] / t[k] == pytest.approx(expected, rel=1e-3)
     # The same speed, integrated by hand with drag and f_R(v): the FMU's
     # integrator at rtol 1e-6 over 50 steps: 1e-4 relative.
     v_hand, _ = rk4_speed(0.0, 0.5, 1e-3, lambda u: straight_acceleration(u, 1.0, 0.0, 1, p))
     assert v[k] == pytest.approx(v_hand, rel=1e-4)
     # The a_x output on (0, 0.5]: the acceleration at each instant (straight,
-    # so a_x = v'), within the same 1 % of the value at rest.
+    # so a_x = v'), within the same 0.1 % of the value at rest (measured: 0.05 %).
     a_x = result["a_x"][1 : k + 1]
     report(f"pull away: expected {expected:.6f} m/s2, v(0.5)/0.5 = {v[k] / t[k]:.6f}, "
           f"a_x on (0, 0.5] in [{a_x.min():.6f}, {a_x.max():.6f}], "
           f"v(0.5) = {v[k]:.6f} vs hand RK4 {v_hand:.6f}, v(0.01) = {v[1]:.3e}")
-    np.testing.assert_allclose(a_x, expected, rtol=0.01)
+    np.testing.assert_allclose(a_x, expected, rtol=1e-3)
 
 
 # --- 3. Braking to a stop -----------------------------------------------------------
@@ -215,12 +219,12 @@ def test_braking_from_15_m_s_stops_exactly_holds_and_matches_hand_integration(si
     last = first - 1
     t_stop_fmu = t[last] + v[last] / -result["a_x"][last]
     assert t[last] < t_stop_fmu <= t[first]
-    # Both are within the integrator's tolerance (1e-6) of the truth, the hand
-    # integration's Simpson error (2000 intervals) is < 1e-9; 1 % is the
-    # brief's bound.
-    assert t_stop_fmu == pytest.approx(t_stop, rel=0.01)
-    # Distance: x after the stop (held since), same reasoning, 1 %.
-    assert x[-1] == pytest.approx(x_stop, rel=0.01)
+    # Both are within the integrator's tolerance (1e-6) of the truth (the
+    # extrapolation's ~1e-6 s is 5e-7 of it), the hand integration's Simpson
+    # error (2000 intervals) is < 1e-9: bound 1e-6 (measured: 4e-9).
+    assert t_stop_fmu == pytest.approx(t_stop, rel=1e-6)
+    # Distance: x after the stop (held since), same reasoning (measured: 2e-9).
+    assert x[-1] == pytest.approx(x_stop, rel=1e-6)
     assert x[first] == x[-1]
     report(f"stop: expected t = {t_stop:.9f} s, x = {x_stop:.9f} m; "
           f"FMU t = {t_stop_fmu:.9f} s (first v = 0 at {t[first]:.2f} s), x = {x[-1]:.9f} m")
@@ -251,18 +255,34 @@ def test_full_lock_at_crawl_speed_drives_the_kinematic_models_circle(simulate, p
         f"not crawling: v in [{v[window].min()}, {v[window].max()}]"
     travelled = np.sum(np.hypot(np.diff(result["x"][window]), np.diff(result["y"][window])))
     assert travelled / expected > 1.0  # more than one radian of arc to fit
-    _, _, radius = circle_fit(result["x"][window], result["y"][window])
+    cx, cy, radius = circle_fit(result["x"][window], result["y"][window])
     # At crawl speed the tyres' part of the blend needs lateral forces for
     # v^2/r ~ 0.01 m/s2 only, slip angles ~1e-4 rad (against delta = 0.3):
-    # the path is the kinematic one to ~1e-3. The algebraic fit on > 1 rad of
-    # noise-free arc adds nothing visible. 2 % is the brief's bound.
-    assert radius == pytest.approx(expected, rel=0.02)
+    # the path is the kinematic one to ~1e-3 (measured: 4.5e-4). The
+    # algebraic fit on > 1 rad of noise-free arc adds nothing visible.
+    assert radius == pytest.approx(expected, rel=1e-3)
     # The fit is a circle indeed: every point within 1 cm of it.
-    cx, cy, _ = circle_fit(result["x"][window], result["y"][window])
     distance = np.hypot(result["x"][window] - cx, result["y"][window] - cy)
     assert np.max(np.abs(distance - radius)) < 0.01
-    report(f"crawl: phi = {phi:.5f}, radius expected {expected:.5f} m, fitted {radius:.5f} m, "
-          f"v in [{v[window].min():.4f}, {v[window].max():.4f}] m/s")
+
+    # The same crawl by reference_model's independent low-speed extension
+    # (docs/model.md, "Standstill and low speed"), DOP853 at 1e-12: the FMU,
+    # at the default experiment's rtol 1e-6 (atol 1e-6 * nominal), must
+    # follow it to what its error control gives, 2e-5 of each state's
+    # nominal over 40 s (measured: beta 5.2e-7 rad, 5e-6 of its nominal 0.1).
+    reference = ref.integrate_extended({**AT_REST, "v": v0}, [(0.0, inputs)], 40.0, p, ref.PACEJKA,
+                                       t_eval=t)
+    errors = {n: float(np.max(np.abs(result[n] - reference[n]))) / NOMINALS[n] for n in STATES}
+    too_large = {n: f"{e:.2e}" for n, e in errors.items() if not e <= 2e-5}
+    assert not too_large, f"crawl, |FMU - reference| / nominal above 2e-5: {too_large}"
+    _, _, reference_radius = circle_fit(reference["x"][window], reference["y"][window])
+    # The radius through the same points differs by the positions' error,
+    # ~1e-7 m of 8.4 m: 1e-8 relative (measured: 4e-11).
+    assert radius == pytest.approx(reference_radius, rel=1e-8)
+    report(f"crawl: phi = {phi:.5f}, radius kinematic {expected:.6f} m, reference "
+           f"{reference_radius:.9f} m, fitted {radius:.9f} m, "
+           f"v in [{v[window].min():.4f}, {v[window].max():.4f}] m/s, |FMU - reference| / nominal "
+           + ", ".join(f"{n} {e:.1e}" for n, e in errors.items()))
 
 
 # --- 5. Continuity through v_blend ------------------------------------------------------
@@ -310,6 +330,19 @@ def test_outputs_are_continuous_when_accelerating_through_v_blend_while_steering
               f"(ratio {around / typical:.2f}), signal size {np.max(np.abs(s)):.2e}")
     too_big = {n: r for n, r in measured.items() if not r[0] <= 10.0 * r[1]}
     assert not too_big, f"jumps near v_blend at t = {t[crossing]} s (near, elsewhere, size): {too_big}"
+
+    # And the values: reference_model's low-speed extension, DOP853 at 1e-12,
+    # against the FMU at the default rtol 1e-6. The 1 ms communication steps
+    # keep the integrator's steps far shorter than its tolerance needs, so
+    # its error is far below it: measured 6e-11 of a state's nominal (beta);
+    # bound 1e-8.
+    reference = ref.integrate_extended({**AT_REST, "v": v0, "beta": beta0, "w_z": w_z0},
+                                       [(0.0, inputs)], 0.65, p, ref.PACEJKA, t_eval=t)
+    errors = {n: float(np.max(np.abs(result[n] - reference[n]))) / NOMINALS[n] for n in STATES}
+    report("through v_blend, |FMU - reference| / nominal: "
+           + ", ".join(f"{n} {e:.1e}" for n, e in errors.items()))
+    too_large = {n: f"{e:.2e}" for n, e in errors.items() if not e <= 1e-8}
+    assert not too_large, f"through v_blend, |FMU - reference| / nominal above 1e-8: {too_large}"
 
 
 # --- 6. Stop and go --------------------------------------------------------------------
