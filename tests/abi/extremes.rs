@@ -446,6 +446,13 @@ fn a_car_spinning_under_full_brake_never_gains_kinetic_energy() {
             tyre.0,
             fmu.real("v")
         );
+        // The test is about a car sliding tail first: it must get there.
+        assert!(
+            max_abs_beta > std::f64::consts::FRAC_PI_2,
+            "{} tyres: |beta| reached only {max_abs_beta:.3} rad, the car never slid tail first \
+             (|beta| > pi/2), so the energy was not checked there",
+            tyre.0
+        );
     }
 }
 

@@ -241,6 +241,87 @@ fn steered_run_matches_an_independent_rk4_integration_of_equations_of_motion_i()
     );
 }
 
+/// docs/model.md's parameters, each moved off its default by its own factor,
+/// `1 +- (3 % + 0.4 % * k)` for the `k`-th parameter (alternating sign, and
+/// a little further where that lands within 0.5 % of a value taken before),
+/// so that two parameters with equal defaults (`c_w` and `c_y`, `C_f` and
+/// `C_r`, `cAT2_f` and `cAT2_r`) differ and a parameter read in another's
+/// place shows.
+fn off_default_car() -> reference::Params {
+    let mut taken: Vec<f64> = Vec::new();
+    MODEL_TABLE.map(|_, default| {
+        let k = taken.len();
+        let sign = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
+        let mut shift = 0.03 + 0.004 * k as f64;
+        let mut value = default * (1.0 + sign * shift);
+        while taken.iter().any(|&t| alike(t, value)) {
+            shift += 0.002;
+            value = default * (1.0 + sign * shift);
+        }
+        taken.push(value);
+        value
+    })
+}
+
+/// Within 0.5 % of each other.
+fn alike(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 0.005 * a.abs().max(b.abs())
+}
+
+#[test]
+fn the_off_default_car_has_every_parameter_moved_and_no_two_alike() {
+    let car = off_default_car().named();
+    let defaults = MODEL_TABLE.named();
+    for ((name, value), (_, default)) in car.iter().zip(&defaults) {
+        assert!(
+            ((value - default) / default).abs() >= 0.03 - 1e-12,
+            "{name} = {value} is its default"
+        );
+    }
+    for (i, (a, x)) in car.iter().enumerate() {
+        for (b, y) in &car[i + 1..] {
+            assert!(
+                !alike(*x, *y),
+                "{a} = {x} and {b} = {y} are alike: a swap would not show"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_car_with_every_parameter_off_its_default_follows_the_reference() {
+    // Every input acts (steering, brake, throttle, side wind) so that every
+    // parameter of the note's equations enters; the engine turns above idle
+    // (w_idle enters as the output w_mot's lower bound only), and v stays far
+    // above v_blend.
+    let car = off_default_car();
+    let inputs = ALL_INPUTS;
+    for tyre in [TyreModel::AT, TyreModel::Pacejka] {
+        let mut slave = Slave::instantiate("off-default car");
+        slave.set_reals(&car.named());
+        set_start_state(&mut slave, &CORNERING);
+        assert_eq!(slave.set_integer("tyreModel", tyre as i32), Status::Ok);
+        slave.enter_initialization();
+        slave.exit_initialization();
+        set_inputs(&mut slave, &inputs);
+        // The outputs: the same formulas, to rounding.
+        let outputs = reference::outputs(&car, &CORNERING, &inputs, tyre);
+        assert_outputs_match(&mut slave, &outputs);
+
+        slave.steps(300, 0.01);
+        let expected = reference::rk4(&car, CORNERING, &inputs, tyre, 3.0, 30_000);
+        let engine = expected.v * car.i_g(inputs.gear) * car.i_t / car.R;
+        assert!(engine > car.w_idle && expected.v > 2.0 * car.v_blend);
+        // RK4 at 0.1 ms is exact to ~1e-12 here; the FMU's error is its own.
+        assert_states_close(
+            &format!("off-default car, {tyre:?} tyres, after 3 s"),
+            state_of(&mut slave),
+            expected.to_array(),
+            global_error_allowance(),
+        );
+    }
+}
+
 /// The inputs on the `k`-th 100 ms interval: a slalom with throttle and a gust.
 fn slalom_inputs(k: usize) -> Inputs {
     let t = k as f64 * 0.1;

@@ -119,6 +119,85 @@ impl Params {
         ]
     }
 
+    /// These parameters with each value replaced by `f(name, value)`, in
+    /// the order of [`Params::named`].
+    pub fn map(&self, mut f: impl FnMut(&str, f64) -> f64) -> Params {
+        let values: Vec<f64> = self.named().into_iter().map(|(n, v)| f(n, v)).collect();
+        let [
+            m,
+            g,
+            l_f,
+            l_r,
+            e_SP,
+            R,
+            I_zz,
+            i_L,
+            c_w,
+            rho,
+            A,
+            c_y,
+            i_g1,
+            i_g2,
+            i_g3,
+            i_g4,
+            i_g5,
+            i_t,
+            B_f,
+            C_f,
+            D_f,
+            E_f,
+            B_r,
+            C_r,
+            D_r,
+            E_r,
+            cAT1_f,
+            cAT2_f,
+            cAT1_r,
+            cAT2_r,
+            f_R0,
+            f_R1,
+            f_R4,
+            w_idle,
+            v_blend,
+        ] = values[..]
+        else {
+            panic!("Params::named lists {} parameters, not 35", values.len())
+        };
+        Params {
+            m,
+            g,
+            l_f,
+            l_r,
+            e_SP,
+            R,
+            I_zz,
+            i_L,
+            c_w,
+            rho,
+            A,
+            c_y,
+            i_g: [i_g1, i_g2, i_g3, i_g4, i_g5],
+            i_t,
+            B_f,
+            C_f,
+            D_f,
+            E_f,
+            B_r,
+            C_r,
+            D_r,
+            E_r,
+            cAT1_f,
+            cAT2_f,
+            cAT1_r,
+            cAT2_r,
+            f_R0,
+            f_R1,
+            f_R4,
+            w_idle,
+            v_blend,
+        }
+    }
+
     /// The ratio of gear `gear` (1..=5).
     pub fn i_g(&self, gear: i32) -> f64 {
         self.i_g[usize::try_from(gear - 1).expect("gear >= 1")]
