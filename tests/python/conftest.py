@@ -275,8 +275,72 @@ def error_table():
 # the controller, which merges them, so the summary is the same with or
 # without workers.
 
+# --- How many tests ran: --expected-test-count FILE ---------------------------------
+#
+# pytest exits 0 when tests are skipped, or when a file is no longer collected
+# (renamed, or a parametrization that came out empty). With this option (which
+# `cargo xtask test` passes) the run fails on any skip and when fewer tests
+# pass than the number committed in FILE; a developer's partial run does not
+# pass it.
+
+def pytest_addoption(parser):
+    parser.addoption(
+        "--expected-test-count", metavar="FILE", default=None,
+        help="fail on any skipped test and when fewer tests pass than the number in FILE")
+
+
+_PASSED: set[str] = set()
+_SKIPPED: dict[str, str] = {}
+_COUNT_VERDICT: list[str] = []
+
+
+def pytest_runtest_logreport(report):
+    """Each test's outcome; on the controller, pytest-xdist replays the workers' reports here."""
+    if report.skipped:  # a skip in any phase, an xfail too
+        # A skip's longrepr is (file, line, reason).
+        reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else report.longrepr
+        _SKIPPED[report.nodeid] = str(reason)
+    elif report.when == "call" and report.passed:
+        _PASSED.add(report.nodeid)
+
+
+def expected_test_count(path: pathlib.Path) -> int:
+    """The number in FILE: its one line that is not a # comment."""
+    lines = [line.strip() for line in path.read_text().splitlines()
+             if line.strip() and not line.lstrip().startswith("#")]
+    if len(lines) != 1 or not lines[0].isdigit():
+        raise pytest.UsageError(
+            f"{path} should hold the number of Python tests that must pass, one whole "
+            f"number on a line of its own (beside # comments), not {lines!r}")
+    return int(lines[0])
+
+
+def check_test_count(session):
+    path = pathlib.Path(session.config.getoption("expected_test_count"))
+    expected = expected_test_count(path)
+    problems = []
+    if _SKIPPED:
+        problems.append(f"{len(_SKIPPED)} tests skipped, and none may be: "
+                        + "; ".join(f"{n}: {why}" for n, why in sorted(_SKIPPED.items())[:5]))
+    if len(_PASSED) < expected:
+        problems.append(f"{len(_PASSED)} tests passed, fewer than the {expected} of {path}: "
+                        "a test file is no longer collected, or tests were removed "
+                        "(if on purpose, lower the number there)")
+    if problems:
+        _COUNT_VERDICT.extend(problems)
+        if session.exitstatus == pytest.ExitCode.OK:
+            session.exitstatus = pytest.ExitCode.TESTS_FAILED
+    else:
+        more = len(_PASSED) - expected
+        _COUNT_VERDICT.append(
+            f"{len(_PASSED)} tests passed, none skipped; expected at least {expected}"
+            + (f" ({more} more: raise the number in {path})" if more else ""))
+
+
 def pytest_sessionfinish(session):
     workeroutput = getattr(session.config, "workeroutput", None)
+    if workeroutput is None and session.config.getoption("expected_test_count"):
+        check_test_count(session)
     if workeroutput is not None:
         workeroutput["figures"] = json.dumps({
             "lines": FIGURES,
@@ -296,6 +360,10 @@ def pytest_testnodedown(node, error):
 
 
 def pytest_terminal_summary(terminalreporter):
+    if _COUNT_VERDICT:
+        terminalreporter.write_sep("=", "test count")
+        for line in _COUNT_VERDICT:
+            terminalreporter.write_line(line)
     if FIGURES:
         terminalreporter.write_sep("=", "measured figures: expected vs got")
         for line in FIGURES:

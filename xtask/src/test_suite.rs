@@ -153,9 +153,12 @@ fn cargo_test(workspace: &Workspace, fmu: &Path) -> Result<(), String> {
 
 /// pytest on every core (pytest-xdist, whole files per worker so that their
 /// module fixtures run once), its output in `target/pytest.log` while the Rust
-/// steps print theirs.
+/// steps print theirs. It fails on any skipped test and when fewer tests pass
+/// than `tests/python/expected_test_count` says (conftest.py counts them), as
+/// pytest itself exits 0 on both.
 fn pytest(workspace: &Workspace, python: &Path, fmu: &Path) -> Result<(), String> {
     let log_path = workspace.pytest_log();
+    let expected_count = workspace.python_tests().join("expected_test_count");
     let mut pytest = Command::new(python);
     pytest
         .args(["-m", "pytest"])
@@ -169,6 +172,8 @@ fn pytest(workspace: &Workspace, python: &Path, fmu: &Path) -> Result<(), String
             "loadfile",
             "--durations=10",
         ])
+        .arg("--expected-test-count")
+        .arg(&expected_count)
         .current_dir(workspace.root())
         .env(FMU_VARIABLE, fmu);
     let status = process::run_into_log(&mut pytest, &log_path)?;
@@ -180,10 +185,12 @@ fn pytest(workspace: &Workspace, python: &Path, fmu: &Path) -> Result<(), String
             workspace.python_tests().display()
         )),
         _ => Err(format!(
-            "`{}` {} (its output is above and in {})",
+            "`{}` {} (its output is above and in {}; its section \"test count\" says whether \
+             tests were skipped or fewer passed than {} expects)",
             process::command_line(&pytest),
             process::describe_status(status),
-            log_path.display()
+            log_path.display(),
+            expected_count.display()
         )),
     }
 }
