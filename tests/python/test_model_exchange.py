@@ -611,7 +611,7 @@ HEADING_CHANGE = re.compile(
 
 
 def test_a_spinning_car_turns_tail_first_and_back_at_events_and_matches_co_simulation(
-        simulate, simulate_me):
+        simulate, simulate_me, params):
     cs = simulate(SPIN, stop_time=SPIN_STOP_TIME, step=STEP, rtol=SPIN_CS_RTOL)
     me, log = logged(lambda: simulate_me(SPIN, stop_time=SPIN_STOP_TIME, debug_logging=True))
     events = [(m.group(1), float(m.group(2))) for _s, _c, message in log
@@ -636,6 +636,37 @@ def test_a_spinning_car_turns_tail_first_and_back_at_events_and_matches_co_simul
            + ", ".join(f"{s} {e:.1e}" for s, e in errors.items()) + " of scale")
     too_large = {s: f"{e:.2e}" for s, e in errors.items() if not e < SPIN_BOUND}
     assert not too_large, f"|ME - CS| / scale above {SPIN_BOUND:g}: {too_large}"
+
+    # Both against the independent reference (reference_model's extension,
+    # which restarts where cos(beta) crosses 0, and blends below v_blend), up
+    # to the last point before the car slows below v_blend / 10: the
+    # reference's car rolls, it does not stop.
+    rolling = np.flatnonzero(cs["v"] < 0.1 * params["v_blend"])[0]
+    t_eval = cs["time"][:rolling]
+    start = {n: SPIN.get(n, 0.0) for n in STATES}
+    inputs = {n: SPIN[n] for n in ("delta", "F_B", "gear")}
+    reference = ref.integrate_extended(start, [(0.0, inputs)], t_eval[-1], params, ref.PACEJKA,
+                                       t_eval=t_eval)
+    assert len(reference["heading_changes"]) == 2, reference["heading_changes"]
+    # Where the heading changes: the events CVode located against the
+    # reference's. A state error e moves the crossing by e / |d cos(beta)/dt|
+    # (~2 rad/s here): ME's 3e-7 rad give some 1e-7 s; bound 1e-6 s.
+    shifts = [abs(t - t_ref) for (_, t), t_ref in zip(events[:2], reference["heading_changes"])]
+    assert all(shift <= 1e-6 for shift in shifts), (events, reference["heading_changes"])
+    versus_reference = {
+        "ME": scaled_errors({n: v[:rolling] for n, v in me_on_grid.items()}, reference),
+        "CS": scaled_errors({n: v[:rolling] for n, v in cs.items()}, reference),
+    }
+    report("spinning car against reference_model while it rolls at >= v_blend / 10: heading "
+           f"events off by {max(shifts):.1e} s; worst |- reference| / scale "
+           + "; ".join(f"{k} " + ", ".join(f"{s} {e:.1e}" for s, e in errors.items())
+                       for k, errors in versus_reference.items()))
+    # CS at rtol 1e-12 to 5e-6 of scale as in test_off_default_cars' spin;
+    # ME at CVode's 1e-10, whose error the spin amplifies, to SPIN_BOUND.
+    for interface, bound in (("CS", 5e-6), ("ME", SPIN_BOUND)):
+        too_large = {s: f"{e:.2e}" for s, e in versus_reference[interface].items()
+                     if not e <= bound}
+        assert not too_large, f"|{interface} - reference| / scale above {bound:g}: {too_large}"
 
 
 # --- 6. fmpy's own CVode loop, which sets the unchanged gear in continuous time ----
