@@ -155,8 +155,10 @@ def test_small_steady_steer_yaw_rate_approaches_linear_bicycle_model(simulate, p
     # The linear model neglects the tyres' curvature: at these slip angles
     # (~3e-3 rad) it overestimates w_z by 0.15 % (Pacejka) and 0.7 % (AT,
     # whose arctangent bends earlier), figures from docs/model.md's full equations
-    # in reference_model. 3 % leaves room for neither more nor a wrong slope.
-    assert result["w_z"][-1] == pytest.approx(expected, rel=0.03)
+    # in reference_model (measured on the FMU: 0.148 % and 0.706 %). Bound:
+    # below the linear model, by at most twice those figures.
+    overestimate = {ref.PACEJKA: 0.0015, ref.AT: 0.007}[tyre]
+    assert expected * (1.0 - 2.0 * overestimate) <= result["w_z"][-1] < expected
     assert abs(v - v0) < 0.1  # the throttle did hold the speed
 
 
