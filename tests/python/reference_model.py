@@ -3,10 +3,13 @@ from `docs/model.md` (sections "Slip angles" to "Equations of motion II") and no
 from the FMU's Rust source, so that the tests can compute every expected
 value by hand and compare it with what the FMU reports.
 
-Only the regime in which docs/model.md's equations hold exactly is covered:
-`v >= v_blend` (the FMU's low-speed blend is not modelled here). The engine
-torque is evaluated at `max(w_mot, w_idle)` as docs/model.md's last section,
-point 3, demands.
+The note's equations (`forces`, `rhs_eom1`, `integrate`) cover the regime
+in which they hold exactly: `v >= v_blend`, moving forwards. The extension
+at the end (`rhs_extended`, `integrate_extended`) adds docs/model.md's
+"Beyond the note" for a rolling car, `v > 0`: the blend into the kinematic
+model below `v_blend` and a spinning car sliding tail first; the stop itself
+is not modelled. The engine torque is evaluated at `max(w_mot, w_idle)` as
+docs/model.md's "Beyond the note", rule 3, demands.
 
 Parameters are a plain dict named like docs/model.md (`m`, `l_f`, `c_w`, ...);
 `conftest.py` builds it from the model description's start values so that the

@@ -109,8 +109,9 @@ SCALES = {
 
 def random_point(rng, car: dict) -> dict:
     """A state and inputs: speeds from a crawl (a tenth of v_blend) to 40
-    m/s, half the points below v_blend; any side slip angle (a third tail
-    first); inputs anywhere in their ranges."""
+    m/s, half the points below v_blend; half the side slip angles anywhere
+    in (-pi, pi), so about a quarter tail first; inputs anywhere in their
+    ranges."""
     v_blend = car["v_blend"]
     v = rng.uniform(0.1 * v_blend, v_blend) if rng.random() < 0.5 else rng.uniform(v_blend, 40.0)
     while True:
