@@ -40,6 +40,11 @@ fn global_error_allowance() -> f64 {
     20.0 * crate::common::default_tolerance()
 }
 
+/// The same for communication steps of 10 ms and less: they, not the
+/// tolerance, bound the solver's steps, and its error is far below what the
+/// tolerance asks (measured at most 1.4e-11 over 3 to 5 s, with 1 and 10 ms).
+const SHORT_STEP_ALLOWANCE: f64 = 1e-9;
+
 /// Asserts that each state agrees within `rel * (|expected| + nominal)`.
 fn assert_states_close(what: &str, got: [f64; 6], expected: [f64; 6], rel: f64) {
     for i in 0..6 {
@@ -232,7 +237,7 @@ fn steered_run_matches_an_independent_rk4_integration_of_equations_of_motion_i()
         "after 3 s",
         state_of(&mut slave),
         expected.to_array(),
-        global_error_allowance(),
+        SHORT_STEP_ALLOWANCE,
     );
     assert!(
         slave.real("psi") > 0.5,
@@ -317,7 +322,7 @@ fn a_car_with_every_parameter_off_its_default_follows_the_reference() {
             &format!("off-default car, {tyre:?} tyres, after 3 s"),
             state_of(&mut slave),
             expected.to_array(),
-            global_error_allowance(),
+            SHORT_STEP_ALLOWANCE,
         );
     }
 }
@@ -365,7 +370,7 @@ fn state_at_5_s_does_not_depend_on_the_communication_step_size_beyond_the_tolera
     assert_states_close("1 ms vs 100 ms", fine, coarse, allowance);
     // And both are the trajectory of docs/model.md.
     let reference = slalom_reference_at_5_s();
-    assert_states_close("1 ms vs RK4", fine, reference, allowance);
+    assert_states_close("1 ms vs RK4", fine, reference, SHORT_STEP_ALLOWANCE);
     assert_states_close("100 ms vs RK4", coarse, reference, allowance);
     assert!(fine[0] > 90.0, "the car drove: x = {}", fine[0]);
 }
