@@ -67,14 +67,14 @@ STEP = 0.01
 #: CVode's relative tolerance; fmpy sets its absolute tolerance per state to
 #: this times the state's nominal (1 m, 10 m/s, 0.1 rad, 0.1 rad/s).
 ME_RTOL = 1e-10
-#: Bound on |ME - CS| and |ME - reference| / scale, the bound the
-#: Co-Simulation FMU meets against the reference. CVode's BDF methods keep
+#: Bound on |ME - CS| and |ME - reference| / scale (the Co-Simulation FMU,
+#: at rtol 1e-9, meets FMU_BOUND against the reference). CVode's BDF methods keep
 #: each step's error below ~1e-10 of the state; their global error is a few
 #: ten times that (v ~ 30 m/s: up to ~1e-7 m/s), and x, which integrates v
 #: over 10 s without damping, collects up to ~6e-7 m of it (full-throttle
 #: upshifts, the narrowest margin); the Co-Simulation runs (~1e-9 of scale)
 #: and the reference (1e-12) add nothing visible.
-ME_BOUND = FMU_BOUND
+ME_BOUND = 1e-6
 
 
 # --- fmpy's CVode, setting only Real inputs in continuous-time mode --------------
@@ -195,7 +195,8 @@ def me_table(error_table):
         columns=["ME-CS", "ME-ref", "CS-ref", "ME-ref relative"],
         legend=[
             "worst over the states and the 0.01 s grid, tagged with the state:",
-            f"ME-CS, ME-ref, CS-ref: |a - b| / scale, bound {ME_BOUND:g}; scales: x, y 1 m; v 1 m/s;",
+            f"ME-CS, ME-ref, CS-ref: |a - b| / scale, bound {ME_BOUND:g} (CS-ref {FMU_BOUND:g}); "
+            "scales: x, y 1 m; v 1 m/s;",
             "beta, psi 0.01 rad; w_z 0.01 rad/s (test_reference_comparison's);",
             "ME-ref relative: |ME - ref| / max(|ref|, scale), reported only;",
             "reference: DOP853 at rtol = atol = 1e-12; '!' = above bound",

@@ -39,14 +39,15 @@ FMU_RTOL = 1e-9
 #: Scale of each state's error: 1 m, 1 m/s and 0.01 rad (0.57 deg) or
 #: 0.01 rad/s, an error of 1e-6 of which no user could ever notice.
 SCALE = {"x": 1.0, "y": 1.0, "v": 1.0, "beta": 0.01, "psi": 0.01, "w_z": 0.01}
-#: The FMU at rtol 1e-9 must reproduce the exact solution to 1e-6 of each
+#: The FMU at rtol 1e-9 must reproduce the exact solution to 1e-7 of each
 #: state's scale at every communication point. Its error per internal step is
 #: ~1e-9 * max(|state|, nominal); over at most 15 s (some thousand steps) of
-#: damped dynamics the global error grows far less than a thousandfold.
-FMU_BOUND = 1e-6
+#: damped dynamics the global error grows some ten times (measured: at most
+#: 2.7e-8 of scale, w_z of step_steer_AT on the 0.1 s grid).
+FMU_BOUND = 1e-7
 #: Both references solve to rtol = atol = 1e-12: their global errors are some
 #: 1e-12 of the states' magnitudes (x up to ~300 m), so they must agree to
-#: 1e-8 of the scale, a hundred times below FMU_BOUND: the reference's own
+#: 1e-8 of the scale, ten times below FMU_BOUND: the reference's own
 #: error is then no part of the FMU's measured one.
 REFERENCE_AGREEMENT = 1e-8
 #: The lowest speed any maneuver reaches [m/s]; below v_blend = 1 m/s the FMU
@@ -273,7 +274,7 @@ def test_full_throttle_upshifts_happen_between_4000_and_4600_rpm(runs, params):
 
 @EACH_MANEUVER
 @pytest.mark.parametrize("method", METHODS)
-def test_fmu_states_match_reference_to_1e_6_of_their_scale(runs, worst_errors, name, method):
+def test_fmu_states_match_reference_to_1e_7_of_their_scale(runs, worst_errors, name, method):
     fmu, reference = runs.fmu(name), runs.reference(name, method)
     # The same communication points: fmpy steps exactly to each input change.
     np.testing.assert_allclose(fmu["time"], reference["time"], rtol=0, atol=1e-12)
@@ -306,7 +307,7 @@ def test_most_maneuvers_also_run_on_the_coarse_grid():
 
 
 @pytest.mark.parametrize("name", COARSE_MANEUVERS)
-def test_fmu_with_100_ms_steps_matches_reference_to_1e_6_of_scale(runs, worst_errors, name):
+def test_fmu_with_100_ms_steps_matches_reference_to_1e_7_of_scale(runs, worst_errors, name):
     # With 0.1 s between communication points the integrator takes several
     # steps per interval (the yaw dynamics' time constants are ~0.1 s), so the
     # tolerance, not the grid, bounds the error; the bound stays FMU_BOUND.
