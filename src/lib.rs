@@ -1,12 +1,14 @@
 //! SingleTrack: the single track vehicle model of M. Gerdts as an FMI 2.0
 //! Co-Simulation FMU.
 //!
-//! Three layers with one direction of dependency:
+//! Four layers with one direction of dependency:
 //!
 //! - [`model`]: the physics of `docs/model.md` in plain Rust;
 //! - [`solver`]: the adaptive Dormand–Prince integrator;
-//! - [`fmi2`]: the FMI 2.0 C ABI: exported functions, the instance and its
-//!   state machine, logging, FMU states.
+//! - [`core`]: the instance as any FMI version sees it: its phases, values,
+//!   FMU states, event iteration and derivatives;
+//! - [`fmi2`]: the FMI 2.0 C ABI over the core: exported functions, the
+//!   standard's state machine, the importer's logger.
 //!
 //! [`interface`] is generated from the model description and binds the
 //! variables of the XML to the fields of the model's structs.
@@ -14,6 +16,7 @@
 #![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
 #![warn(missing_debug_implementations)]
 
+pub mod core;
 pub mod fmi2;
 pub mod interface;
 pub mod model;

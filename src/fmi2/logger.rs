@@ -7,7 +7,9 @@
 
 use std::ffi::{CString, c_int};
 
+use super::state_machine::MachineState;
 use super::types::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
+use crate::core::{Log, LogKind, Phase};
 
 /// The `<LogCategories>` of the model description.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -105,18 +107,18 @@ impl Logger {
     /// Whether the importer wants messages of this status and category: the
     /// stepping path asks before it formats one, so that it allocates nothing
     /// while debug logging is off.
-    pub fn wants(&self, status: fmi2Status, category: Category) -> bool {
+    pub fn wants_status(&self, status: fmi2Status, category: Category) -> bool {
         self.callback.is_some()
             && (status >= fmi2Status::fmi2Warning
                 || (self.debug_logging && self.enabled[category as usize]))
     }
 
     /// Passes `message` to the importer if it wants messages of this status and category.
-    pub fn log(&self, status: fmi2Status, category: Category, message: &str) {
+    pub fn log_status(&self, status: fmi2Status, category: Category, message: &str) {
         let Some(callback) = self.callback else {
             return;
         };
-        if !self.wants(status, category) {
+        if !self.wants_status(status, category) {
             return;
         }
         let message = to_c_string(message);
@@ -134,39 +136,31 @@ impl Logger {
             );
         }
     }
+}
 
-    /// Logs an error under `logStatusError`.
-    pub fn error(&self, message: &str) {
-        self.log(fmi2Status::fmi2Error, Category::StatusError, message);
+/// The core's messages, in the categories of the model description.
+impl Log for Logger {
+    fn wants(&self, kind: LogKind) -> bool {
+        let (status, category) = status_and_category(kind);
+        self.wants_status(status, category)
     }
 
-    /// Logs a warning under `logStatusWarning`.
-    pub fn warning(&self, message: &str) {
-        self.log(fmi2Status::fmi2Warning, Category::StatusWarning, message);
+    fn log(&self, kind: LogKind, message: &str) {
+        let (status, category) = status_and_category(kind);
+        self.log_status(status, category, message);
     }
 
-    /// Logs a lifecycle event under `logEvents`.
-    pub fn event(&self, message: &str) {
-        self.log(fmi2Status::fmi2OK, Category::Events, message);
+    fn phase_name(&self, phase: Phase) -> &'static str {
+        MachineState::of(phase).name()
     }
+}
 
-    /// Logs a detail under `logAll`.
-    pub fn detail(&self, message: &str) {
-        self.log(fmi2Status::fmi2OK, Category::All, message);
-    }
-
-    /// Logs a lifecycle event under `logEvents`, formatted only if it is wanted.
-    pub fn event_with(&self, message: impl FnOnce() -> String) {
-        if self.wants(fmi2Status::fmi2OK, Category::Events) {
-            self.event(&message());
-        }
-    }
-
-    /// Logs a detail under `logAll`, formatted only if it is wanted.
-    pub fn detail_with(&self, message: impl FnOnce() -> String) {
-        if self.wants(fmi2Status::fmi2OK, Category::All) {
-            self.detail(&message());
-        }
+fn status_and_category(kind: LogKind) -> (fmi2Status, Category) {
+    match kind {
+        LogKind::Event => (fmi2Status::fmi2OK, Category::Events),
+        LogKind::Detail => (fmi2Status::fmi2OK, Category::All),
+        LogKind::Warning => (fmi2Status::fmi2Warning, Category::StatusWarning),
+        LogKind::Error => (fmi2Status::fmi2Error, Category::StatusError),
     }
 }
 

@@ -1,38 +1,22 @@
 //! The FMI 2.0 state machines of Co-Simulation (FMI 2.0.4, 4.2.4) and Model
-//! Exchange (3.2.3): the phases of an instance and, for each function, the
-//! interface it belongs to and the phases in which it may be called.
+//! Exchange (3.2.3): the states of an instance and, for each function, the
+//! interface it belongs to and the states in which it may be called.
 
 use std::fmt;
 
-/// The interface an instance was instantiated for (`fmi2Type`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Interface {
-    ModelExchange,
-    CoSimulation,
-}
+use crate::core::{InterfaceKind, Phase};
 
-impl Interface {
-    /// The phases an instance of this interface can be in.
-    pub fn phases(self) -> Phases {
-        match self {
-            Interface::ModelExchange => MODEL_EXCHANGE_PHASES,
-            Interface::CoSimulation => CO_SIMULATION_PHASES,
-        }
-    }
-}
-
-impl fmt::Display for Interface {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Interface::ModelExchange => "Model Exchange",
-            Interface::CoSimulation => "Co-Simulation",
-        })
+/// The states an instance of `interface` can be in.
+fn states_of(interface: InterfaceKind) -> MachineStates {
+    match interface {
+        InterfaceKind::ModelExchange => MODEL_EXCHANGE_STATES,
+        InterfaceKind::CoSimulation => CO_SIMULATION_STATES,
     }
 }
 
 /// The state of an instance in the standard's state machine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Phase {
+pub enum MachineState {
     Instantiated,
     InitializationMode,
     StepComplete,
@@ -43,86 +27,97 @@ pub enum Phase {
     ContinuousTimeMode,
 }
 
-impl Phase {
-    const ALL: [Phase; 8] = [
-        Phase::Instantiated,
-        Phase::InitializationMode,
-        Phase::StepComplete,
-        Phase::StepFailed,
-        Phase::Terminated,
-        Phase::Error,
-        Phase::EventMode,
-        Phase::ContinuousTimeMode,
+impl MachineState {
+    const ALL: [MachineState; 8] = [
+        MachineState::Instantiated,
+        MachineState::InitializationMode,
+        MachineState::StepComplete,
+        MachineState::StepFailed,
+        MachineState::Terminated,
+        MachineState::Error,
+        MachineState::EventMode,
+        MachineState::ContinuousTimeMode,
     ];
 
-    /// [`Phase::ALL`] in the order an instance passes through them, for messages.
-    const IN_ORDER: [Phase; 8] = [
-        Phase::Instantiated,
-        Phase::InitializationMode,
-        Phase::EventMode,
-        Phase::ContinuousTimeMode,
-        Phase::StepComplete,
-        Phase::StepFailed,
-        Phase::Terminated,
-        Phase::Error,
+    /// [`MachineState::ALL`] in the order an instance passes through them, for messages.
+    const IN_ORDER: [MachineState; 8] = [
+        MachineState::Instantiated,
+        MachineState::InitializationMode,
+        MachineState::EventMode,
+        MachineState::ContinuousTimeMode,
+        MachineState::StepComplete,
+        MachineState::StepFailed,
+        MachineState::Terminated,
+        MachineState::Error,
     ];
 
     const fn bit(self) -> u8 {
         1 << self as u8
     }
 
-    /// The phase as one byte, for serialized FMU states.
-    pub fn to_byte(self) -> u8 {
-        self as u8
-    }
-
-    /// The phase from [`Phase::to_byte`].
-    pub fn from_byte(byte: u8) -> Option<Phase> {
-        Self::ALL.get(usize::from(byte)).copied()
+    /// The standard's state for the instance's phase. `StepFailed` is never
+    /// one: `fmi2DoStep` never returns `fmi2Discard`.
+    pub fn of(phase: Phase) -> MachineState {
+        match phase {
+            Phase::Instantiated => Instantiated,
+            Phase::InitializationMode => InitializationMode,
+            Phase::StepMode => StepComplete,
+            Phase::EventMode => EventMode,
+            Phase::ContinuousTimeMode => ContinuousTimeMode,
+            Phase::Terminated => Terminated,
+            Phase::Error => Error,
+        }
     }
 }
 
-impl fmt::Display for Phase {
+impl MachineState {
+    /// The state's name in messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            MachineState::Instantiated => "instantiated",
+            MachineState::InitializationMode => "initialization mode",
+            MachineState::StepComplete => "step complete",
+            MachineState::StepFailed => "step failed",
+            MachineState::Terminated => "terminated",
+            MachineState::Error => "error",
+            MachineState::EventMode => "event mode",
+            MachineState::ContinuousTimeMode => "continuous-time mode",
+        }
+    }
+}
+
+impl fmt::Display for MachineState {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Phase::Instantiated => "instantiated",
-            Phase::InitializationMode => "initialization mode",
-            Phase::StepComplete => "step complete",
-            Phase::StepFailed => "step failed",
-            Phase::Terminated => "terminated",
-            Phase::Error => "error",
-            Phase::EventMode => "event mode",
-            Phase::ContinuousTimeMode => "continuous-time mode",
-        })
+        f.write_str(self.name())
     }
 }
 
-/// A set of phases.
+/// A set of states.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Phases(u8);
+pub struct MachineStates(u8);
 
-impl Phases {
-    const fn of(phases: &[Phase]) -> Phases {
+impl MachineStates {
+    const fn of(states: &[MachineState]) -> MachineStates {
         let mut bits = 0;
         let mut i = 0;
-        while i < phases.len() {
-            bits |= phases[i].bit();
+        while i < states.len() {
+            bits |= states[i].bit();
             i += 1;
         }
-        Phases(bits)
+        MachineStates(bits)
     }
 
-    /// Whether `phase` is in the set.
-    pub fn contains(self, phase: Phase) -> bool {
-        self.0 & phase.bit() != 0
+    /// Whether `state` is in the set.
+    pub fn contains(self, state: MachineState) -> bool {
+        self.0 & state.bit() != 0
     }
 
-    const fn intersection(self, other: Phases) -> Phases {
-        Phases(self.0 & other.0)
+    const fn intersection(self, other: MachineStates) -> MachineStates {
+        MachineStates(self.0 & other.0)
     }
 
     fn describe(self) -> String {
-        let names: Vec<String> = Phase::IN_ORDER
+        let names: Vec<String> = MachineState::IN_ORDER
             .into_iter()
             .filter(|p| self.contains(*p))
             .map(|p| p.to_string())
@@ -135,9 +130,9 @@ impl Phases {
     }
 }
 
-use Phase::*;
+use MachineState::*;
 
-const CO_SIMULATION_PHASES: Phases = Phases::of(&[
+const CO_SIMULATION_STATES: MachineStates = MachineStates::of(&[
     Instantiated,
     InitializationMode,
     StepComplete,
@@ -145,7 +140,7 @@ const CO_SIMULATION_PHASES: Phases = Phases::of(&[
     Terminated,
     Error,
 ]);
-const MODEL_EXCHANGE_PHASES: Phases = Phases::of(&[
+const MODEL_EXCHANGE_STATES: MachineStates = MachineStates::of(&[
     Instantiated,
     InitializationMode,
     EventMode,
@@ -157,10 +152,10 @@ const MODEL_EXCHANGE_PHASES: Phases = Phases::of(&[
 // The sets of both interfaces: each function's set below is the union of its
 // Co-Simulation and its Model Exchange set, and an instance only ever is in
 // the phases of its own interface.
-const ANY: Phases = Phases::of(&Phase::ALL);
-const BEFORE_INITIALIZATION: Phases = Phases::of(&[Instantiated]);
-const INITIALIZING: Phases = Phases::of(&[InitializationMode]);
-const INITIALIZED: Phases = Phases::of(&[
+const ANY: MachineStates = MachineStates::of(&MachineState::ALL);
+const BEFORE_INITIALIZATION: MachineStates = MachineStates::of(&[Instantiated]);
+const INITIALIZING: MachineStates = MachineStates::of(&[InitializationMode]);
+const INITIALIZED: MachineStates = MachineStates::of(&[
     InitializationMode,
     StepComplete,
     StepFailed,
@@ -172,7 +167,7 @@ const INITIALIZED: Phases = Phases::of(&[
 /// Any variable with a start value before initialization ends; afterwards
 /// inputs only: any in step mode and event mode, continuous ones in
 /// continuous-time mode (checked per variable by the instance).
-const SETTABLE_REAL: Phases = Phases::of(&[
+const SETTABLE_REAL: MachineStates = MachineStates::of(&[
     Instantiated,
     InitializationMode,
     StepComplete,
@@ -181,27 +176,28 @@ const SETTABLE_REAL: Phases = Phases::of(&[
 ]);
 /// Integers, Booleans and Strings are discrete: Model Exchange changes them
 /// in event mode only.
-const SETTABLE_DISCRETE: Phases =
-    Phases::of(&[Instantiated, InitializationMode, StepComplete, EventMode]);
-const STEPPED: Phases = Phases::of(&[StepComplete, StepFailed, Terminated, Error]);
-const STEPPING: Phases = Phases::of(&[StepComplete]);
-const RUNNING: Phases = Phases::of(&[StepComplete, StepFailed, EventMode, ContinuousTimeMode]);
-const STATUS: Phases = Phases::of(&[StepComplete, StepFailed, Terminated]);
-const NEVER: Phases = Phases::of(&[]);
+const SETTABLE_DISCRETE: MachineStates =
+    MachineStates::of(&[Instantiated, InitializationMode, StepComplete, EventMode]);
+const STEPPED: MachineStates = MachineStates::of(&[StepComplete, StepFailed, Terminated, Error]);
+const STEPPING: MachineStates = MachineStates::of(&[StepComplete]);
+const RUNNING: MachineStates =
+    MachineStates::of(&[StepComplete, StepFailed, EventMode, ContinuousTimeMode]);
+const STATUS: MachineStates = MachineStates::of(&[StepComplete, StepFailed, Terminated]);
+const NEVER: MachineStates = MachineStates::of(&[]);
 
-const EVENT_MODE: Phases = Phases::of(&[EventMode]);
-const CONTINUOUS_TIME_MODE: Phases = Phases::of(&[ContinuousTimeMode]);
-const EVENT_OR_CONTINUOUS: Phases = Phases::of(&[EventMode, ContinuousTimeMode]);
-const STATES_READABLE: Phases = Phases::of(&[
+const EVENT_MODE: MachineStates = MachineStates::of(&[EventMode]);
+const CONTINUOUS_TIME_MODE: MachineStates = MachineStates::of(&[ContinuousTimeMode]);
+const EVENT_OR_CONTINUOUS: MachineStates = MachineStates::of(&[EventMode, ContinuousTimeMode]);
+const STATES_READABLE: MachineStates = MachineStates::of(&[
     InitializationMode,
     EventMode,
     ContinuousTimeMode,
     Terminated,
     Error,
 ]);
-const DERIVATIVES_READABLE: Phases =
-    Phases::of(&[EventMode, ContinuousTimeMode, Terminated, Error]);
-const NOMINALS_READABLE: Phases = Phases::of(&[
+const DERIVATIVES_READABLE: MachineStates =
+    MachineStates::of(&[EventMode, ContinuousTimeMode, Terminated, Error]);
+const NOMINALS_READABLE: MachineStates = MachineStates::of(&[
     Instantiated,
     EventMode,
     ContinuousTimeMode,
@@ -256,7 +252,7 @@ pub enum Call {
 
 impl Call {
     /// The phases in which the standard allows this call, for either interface.
-    pub fn allowed(self) -> Phases {
+    pub fn allowed(self) -> MachineStates {
         use Call::*;
         match self {
             SetDebugLogging | Reset => ANY,
@@ -269,7 +265,7 @@ impl Call {
             SetReal => SETTABLE_REAL,
             SetInteger | SetBoolean | SetString => SETTABLE_DISCRETE,
             SetRealInputDerivatives => {
-                Phases::of(&[Instantiated, InitializationMode, StepComplete])
+                MachineStates::of(&[Instantiated, InitializationMode, StepComplete])
             }
             GetRealOutputDerivatives => STEPPED,
             DoStep => STEPPING,
@@ -288,7 +284,7 @@ impl Call {
     }
 
     /// The interface this function belongs to, `None` for the common ones.
-    pub fn interface(self) -> Option<Interface> {
+    pub fn interface(self) -> Option<InterfaceKind> {
         use Call::*;
         match self {
             SetRealInputDerivatives
@@ -299,7 +295,7 @@ impl Call {
             | GetRealStatus
             | GetIntegerStatus
             | GetBooleanStatus
-            | GetStringStatus => Some(Interface::CoSimulation),
+            | GetStringStatus => Some(InterfaceKind::CoSimulation),
             EnterEventMode
             | NewDiscreteStates
             | EnterContinuousTimeMode
@@ -309,7 +305,7 @@ impl Call {
             | GetDerivatives
             | GetEventIndicators
             | GetContinuousStates
-            | GetNominalsOfContinuousStates => Some(Interface::ModelExchange),
+            | GetNominalsOfContinuousStates => Some(InterfaceKind::ModelExchange),
             _ => None,
         }
     }
@@ -321,7 +317,8 @@ impl Call {
 
     /// `Ok` if an instance of `interface` may make the call in `phase`, else
     /// the message that says why not.
-    pub fn check(self, interface: Interface, phase: Phase) -> Result<(), String> {
+    pub fn check(self, interface: InterfaceKind, phase: Phase) -> Result<(), String> {
+        let state = MachineState::of(phase);
         if let Some(own) = self.interface()
             && own != interface
         {
@@ -330,12 +327,12 @@ impl Call {
                 self.name()
             ));
         }
-        let allowed = self.allowed().intersection(interface.phases());
-        if allowed.contains(phase) {
+        let allowed = self.allowed().intersection(states_of(interface));
+        if allowed.contains(state) {
             Ok(())
         } else {
             Err(format!(
-                "{} must not be called in the state {phase}; it is allowed in: {}",
+                "{} must not be called in the state {state}; it is allowed in: {}",
                 self.name(),
                 allowed.describe()
             ))
@@ -349,9 +346,9 @@ mod tests {
 
     #[test]
     fn stepping_is_only_allowed_after_initialization() {
-        let cs = Interface::CoSimulation;
-        assert!(Call::DoStep.check(cs, StepComplete).is_ok());
-        let message = Call::DoStep.check(cs, Instantiated).unwrap_err();
+        let cs = InterfaceKind::CoSimulation;
+        assert!(Call::DoStep.check(cs, Phase::StepMode).is_ok());
+        let message = Call::DoStep.check(cs, Phase::Instantiated).unwrap_err();
         assert!(
             message.contains("fmi2DoStep must not be called in the state instantiated"),
             "{message}"
@@ -361,29 +358,29 @@ mod tests {
 
     #[test]
     fn values_can_be_read_for_debugging_in_the_error_state_but_not_set() {
-        for interface in [Interface::CoSimulation, Interface::ModelExchange] {
-            assert!(Call::GetReal.check(interface, Error).is_ok());
-            assert!(Call::SetReal.check(interface, Error).is_err());
-            assert!(Call::GetReal.check(interface, Instantiated).is_err());
+        for interface in [InterfaceKind::CoSimulation, InterfaceKind::ModelExchange] {
+            assert!(Call::GetReal.check(interface, Phase::Error).is_ok());
+            assert!(Call::SetReal.check(interface, Phase::Error).is_err());
+            assert!(Call::GetReal.check(interface, Phase::Instantiated).is_err());
         }
     }
 
     #[test]
     fn each_interface_refuses_the_functions_of_the_other() {
         let message = Call::DoStep
-            .check(Interface::ModelExchange, EventMode)
+            .check(InterfaceKind::ModelExchange, Phase::EventMode)
             .unwrap_err();
         assert!(
             message.contains("fmi2DoStep is a Co-Simulation function"),
             "{message}"
         );
         let message = Call::GetEventIndicators
-            .check(Interface::CoSimulation, InitializationMode)
+            .check(InterfaceKind::CoSimulation, Phase::InitializationMode)
             .unwrap_err();
         assert!(message.contains("Model Exchange function"), "{message}");
         assert!(
             Call::GetEventIndicators
-                .check(Interface::ModelExchange, InitializationMode)
+                .check(InterfaceKind::ModelExchange, Phase::InitializationMode)
                 .is_ok()
         );
     }
@@ -391,23 +388,28 @@ mod tests {
     #[test]
     fn a_refusal_names_only_the_phases_of_the_instances_interface() {
         let message = Call::Terminate
-            .check(Interface::ModelExchange, Instantiated)
+            .check(InterfaceKind::ModelExchange, Phase::Instantiated)
             .unwrap_err();
         assert!(
             message.ends_with("allowed in: event mode, continuous-time mode"),
             "{message}"
         );
         let message = Call::SetInteger
-            .check(Interface::ModelExchange, ContinuousTimeMode)
+            .check(InterfaceKind::ModelExchange, Phase::ContinuousTimeMode)
             .unwrap_err();
         assert!(!message.contains("step complete"), "{message}");
     }
 
     #[test]
-    fn phases_survive_a_byte_round_trip_and_unknown_bytes_are_refused() {
-        for phase in Phase::ALL {
-            assert_eq!(Phase::from_byte(phase.to_byte()), Some(phase));
+    fn every_phase_of_the_core_is_a_state_of_its_interface() {
+        for interface in [InterfaceKind::CoSimulation, InterfaceKind::ModelExchange] {
+            for phase in Phase::ALL {
+                assert_eq!(
+                    states_of(interface).contains(MachineState::of(phase)),
+                    interface.has(phase),
+                    "{phase:?} of {interface}"
+                );
+            }
         }
-        assert_eq!(Phase::from_byte(8), None);
     }
 }

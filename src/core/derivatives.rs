@@ -1,4 +1,4 @@
-//! `fmi2GetDirectionalDerivative`: the Jacobian of the unknowns with respect to
+//! Directional derivatives (`fmi2GetDirectionalDerivative`): the Jacobian of the unknowns with respect to
 //! the knowns, times the importer's seed, exact to rounding (forward-mode
 //! automatic differentiation of the model, see [`crate::model::directional_derivatives`]).
 //!
@@ -17,13 +17,14 @@
 //! The discrete input `gear` and the parameters are no knowns: a gear has no
 //! derivative, and the parameters enter the model as constants.
 
-use crate::fmi2::instance::{Instance, Outcome};
-use crate::fmi2::state_machine::Interface;
-use crate::fmi2::types::fmi2Status;
+use crate::core::instance::{Instance, OK, refuse};
+use crate::core::log::Log;
+use crate::core::phase::InterfaceKind;
+use crate::core::status::Outcome;
 use crate::interface::{Kind, Role, ValueReference, Variable, Variables};
 use crate::model::{self, Inputs, State, StateVector};
 
-impl Instance {
+impl<L: Log> Instance<L> {
     /// `fmi2GetDirectionalDerivative`: `dv_unknown = J * dv_known`. Nothing is
     /// written unless every value reference is admissible.
     pub fn get_directional_derivative(
@@ -37,7 +38,7 @@ impl Instance {
         for (&vr, &dv) in knowns.iter().zip(dv_known) {
             let variable = self.known(vr)?;
             if !dv.is_finite() {
-                return Err(format!(
+                return refuse(format!(
                     "dvKnown for {} is {dv}; a seed must be a finite number",
                     variable.name
                 ));
@@ -49,7 +50,7 @@ impl Instance {
         for &vr in unknowns {
             unknown(vr)?;
         }
-        let simulation = &self.episode.simulation;
+        let simulation = &self.current.simulation;
         let v = &simulation.variables;
         let (d_derivatives, d_outputs) = model::directional_derivatives(
             &v.parameters,
@@ -67,35 +68,35 @@ impl Instance {
                 .ok_or_else(|| format!("value reference {vr} has no directional derivative"))?;
             if !derivative.is_finite() {
                 let name = Variable::find(vr).map_or("?", |v| v.name);
-                return Err(format!(
+                return refuse(format!(
                     "the directional derivative of {name} is {derivative}: the state, inputs \
                      and parameters are beyond what f64 can evaluate the model at"
                 ));
             }
             *value = derivative;
         }
-        Ok(fmi2Status::fmi2OK)
+        OK
     }
 
     /// The variable behind a known's value reference, if this interface
     /// differentiates with respect to it.
-    fn known(&self, vr: ValueReference) -> Result<&'static Variable, String> {
+    fn known(&self, vr: ValueReference) -> Outcome<&'static Variable> {
         let variable = Variable::find(vr)
             .ok_or_else(|| format!("value reference {vr} is not a variable of this FMU"))?;
         let name = variable.name;
         let admissible = match (variable.role, self.interface) {
             (Role::Input, _) => variable.kind == Kind::Real,
-            (Role::State, Interface::ModelExchange) => true,
+            (Role::State, InterfaceKind::ModelExchange) => true,
             _ => false,
         };
         if admissible {
             return Ok(variable);
         }
         let knowns = match self.interface {
-            Interface::ModelExchange => "the continuous states and the Real inputs",
-            Interface::CoSimulation => "the Real inputs",
+            InterfaceKind::ModelExchange => "the continuous states and the Real inputs",
+            InterfaceKind::CoSimulation => "the Real inputs",
         };
-        Err(format!(
+        refuse(format!(
             "{name} (value reference {vr}) is no known of a directional derivative; \
              in {} they are {knowns}",
             self.interface
@@ -105,12 +106,12 @@ impl Instance {
 
 /// The variable behind an unknown's value reference, if it is one: a state
 /// derivative, an output or a state.
-fn unknown(vr: ValueReference) -> Result<&'static Variable, String> {
+fn unknown(vr: ValueReference) -> Outcome<&'static Variable> {
     let variable = Variable::find(vr)
         .ok_or_else(|| format!("value reference {vr} is not a variable of this FMU"))?;
     match variable.role {
         Role::Output | Role::Derivative | Role::State => Ok(variable),
-        Role::Input | Role::Parameter => Err(format!(
+        Role::Input | Role::Parameter => refuse(format!(
             "{} (value reference {vr}) is no unknown of a directional derivative; \
              the unknowns are the outputs and the state derivatives",
             variable.name

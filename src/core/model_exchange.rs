@@ -12,18 +12,17 @@
 //! where the car comes to rest or pulls away, and where a spinning car turns
 //! tail first or forwards again.
 
-use crate::fmi2::instance::{Instance, Outcome};
-use crate::fmi2::state_machine::Phase;
-use crate::fmi2::types::fmi2Status;
+use crate::core::instance::{Instance, OK, refuse};
+use crate::core::log::Log;
+use crate::core::phase::Phase;
+use crate::core::status::Outcome;
 use crate::interface::{
     CONTINUOUS_STATES, NUMBER_OF_EVENT_INDICATORS, STATE_DERIVATIVES, ValueReference, Variable,
 };
 use crate::model::{Heading, Motion, State, StateVector};
 use crate::simulation::{ModeChange, STATE_NOMINALS};
 
-const OK: Outcome = Ok(fmi2Status::fmi2OK);
-
-/// What `fmi2NewDiscreteStates` reports in its `fmi2EventInfo`.
+/// What the event iteration reports (`fmi2EventInfo` in FMI 2.0).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EventInfo {
     pub new_discrete_states_needed: bool,
@@ -34,17 +33,17 @@ pub struct EventInfo {
     pub next_event_time: Option<f64>,
 }
 
-impl Instance {
+impl<L: Log> Instance<L> {
     /// `fmi2EnterEventMode`.
     pub fn enter_event_mode(&mut self) -> Outcome {
-        self.episode.phase = Phase::EventMode;
+        self.current.phase = Phase::EventMode;
         OK
     }
 
     /// `fmi2NewDiscreteStates`: one iteration settles the mode, so it never
     /// asks for another.
-    pub fn new_discrete_states(&mut self) -> Result<EventInfo, String> {
-        let update = self.episode.simulation.update_mode();
+    pub fn new_discrete_states(&mut self) -> Outcome<EventInfo> {
+        let update = self.current.simulation.update_mode();
         if let Some(change) = update.change {
             self.log_mode_change(change);
         }
@@ -72,14 +71,14 @@ impl Instance {
 
     /// `fmi2EnterContinuousTimeMode`.
     pub fn enter_continuous_time_mode(&mut self) -> Outcome {
-        self.episode.phase = Phase::ContinuousTimeMode;
+        self.current.phase = Phase::ContinuousTimeMode;
         OK
     }
 
     /// `fmi2CompletedIntegratorStep`: the model has no step events
     /// (`completedIntegratorStepNotNeeded="true"`), so it never asks for an
     /// event and never to terminate.
-    pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), String> {
+    pub fn completed_integrator_step(&mut self) -> Outcome<(bool, bool)> {
         Ok((false, false))
     }
 
@@ -87,9 +86,9 @@ impl Instance {
     /// messages and `fmi2GetFMUstate`.
     pub fn set_time(&mut self, time: f64) -> Outcome {
         if !time.is_finite() {
-            return Err(format!("time = {time} must be a finite number"));
+            return refuse(format!("time = {time} must be a finite number"));
         }
-        self.episode.simulation.time = time;
+        self.current.simulation.time = time;
         OK
     }
 
@@ -97,13 +96,13 @@ impl Instance {
     pub fn set_continuous_states(&mut self, x: &[f64]) -> Outcome {
         let x = state_vector(x, "nx")?;
         if let Some(i) = x.iter().position(|value| !value.is_finite()) {
-            return Err(format!(
+            return refuse(format!(
                 "x[{i}] = {}, the state {}, is not a finite number; the states stay as they were",
                 x[i],
                 name_of(CONTINUOUS_STATES[i])
             ));
         }
-        self.episode.simulation.variables.state = State::from_vector(&x);
+        self.current.simulation.variables.state = State::from_vector(&x);
         OK
     }
 
@@ -111,7 +110,7 @@ impl Instance {
     pub fn get_continuous_states(&self, x: &mut [f64]) -> Outcome {
         check_length(x.len(), "nx")?;
         x.copy_from_slice(
-            self.episode
+            self.current
                 .simulation
                 .variables
                 .state
@@ -124,9 +123,9 @@ impl Instance {
     /// `fmi2GetDerivatives`, in the current mode.
     pub fn get_derivatives(&self, derivatives: &mut [f64]) -> Outcome {
         check_length(derivatives.len(), "nx")?;
-        let d = self.episode.simulation.derivatives().to_vector();
+        let d = self.current.simulation.derivatives().to_vector();
         if let Some(i) = d.iter().position(|value| !value.is_finite()) {
-            return Err(format!(
+            return refuse(format!(
                 "{} = {}: the state, inputs and parameters are beyond what f64 can evaluate \
                  the model at; bring them back into a physical range",
                 name_of(STATE_DERIVATIVES[i]),
@@ -140,15 +139,15 @@ impl Instance {
     /// `fmi2GetEventIndicators`.
     pub fn get_event_indicators(&self, indicators: &mut [f64]) -> Outcome {
         if indicators.len() != NUMBER_OF_EVENT_INDICATORS {
-            return Err(format!(
+            return refuse(format!(
                 "ni = {} but this FMU has {NUMBER_OF_EVENT_INDICATORS} event indicators \
                  (numberOfEventIndicators in the model description)",
                 indicators.len()
             ));
         }
-        let z = self.episode.simulation.event_indicators();
+        let z = self.current.simulation.event_indicators();
         if let Some(i) = z.iter().position(|value| !value.is_finite()) {
-            return Err(format!(
+            return refuse(format!(
                 "event indicator {i} is {}: the state, inputs and parameters are beyond what \
                  f64 can evaluate the model at",
                 z[i]
@@ -172,18 +171,18 @@ fn name_of(vr: ValueReference) -> &'static str {
 }
 
 /// Refuses an array length that is not the number of continuous states.
-fn check_length(n: usize, name: &str) -> Result<(), String> {
+fn check_length(n: usize, name: &str) -> Outcome<()> {
     if n == CONTINUOUS_STATES.len() {
         Ok(())
     } else {
-        Err(format!(
+        refuse(format!(
             "{name} = {n} but this FMU has {} continuous states (x, y, v, beta, psi, w_z)",
             CONTINUOUS_STATES.len()
         ))
     }
 }
 
-fn state_vector(x: &[f64], name: &str) -> Result<StateVector, String> {
+fn state_vector(x: &[f64], name: &str) -> Outcome<StateVector> {
     check_length(x.len(), name)?;
     Ok(StateVector::from_column_slice(x))
 }
@@ -191,22 +190,18 @@ fn state_vector(x: &[f64], name: &str) -> Result<StateVector, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::phase::InterfaceKind;
+    use crate::core::test_logger::test_instance;
 
     #[test]
     fn a_non_finite_state_is_refused_by_name_and_changes_nothing() {
-        let mut instance = Instance::instantiate(
-            crate::fmi2::types::fmi2ModelExchange,
-            crate::interface::GUID,
-            crate::fmi2::logger::Logger::new(None, std::ptr::null_mut(), "test", false),
-        )
-        .map_err(|(_, message)| message)
-        .unwrap();
-        let before = instance.episode.simulation.variables.state;
-        let message = instance
+        let mut instance = test_instance(InterfaceKind::ModelExchange);
+        let before = instance.simulation().variables.state;
+        let refusal = instance
             .set_continuous_states(&[0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0])
             .unwrap_err();
-        assert!(message.contains("the state v,"), "{message}");
-        assert_eq!(instance.episode.simulation.variables.state, before);
+        assert!(refusal.message().contains("the state v,"), "{refusal}");
+        assert_eq!(instance.simulation().variables.state, before);
     }
 
     #[test]

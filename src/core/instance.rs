@@ -1,16 +1,17 @@
-//! One FMU instance: its phase in the state machine, its experiment, its
-//! simulation, and what each FMI function does to them.
+//! One FMU instance as any FMI version sees it: its interface, its phase, its
+//! experiment, its simulation, and what each call does to them.
 //!
-//! The exported functions in [`super::exports`] have already checked the
-//! pointers and the phase when they call in here; a method returns the status
-//! of a call that went through, or the message of one that did not.
+//! The face has already checked the pointers and, in its own state machine,
+//! that the call is allowed in the instance's phase when it calls in here. A
+//! method returns a [`Success`] or a [`Refusal`] with its message; it logs
+//! warnings and events itself, and leaves logging a refusal to the face.
 
 use std::fmt::Display;
 
-use crate::fmi2::logger::Logger;
-use crate::fmi2::snapshot::FmuStates;
-use crate::fmi2::state_machine::{Interface, Phase};
-use crate::fmi2::types::{fmi2CoSimulation, fmi2ModelExchange, fmi2Status, fmi2Type};
+use crate::core::log::Log;
+use crate::core::phase::{InterfaceKind, Phase};
+use crate::core::snapshot::FmuStates;
+use crate::core::status::{Outcome, Refusal, Success};
 use crate::interface::{
     Causality, DEFAULT_EXPERIMENT, GUID, Kind, Role, STATE_DERIVATIVES, VARIABLES, ValueReference,
     Variability, Variable,
@@ -18,17 +19,18 @@ use crate::interface::{
 use crate::model::{Motion, Outputs, State};
 use crate::simulation::Simulation;
 
-/// What a call that went through returns: `fmi2OK` or `fmi2Warning`; the
-/// message of an `fmi2Error` otherwise.
-pub type Outcome = Result<fmi2Status, String>;
+pub(super) const OK: Outcome = Ok(Success::Ok);
 
-const OK: Outcome = Ok(fmi2Status::fmi2OK);
+/// A refusal at the level of an error, as an [`Outcome`] of any type.
+pub(super) fn refuse<T>(message: String) -> Outcome<T> {
+    Err(Refusal::error(message))
+}
 
 /// The smallest relative tolerance the integrator is given: below it, `f64`
 /// round-off dominates the error estimate.
 pub const MIN_TOLERANCE: f64 = 1e-14;
 
-/// The arguments of `fmi2SetupExperiment`, or the `<DefaultExperiment>`.
+/// The arguments of the experiment's setup, or the `<DefaultExperiment>`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Experiment {
     pub tolerance: f64,
@@ -46,17 +48,19 @@ impl Default for Experiment {
     }
 }
 
-/// Everything from `fmi2Instantiate` or `fmi2Reset` on that an FMU state restores.
+/// Everything an FMU state saves and restores: what instantiation or a reset
+/// starts afresh.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Episode {
+pub struct FmuState {
     pub phase: Phase,
     pub experiment: Experiment,
     pub simulation: Simulation,
-    /// Per variable (index in `VARIABLES`): whether its clamping was logged.
+    /// Per variable (index in `VARIABLES`): whether its clamping was logged,
+    /// so that it is logged once per run, not at every step.
     pub clamp_logged: [bool; VARIABLES.len()],
 }
 
-impl Default for Episode {
+impl Default for FmuState {
     fn default() -> Self {
         Self {
             phase: Phase::Instantiated,
@@ -67,54 +71,40 @@ impl Default for Episode {
     }
 }
 
-/// One instance of the FMU.
+/// One instance of the FMU, talking to the importer through the face's logger `L`.
 #[derive(Debug)]
-pub struct Instance {
-    /// What `fmi2Instantiate` was asked for; fixed for the instance's life.
-    pub interface: Interface,
-    pub logger: Logger,
-    pub episode: Episode,
-    /// The FMU states handed out by `fmi2GetFMUstate` and `fmi2DeSerializeFMUstate`.
-    pub states: FmuStates,
+pub struct Instance<L> {
+    /// What the instance was instantiated for; fixed for its life.
+    pub(super) interface: InterfaceKind,
+    pub(super) logger: L,
+    pub(super) current: FmuState,
+    /// The FMU states handed out to the importer and not yet freed.
+    pub(super) states: FmuStates,
 }
 
-/// How a Real given to `fmi2SetReal` will be stored.
-enum Admission {
+/// How a value given for a variable will be stored.
+enum Stored {
     AsGiven,
     Clamped(f64),
 }
 
-impl Instance {
-    /// `fmi2Instantiate`: an instance of either interface, of this GUID.
+impl<L: Log> Instance<L> {
+    /// An instance of `interface` for the FMU of `guid`.
     pub fn instantiate(
-        fmu_type: fmi2Type,
+        interface: InterfaceKind,
         guid: &str,
-        logger: Logger,
-    ) -> Result<Self, (Logger, String)> {
-        let interface = match fmu_type {
-            t if t == fmi2ModelExchange => Interface::ModelExchange,
-            t if t == fmi2CoSimulation => Interface::CoSimulation,
-            other => {
-                return Err((
-                    logger,
-                    format!(
-                        "fmuType = {other} is no FMI 2.0 interface; use fmi2ModelExchange ({fmi2ModelExchange}) or fmi2CoSimulation ({fmi2CoSimulation})"
-                    ),
-                ));
-            }
-        };
+        logger: L,
+    ) -> Result<Self, (L, Refusal)> {
         if guid != GUID {
-            return Err((
-                logger,
-                format!(
-                    "fmuGUID \"{guid}\" is not this FMU's GUID {GUID}; the model description and the binary do not belong together"
-                ),
-            ));
+            let message = format!(
+                "fmuGUID \"{guid}\" is not this FMU's GUID {GUID}; the model description and the binary do not belong together"
+            );
+            return Err((logger, Refusal::error(message)));
         }
         let instance = Self {
             interface,
             logger,
-            episode: Episode::default(),
+            current: FmuState::default(),
             states: FmuStates::default(),
         };
         instance
@@ -123,9 +113,35 @@ impl Instance {
         Ok(instance)
     }
 
+    /// The interface the instance was instantiated for.
+    pub fn interface(&self) -> InterfaceKind {
+        self.interface
+    }
+
+    /// The importer's logger.
+    pub fn logger(&self) -> &L {
+        &self.logger
+    }
+
+    /// The importer's logger, to change what it passes on.
+    pub fn logger_mut(&mut self) -> &mut L {
+        &mut self.logger
+    }
+
+    /// The simulation: variables, time, integrator.
+    pub fn simulation(&self) -> &Simulation {
+        &self.current.simulation
+    }
+
+    /// Puts the instance into the error phase, after a failure that left it
+    /// in an unknown state (a panic caught at the C ABI).
+    pub fn enter_error_phase(&mut self) {
+        self.current.phase = Phase::Error;
+    }
+
     /// The state machine's phase.
     pub fn phase(&self) -> Phase {
-        self.episode.phase
+        self.current.phase
     }
 
     /// `fmi2SetupExperiment`.
@@ -136,20 +152,20 @@ impl Instance {
         stop_time: Option<f64>,
     ) -> Outcome {
         if !start_time.is_finite() {
-            return Err(format!("startTime = {start_time} must be a finite number"));
+            return refuse(format!("startTime = {start_time} must be a finite number"));
         }
         if let Some(stop) = stop_time
             && !(stop.is_finite() && stop >= start_time)
         {
-            return Err(format!(
+            return refuse(format!(
                 "stopTime = {stop} must be a finite number not before startTime = {start_time}"
             ));
         }
-        let mut status = fmi2Status::fmi2OK;
+        let mut status = Success::Ok;
         let tolerance = match tolerance {
             None => DEFAULT_EXPERIMENT.tolerance,
             Some(t) if !(t.is_finite() && t > 0.0) => {
-                return Err(format!(
+                return refuse(format!(
                     "tolerance = {t} must be a positive number, such as 1e-6"
                 ));
             }
@@ -157,12 +173,12 @@ impl Instance {
                 self.logger.warning(&format!(
                     "fmi2SetupExperiment: tolerance = {t:e} is below what double precision can meet; using {MIN_TOLERANCE:e}"
                 ));
-                status = fmi2Status::fmi2Warning;
+                status = Success::Warning;
                 MIN_TOLERANCE
             }
             Some(t) => t,
         };
-        self.episode.experiment = Experiment {
+        self.current.experiment = Experiment {
             tolerance,
             start_time,
             stop_time,
@@ -172,8 +188,8 @@ impl Instance {
 
     /// `fmi2EnterInitializationMode`.
     pub fn enter_initialization_mode(&mut self) -> Outcome {
-        self.episode.simulation.time = self.episode.experiment.start_time;
-        self.episode.phase = Phase::InitializationMode;
+        self.current.simulation.time = self.current.experiment.start_time;
+        self.current.phase = Phase::InitializationMode;
         self.logger.event("entered initialization mode");
         OK
     }
@@ -181,21 +197,21 @@ impl Instance {
     /// `fmi2ExitInitializationMode`: into step mode (Co-Simulation), or into
     /// event mode with the mode of the initial state (Model Exchange).
     pub fn exit_initialization_mode(&mut self) -> Outcome {
-        let time = self.episode.simulation.time;
+        let time = self.current.simulation.time;
         match self.interface {
-            Interface::CoSimulation => {
-                self.episode.phase = Phase::StepComplete;
+            InterfaceKind::CoSimulation => {
+                self.current.phase = Phase::StepMode;
                 self.logger.event(&format!(
                     "initialized at t = {time} s with relative tolerance {:e}",
-                    self.episode.experiment.tolerance
+                    self.current.experiment.tolerance
                 ));
             }
-            Interface::ModelExchange => {
-                self.episode.simulation.update_mode();
-                self.episode.phase = Phase::EventMode;
+            InterfaceKind::ModelExchange => {
+                self.current.simulation.update_mode();
+                self.current.phase = Phase::EventMode;
                 self.logger.event(&format!(
                     "initialized at t = {time} s, {} (Model Exchange: the importer's solver integrates)",
-                    match self.episode.simulation.motion() {
+                    match self.current.simulation.motion() {
                         Motion::Rolling => "rolling",
                         Motion::Stopped => "at rest",
                     }
@@ -207,26 +223,19 @@ impl Instance {
 
     /// `fmi2Terminate`.
     pub fn terminate(&mut self) -> Outcome {
-        self.episode.phase = Phase::Terminated;
+        self.current.phase = Phase::Terminated;
         self.logger.event(&format!(
             "terminated at t = {} s",
-            self.episode.simulation.time
+            self.current.simulation.time
         ));
         OK
     }
 
     /// `fmi2Reset`: back to the start values, as after `fmi2Instantiate`.
     pub fn reset(&mut self) -> Outcome {
-        self.episode = Episode::default();
+        self.current = FmuState::default();
         self.logger.event("reset to the start values");
         OK
-    }
-
-    /// `fmi2SetDebugLogging`.
-    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Outcome {
-        self.logger
-            .set_debug_logging(on, categories)
-            .map(|()| fmi2Status::fmi2OK)
     }
 
     /// `fmi2GetReal`: stored variables as they are, outputs and state
@@ -242,7 +251,7 @@ impl Instance {
                 variable_of_kind(vr, Kind::Real)?;
             }
         }
-        let simulation = &self.episode.simulation;
+        let simulation = &self.current.simulation;
         let mut outputs: Option<Outputs> = None;
         let mut derivatives: Option<State> = None;
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
@@ -257,7 +266,7 @@ impl Instance {
             *value = found.ok_or_else(|| format!("value reference {vr} has no value"))?;
             if !value.is_finite() {
                 let name = Variable::find(vr).map_or("?", |v| v.name);
-                return Err(format!(
+                return refuse(format!(
                     "{name} = {value} is not finite: the state, inputs and parameters are \
                      beyond what f64 can evaluate the model at (a speed, force or coefficient \
                      many orders of magnitude above a car's); bring them back into a physical range"
@@ -274,18 +283,18 @@ impl Instance {
             let variable = self.settable(vr, Kind::Real)?;
             self.admit_real(variable, value)?;
         }
-        let mut status = fmi2Status::fmi2OK;
+        let mut status = Success::Ok;
         for (&vr, &value) in vrs.iter().zip(values) {
             let variable = self.settable(vr, Kind::Real)?;
             let stored = match self.admit_real(variable, value)? {
-                Admission::AsGiven => value,
-                Admission::Clamped(clamped) => {
+                Stored::AsGiven => value,
+                Stored::Clamped(clamped) => {
                     self.warn_clamped(variable, value, clamped);
-                    status = fmi2Status::fmi2Warning;
+                    status = Success::Warning;
                     clamped
                 }
             };
-            if let Some(slot) = self.episode.simulation.variables.real_mut(vr) {
+            if let Some(slot) = self.current.simulation.variables.real_mut(vr) {
                 *slot = stored;
             }
         }
@@ -299,7 +308,7 @@ impl Instance {
         }
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
             *value = self
-                .episode
+                .current
                 .simulation
                 .variables
                 .integer(vr)
@@ -315,15 +324,15 @@ impl Instance {
             let variable = self.settable(vr, Kind::Integer)?;
             self.admit_integer(variable, value)?;
         }
-        let mut status = fmi2Status::fmi2OK;
+        let mut status = Success::Ok;
         for (&vr, &value) in vrs.iter().zip(values) {
             let variable = self.settable(vr, Kind::Integer)?;
             let stored = self.admit_integer(variable, value)?;
             if stored != value {
                 self.warn_clamped(variable, value, stored);
-                status = fmi2Status::fmi2Warning;
+                status = Success::Warning;
             }
-            self.episode
+            self.current
                 .simulation
                 .variables
                 .set_integer(vr, stored)
@@ -338,11 +347,11 @@ impl Instance {
     /// every input at every solver call (fmpy's CVode does) set it to its
     /// unchanged value there too; a new value is still refused.
     pub fn holds_integer_inputs(&self, vrs: &[ValueReference], values: &[i32]) -> bool {
-        self.episode.phase == Phase::ContinuousTimeMode
+        self.current.phase == Phase::ContinuousTimeMode
             && !vrs.is_empty()
             && vrs.iter().zip(values).all(|(&vr, &value)| {
                 Variable::find(vr).is_some_and(|v| v.causality == Causality::Input)
-                    && self.episode.simulation.variables.integer(vr) == Some(value)
+                    && self.current.simulation.variables.integer(vr) == Some(value)
             })
     }
 
@@ -364,29 +373,29 @@ impl Instance {
     ) -> Outcome {
         let (t, h) = (current_communication_point, communication_step_size);
         if !(h.is_finite() && h > 0.0) {
-            return Err(format!(
+            return refuse(format!(
                 "communicationStepSize = {h} must be a positive finite number"
             ));
         }
-        let time = self.episode.simulation.time;
+        let time = self.current.simulation.time;
         if !t.is_finite() || (t - time).abs() > communication_point_tolerance(time, h) {
-            return Err(format!(
+            return refuse(format!(
                 "currentCommunicationPoint = {t} is not the FMU's time {time}; \
                  each step must start where the previous one ended"
             ));
         }
         let t_end = t + h;
-        if let Some(stop) = self.episode.experiment.stop_time
+        if let Some(stop) = self.current.experiment.stop_time
             && t_end > stop + communication_point_tolerance(stop, h)
         {
-            return Err(format!(
+            return refuse(format!(
                 "the step would end at t = {t_end}, after the stopTime {stop} given to fmi2SetupExperiment"
             ));
         }
-        let tolerance = self.episode.experiment.tolerance;
+        let tolerance = self.current.experiment.tolerance;
         let logger = &self.logger;
         let advanced = self
-            .episode
+            .current
             .simulation
             .advance_to(t_end, tolerance, |change| {
                 logger.event_with(|| match change.motion {
@@ -406,8 +415,8 @@ impl Instance {
                 OK
             }
             Err(error) => {
-                self.episode.phase = Phase::Error;
-                Err(format!(
+                self.current.phase = Phase::Error;
+                refuse(format!(
                     "the step from t = {time} s to {t_end} s failed: {error}; the instance stays at t = {time} s \
                      (restore an earlier FMU state or reset it to go on)"
                 ))
@@ -417,22 +426,22 @@ impl Instance {
 
     /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`: the time of the last completed step.
     pub fn last_successful_time(&self) -> f64 {
-        self.episode.simulation.time
+        self.current.simulation.time
     }
 
     /// The variable behind `vr` if the importer may set it now, as `kind`.
-    fn settable(&self, vr: ValueReference, kind: Kind) -> Result<&'static Variable, String> {
+    fn settable(&self, vr: ValueReference, kind: Kind) -> Outcome<&'static Variable> {
         let variable = variable_of_kind(vr, kind)?;
-        let phase = self.episode.phase;
+        let phase = self.current.phase;
         let name = variable.name;
         match variable.role {
             Role::Output => {
-                return Err(format!(
+                return refuse(format!(
                     "{name} (value reference {vr}) is an output computed by the model; it cannot be set"
                 ));
             }
             Role::Derivative => {
-                return Err(format!(
+                return refuse(format!(
                     "{name} (value reference {vr}) is a state derivative computed by the model; it cannot be set"
                 ));
             }
@@ -440,19 +449,19 @@ impl Instance {
         }
         let initialized = matches!(
             phase,
-            Phase::StepComplete | Phase::EventMode | Phase::ContinuousTimeMode
+            Phase::StepMode | Phase::EventMode | Phase::ContinuousTimeMode
         );
         if phase == Phase::ContinuousTimeMode
             && variable.causality == Causality::Input
             && variable.variability != Variability::Continuous
         {
-            return Err(format!(
+            return refuse(format!(
                 "{name} (value reference {vr}) is a discrete input; it can change only at an event: \
                  call fmi2EnterEventMode first (setting it to its current value is accepted)"
             ));
         }
         if phase == Phase::ContinuousTimeMode && variable.role == Role::State {
-            return Err(format!(
+            return refuse(format!(
                 "{name} (value reference {vr}) is a continuous state; in continuous-time mode \
                  the solver sets it with fmi2SetContinuousStates"
             ));
@@ -463,34 +472,35 @@ impl Instance {
             } else {
                 "a fixed parameter"
             };
-            return Err(format!(
+            return refuse(format!(
                 "{name} (value reference {vr}) is {what}; it can be set only before \
-                 fmi2ExitInitializationMode, and the instance is in the state {phase}"
+                 fmi2ExitInitializationMode, and the instance is in the state {}",
+                self.logger.phase_name(phase)
             ));
         }
         Ok(variable)
     }
 
     /// Whether `value` may be stored in `variable`, and how.
-    fn admit_real(&self, variable: &Variable, value: f64) -> Result<Admission, String> {
+    fn admit_real(&self, variable: &Variable, value: f64) -> Outcome<Stored> {
         let current = self
-            .episode
+            .current
             .simulation
             .variables
             .real(variable.value_reference)
             .unwrap_or(f64::NAN);
         if !value.is_finite() {
-            return Err(format!(
+            return refuse(format!(
                 "{} = {value} is not a finite number; the value stays {current}",
                 variable.name
             ));
         }
         if variable.contains(value) {
-            Ok(Admission::AsGiven)
+            Ok(Stored::AsGiven)
         } else if variable.causality == Causality::Input {
-            Ok(Admission::Clamped(variable.clamp(value)))
+            Ok(Stored::Clamped(variable.clamp(value)))
         } else {
-            Err(format!(
+            refuse(format!(
                 "{} = {value} is outside its range {}; the value stays {current}",
                 variable.name,
                 variable.range_text()
@@ -501,7 +511,7 @@ impl Instance {
     /// The value to store for `value` in an Integer variable. A parameter's
     /// range is the set of its codes (the `interface` tests check that every
     /// value in it is stored), so refusing what lies outside it suffices.
-    fn admit_integer(&self, variable: &Variable, value: i32) -> Result<i32, String> {
+    fn admit_integer(&self, variable: &Variable, value: i32) -> Outcome<i32> {
         let value_f64 = f64::from(value);
         if variable.contains(value_f64) {
             Ok(value)
@@ -510,12 +520,12 @@ impl Instance {
             Ok(variable.clamp(value_f64) as i32)
         } else {
             let current = self
-                .episode
+                .current
                 .simulation
                 .variables
                 .integer(variable.value_reference)
                 .map_or("unset".to_owned(), |current| current.to_string());
-            Err(format!(
+            refuse(format!(
                 "{} = {value} is outside its range {}; the value stays {current}",
                 variable.name,
                 variable.range_text()
@@ -523,11 +533,11 @@ impl Instance {
         }
     }
 
-    /// Logs that an input was clamped, once per variable and episode.
+    /// Logs that an input was clamped, once per variable and run (until a reset or a restored FMU state).
     /// The values are formatted only for that one message, so that a clamped
     /// input costs no allocation at every step of a running simulation.
     fn warn_clamped(&mut self, variable: &Variable, given: impl Display, stored: impl Display) {
-        let logged = &mut self.episode.clamp_logged[variable.index()];
+        let logged = &mut self.current.clamp_logged[variable.index()];
         if !*logged {
             *logged = true;
             self.logger.warning(&format!(
@@ -541,11 +551,11 @@ impl Instance {
 }
 
 /// The variable behind `vr`, if it is of the FMI type `kind`.
-fn variable_of_kind(vr: ValueReference, kind: Kind) -> Result<&'static Variable, String> {
+fn variable_of_kind(vr: ValueReference, kind: Kind) -> Outcome<&'static Variable> {
     let variable = Variable::find(vr)
         .ok_or_else(|| format!("value reference {vr} is not a variable of this FMU"))?;
     if variable.kind != kind {
-        return Err(format!(
+        return refuse(format!(
             "{} (value reference {vr}) is {}, not {}; use fmi2Get{}/fmi2Set{}",
             variable.name,
             with_article(variable.kind.fmi_name()),

@@ -1,9 +1,9 @@
-//! FMU states: copies of an instance's [`Episode`], kept by the instance and serialized.
+//! FMU states: copies of an instance's [`FmuState`], kept by the instance and serialized.
 //!
 //! The instance owns every state it hands out ([`FmuStates`]): an
-//! `fmi2FMUstate` is the address of one of them, looked up before it is used,
+//! FMU state handle (`fmi2FMUstate`) is the address of one of them, looked up before it is used,
 //! so a stale or foreign pointer is refused without being read, and
-//! `fmi2FreeInstance` frees whatever the importer did not.
+//! freeing the instance frees whatever the importer did not.
 //!
 //! A serialized state is laid out as
 //!
@@ -20,15 +20,18 @@
 
 use std::ffi::c_void;
 
-use crate::fmi2::instance::{Episode, Experiment, MIN_TOLERANCE};
-use crate::fmi2::state_machine::Phase;
+use crate::core::instance::{Experiment, FmuState, Instance, MIN_TOLERANCE, OK};
+use crate::core::log::Log;
+use crate::core::phase::Phase;
+use crate::core::status::{Outcome, Refusal};
 use crate::interface::{GUID, Kind, Role, VARIABLES, Variables};
 use crate::model::{Heading, Motion};
 
 const MAGIC: &[u8; 4] = b"STFS";
-const FORMAT_VERSION: u16 = 2;
+/// 3: the phase is the core's (`Phase::to_byte`), no longer FMI 2.0's state.
+const FORMAT_VERSION: u16 = 3;
 
-/// An `fmi2FMUstate` as the importer holds it: the address of a stored episode.
+/// An FMU state as the importer holds it: the address of a stored [`FmuState`].
 pub type Handle = *mut c_void;
 
 /// The FMU states one instance has handed out and not yet freed.
@@ -38,27 +41,27 @@ pub struct FmuStates {
         clippy::vec_box,
         reason = "a state's address is the handle the importer holds, so it must not move"
     )]
-    states: Vec<Box<Episode>>,
+    states: Vec<Box<FmuState>>,
 }
 
 impl FmuStates {
-    /// Stores `episode` in the state `handle`, or in a new state if `handle`
+    /// Stores `saved` in the state `handle`, or in a new state if `handle`
     /// is null; returns the state's handle.
-    pub fn store(&mut self, handle: Handle, episode: Episode) -> Result<Handle, String> {
+    pub fn store(&mut self, handle: Handle, saved: FmuState) -> Result<Handle, String> {
         if handle.is_null() {
-            let mut state = Box::new(episode);
-            let handle = std::ptr::from_mut::<Episode>(&mut state).cast::<c_void>();
+            let mut state = Box::new(saved);
+            let handle = std::ptr::from_mut::<FmuState>(&mut state).cast::<c_void>();
             self.states.push(state);
             Ok(handle)
         } else {
             let index = self.find(handle)?;
-            *self.states[index] = episode;
+            *self.states[index] = saved;
             Ok(handle)
         }
     }
 
-    /// The episode saved in the state `handle`.
-    pub fn get(&self, handle: Handle) -> Result<&Episode, String> {
+    /// The FMU state saved in `handle`.
+    pub fn get(&self, handle: Handle) -> Result<&FmuState, String> {
         Ok(&self.states[self.find(handle)?])
     }
 
@@ -75,12 +78,63 @@ impl FmuStates {
         }
         self.states
             .iter()
-            .position(|state| std::ptr::eq::<Episode>(&**state, handle.cast()))
+            .position(|state| std::ptr::eq::<FmuState>(&**state, handle.cast()))
             .ok_or_else(|| {
                 "the FMU state is not one this instance made, or it was freed; \
                  to move a state between instances, serialize it"
                     .to_owned()
             })
+    }
+}
+
+/// What the FMU-state functions do to an instance. A handle is looked up
+/// among the instance's own states before it is used.
+impl<L: Log> Instance<L> {
+    /// Copies the instance into the state `handle`, or into a new state if
+    /// `handle` is null; returns the state's handle.
+    pub fn get_fmu_state(&mut self, handle: Handle) -> Outcome<Handle> {
+        Ok(self.states.store(handle, self.current)?)
+    }
+
+    /// Restores the instance from the state `handle`: time, state, inputs,
+    /// parameters and phase.
+    pub fn set_fmu_state(&mut self, handle: Handle) -> Outcome {
+        self.current = *self.states.get(handle)?;
+        OK
+    }
+
+    /// Frees the state `handle`.
+    pub fn free_fmu_state(&mut self, handle: Handle) -> Outcome {
+        self.states.free(handle)?;
+        OK
+    }
+
+    /// The size of the state `handle` serialized.
+    pub fn serialized_fmu_state_size(&self, handle: Handle) -> Outcome<usize> {
+        self.states.get(handle)?;
+        Ok(serialized_size())
+    }
+
+    /// Writes the state `handle` into `out`, of [`serialized_size`] bytes.
+    pub fn serialize_fmu_state(&self, handle: Handle, out: &mut [u8]) -> Outcome {
+        serialize(self.states.get(handle)?, out)?;
+        OK
+    }
+
+    /// Reads serialized bytes into the state `handle`, or into a new state if
+    /// `handle` is null; returns the state's handle. Nothing changes unless
+    /// the bytes are a state an instance of this interface can be in.
+    pub fn deserialize_fmu_state(&mut self, bytes: &[u8], handle: Handle) -> Outcome<Handle> {
+        let saved = deserialize(bytes)?;
+        if !self.interface.has(saved.phase) {
+            return Err(Refusal::error(format!(
+                "the state was saved in the state {} by an instance of the other interface; \
+                 this instance is {}",
+                self.logger.phase_name(saved.phase),
+                self.interface
+            )));
+        }
+        Ok(self.states.store(handle, saved)?)
     }
 }
 
@@ -104,8 +158,8 @@ fn stored_variables() -> impl Iterator<Item = &'static crate::interface::Variabl
         .filter(|v| !matches!(v.role, Role::Output | Role::Derivative))
 }
 
-/// Writes `episode` into `out`, which must be [`serialized_size`] bytes long.
-pub fn serialize(episode: &Episode, out: &mut [u8]) -> Result<(), String> {
+/// Writes `saved` into `out`, which must be [`serialized_size`] bytes long.
+pub fn serialize(saved: &FmuState, out: &mut [u8]) -> Result<(), String> {
     let size = serialized_size();
     if out.len() != size {
         return Err(format!(
@@ -120,12 +174,12 @@ pub fn serialize(episode: &Episode, out: &mut [u8]) -> Result<(), String> {
     w.bytes(GUID.as_bytes());
     w.bytes(&(payload_size() as u32).to_le_bytes());
 
-    let simulation = &episode.simulation;
-    w.bytes(&[episode.phase.to_byte()]);
-    w.f64(episode.experiment.tolerance);
-    w.f64(episode.experiment.start_time);
-    w.bytes(&[u8::from(episode.experiment.stop_time.is_some())]);
-    w.f64(episode.experiment.stop_time.unwrap_or(0.0));
+    let simulation = &saved.simulation;
+    w.bytes(&[saved.phase.to_byte()]);
+    w.f64(saved.experiment.tolerance);
+    w.f64(saved.experiment.start_time);
+    w.bytes(&[u8::from(saved.experiment.stop_time.is_some())]);
+    w.f64(saved.experiment.stop_time.unwrap_or(0.0));
     w.f64(simulation.time);
     w.f64(simulation.integrator.step_size);
     w.bytes(&[motion_to_byte(simulation.discrete_motion)]);
@@ -143,7 +197,7 @@ pub fn serialize(episode: &Episode, out: &mut [u8]) -> Result<(), String> {
             ),
         }
     }
-    for &logged in &episode.clamp_logged {
+    for &logged in &saved.clamp_logged {
         w.bytes(&[u8::from(logged)]);
     }
     let checksum = crc32fast::hash(&w.out[..w.at]);
@@ -153,7 +207,7 @@ pub fn serialize(episode: &Episode, out: &mut [u8]) -> Result<(), String> {
 }
 
 /// Reads a state written by [`serialize`], checking every part of it.
-pub fn deserialize(bytes: &[u8]) -> Result<Episode, String> {
+pub fn deserialize(bytes: &[u8]) -> Result<FmuState, String> {
     let size = serialized_size();
     if bytes.len() != size {
         return Err(format!(
@@ -190,7 +244,7 @@ pub fn deserialize(bytes: &[u8]) -> Result<Episode, String> {
     read_payload(&mut r)
 }
 
-fn read_payload(r: &mut Reader) -> Result<Episode, String> {
+fn read_payload(r: &mut Reader) -> Result<FmuState, String> {
     let phase = Phase::from_byte(r.take(1)?[0]).ok_or("the state's phase is unknown")?;
     let tolerance = r.f64()?;
     let start_time = r.f64()?;
@@ -234,7 +288,7 @@ fn read_payload(r: &mut Reader) -> Result<Episode, String> {
     for logged in &mut clamp_logged {
         *logged = r.flag()?;
     }
-    let mut episode = Episode {
+    let mut saved = FmuState {
         phase,
         experiment: Experiment {
             tolerance,
@@ -242,14 +296,14 @@ fn read_payload(r: &mut Reader) -> Result<Episode, String> {
             stop_time: stop_defined.then_some(stop_time),
         },
         clamp_logged,
-        ..Episode::default()
+        ..FmuState::default()
     };
-    episode.simulation.variables = variables;
-    episode.simulation.time = time;
-    episode.simulation.integrator.step_size = step_size;
-    episode.simulation.discrete_motion = discrete_motion;
-    episode.simulation.discrete_heading = discrete_heading;
-    Ok(episode)
+    saved.simulation.variables = variables;
+    saved.simulation.time = time;
+    saved.simulation.integrator.step_size = step_size;
+    saved.simulation.discrete_motion = discrete_motion;
+    saved.simulation.discrete_heading = discrete_heading;
+    Ok(saved)
 }
 
 fn motion_to_byte(motion: Option<Motion>) -> u8 {
@@ -344,33 +398,33 @@ impl<'a> Reader<'a> {
 mod tests {
     use super::*;
 
-    fn stepped_episode() -> Episode {
-        let mut episode = Episode {
-            phase: Phase::StepComplete,
-            ..Episode::default()
+    fn stepped_saved() -> FmuState {
+        let mut saved = FmuState {
+            phase: Phase::StepMode,
+            ..FmuState::default()
         };
-        episode.simulation.variables.inputs.delta = 0.05;
-        episode.simulation.variables.inputs.gear = 4;
-        episode.simulation.advance_to(0.5, 1e-8, |_| {}).unwrap();
-        episode.clamp_logged[3] = true;
-        episode
+        saved.simulation.variables.inputs.delta = 0.05;
+        saved.simulation.variables.inputs.gear = 4;
+        saved.simulation.advance_to(0.5, 1e-8, |_| {}).unwrap();
+        saved.clamp_logged[3] = true;
+        saved
     }
 
-    fn serialized(episode: &Episode) -> Vec<u8> {
+    fn serialized(saved: &FmuState) -> Vec<u8> {
         let mut bytes = vec![0; serialized_size()];
-        serialize(episode, &mut bytes).unwrap();
+        serialize(saved, &mut bytes).unwrap();
         bytes
     }
 
     #[test]
-    fn a_serialized_state_reads_back_as_the_same_episode() {
-        let episode = stepped_episode();
-        assert_eq!(deserialize(&serialized(&episode)), Ok(episode));
+    fn a_serialized_state_reads_back_as_the_same_fmu_state() {
+        let saved = stepped_saved();
+        assert_eq!(deserialize(&serialized(&saved)), Ok(saved));
     }
 
     #[test]
     fn every_truncation_and_every_single_bit_flip_is_refused() {
-        let bytes = serialized(&stepped_episode());
+        let bytes = serialized(&stepped_saved());
         for length in 0..bytes.len() {
             assert!(
                 deserialize(&bytes[..length]).is_err(),
@@ -387,14 +441,14 @@ mod tests {
     #[test]
     fn the_discrete_mode_and_heading_of_model_exchange_survive_serialization() {
         for motion in [Motion::Rolling, Motion::Stopped] {
-            let mut episode = Episode {
+            let mut saved = FmuState {
                 phase: Phase::ContinuousTimeMode,
-                ..Episode::default()
+                ..FmuState::default()
             };
-            episode.simulation.discrete_motion = Some(motion);
+            saved.simulation.discrete_motion = Some(motion);
             for heading in [Heading::Forwards, Heading::TailFirst] {
-                episode.simulation.discrete_heading = Some(heading);
-                assert_eq!(deserialize(&serialized(&episode)), Ok(episode));
+                saved.simulation.discrete_heading = Some(heading);
+                assert_eq!(deserialize(&serialized(&saved)), Ok(saved));
             }
         }
     }
@@ -402,7 +456,7 @@ mod tests {
     #[test]
     fn a_wrong_buffer_size_is_refused_with_the_right_size() {
         let mut small = vec![0; 10];
-        let message = serialize(&Episode::default(), &mut small).unwrap_err();
+        let message = serialize(&FmuState::default(), &mut small).unwrap_err();
         assert!(
             message.contains(&serialized_size().to_string()),
             "{message}"

@@ -1,0 +1,65 @@
+//! How the instance talks to the importer: through a logger the face
+//! provides, which knows the importer's callback, what it wants to hear, and
+//! the names its standard gives the phases.
+
+use crate::core::phase::Phase;
+
+/// The kinds of message the instance sends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LogKind {
+    /// A step in the instance's life: instantiated, initialized, the car stopped.
+    Event,
+    /// Solver statistics and the like.
+    Detail,
+    /// Something was adjusted and the call went on.
+    Warning,
+    /// A call was refused.
+    Error,
+}
+
+/// A logger, as the face provides it.
+pub trait Log {
+    /// Whether the importer wants messages of this kind. The stepping path
+    /// asks before it formats one, so that it allocates nothing while debug
+    /// logging is off.
+    fn wants(&self, kind: LogKind) -> bool;
+
+    /// Passes `message` on if the importer wants messages of this kind.
+    fn log(&self, kind: LogKind, message: &str);
+
+    /// The standard's name of `phase`, for messages ("step complete" in FMI
+    /// 2.0 is "Step Mode" in FMI 3.0).
+    fn phase_name(&self, phase: Phase) -> &'static str;
+
+    fn error(&self, message: &str) {
+        self.log(LogKind::Error, message);
+    }
+
+    fn event(&self, message: &str) {
+        self.log(LogKind::Event, message);
+    }
+
+    fn warning(&self, message: &str) {
+        self.log(LogKind::Warning, message);
+    }
+
+    /// An event, formatted only if it is wanted.
+    fn event_with(&self, message: impl FnOnce() -> String)
+    where
+        Self: Sized,
+    {
+        if self.wants(LogKind::Event) {
+            self.log(LogKind::Event, &message());
+        }
+    }
+
+    /// A detail, formatted only if it is wanted.
+    fn detail_with(&self, message: impl FnOnce() -> String)
+    where
+        Self: Sized,
+    {
+        if self.wants(LogKind::Detail) {
+            self.log(LogKind::Detail, &message());
+        }
+    }
+}
