@@ -1,4 +1,4 @@
-//! Directional derivatives (`fmi2GetDirectionalDerivative`): the Jacobian of the unknowns with respect to
+//! Directional derivatives: the Jacobian of the unknowns with respect to
 //! the knowns, times the importer's seed, exact to rounding (forward-mode
 //! automatic differentiation of the model, see [`crate::model::directional_derivatives`]).
 //!
@@ -25,7 +25,7 @@ use crate::interface::{Kind, Role, ValueReference, Variable, Variables};
 use crate::model::{self, Inputs, State, StateVector};
 
 impl<L: Log> Instance<L> {
-    /// `fmi2GetDirectionalDerivative`: `dv_unknown = J * dv_known`. Nothing is
+    /// The directional derivative `dv_unknown = J * dv_known`. Nothing is
     /// written unless every value reference is admissible.
     pub fn get_directional_derivative(
         &self,

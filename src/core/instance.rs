@@ -144,7 +144,7 @@ impl<L: Log> Instance<L> {
         self.current.phase
     }
 
-    /// `fmi2SetupExperiment`.
+    /// Sets the tolerance, start and stop time (FMI 2.0: `fmi2SetupExperiment`).
     pub fn setup_experiment(
         &mut self,
         tolerance: Option<f64>,
@@ -186,7 +186,7 @@ impl<L: Log> Instance<L> {
         Ok(status)
     }
 
-    /// `fmi2EnterInitializationMode`.
+    /// Enters initialization mode at the start time.
     pub fn enter_initialization_mode(&mut self) -> Outcome {
         self.current.simulation.time = self.current.experiment.start_time;
         self.current.phase = Phase::InitializationMode;
@@ -194,7 +194,7 @@ impl<L: Log> Instance<L> {
         OK
     }
 
-    /// `fmi2ExitInitializationMode`: into step mode (Co-Simulation), or into
+    /// Leaves initialization mode: into step mode (Co-Simulation), or into
     /// event mode with the mode of the initial state (Model Exchange).
     pub fn exit_initialization_mode(&mut self) -> Outcome {
         let time = self.current.simulation.time;
@@ -221,7 +221,7 @@ impl<L: Log> Instance<L> {
         OK
     }
 
-    /// `fmi2Terminate`.
+    /// Ends the simulation; values can still be read.
     pub fn terminate(&mut self) -> Outcome {
         self.current.phase = Phase::Terminated;
         self.logger.event(&format!(
@@ -231,14 +231,14 @@ impl<L: Log> Instance<L> {
         OK
     }
 
-    /// `fmi2Reset`: back to the start values, as after `fmi2Instantiate`.
+    /// Back to the start values, as after instantiation.
     pub fn reset(&mut self) -> Outcome {
         self.current = FmuState::default();
         self.logger.event("reset to the start values");
         OK
     }
 
-    /// `fmi2GetReal`: stored variables as they are, outputs and state
+    /// Reads Reals: stored variables as they are, outputs and state
     /// derivatives computed from them.
     pub fn get_real(&self, vrs: &[ValueReference], values: &mut [f64]) -> Outcome {
         // The quick check of every call; the one that explains a refusal only
@@ -276,7 +276,7 @@ impl<L: Log> Instance<L> {
         OK
     }
 
-    /// `fmi2SetReal`: all values are checked before any is stored, so a refused
+    /// Sets Reals: all values are checked before any is stored, so a refused
     /// call changes nothing.
     pub fn set_real(&mut self, vrs: &[ValueReference], values: &[f64]) -> Outcome {
         for (&vr, &value) in vrs.iter().zip(values) {
@@ -301,7 +301,7 @@ impl<L: Log> Instance<L> {
         Ok(status)
     }
 
-    /// `fmi2GetInteger`.
+    /// Reads Integers.
     pub fn get_integer(&self, vrs: &[ValueReference], values: &mut [i32]) -> Outcome {
         for &vr in vrs {
             variable_of_kind(vr, Kind::Integer)?;
@@ -317,7 +317,7 @@ impl<L: Log> Instance<L> {
         OK
     }
 
-    /// `fmi2SetInteger`: inputs outside their range are clamped, parameters
+    /// Sets Integers: inputs outside their range are clamped, parameters
     /// outside it (a `tyreModel` code other than 1 and 2) are refused.
     pub fn set_integer(&mut self, vrs: &[ValueReference], values: &[i32]) -> Outcome {
         for (&vr, &value) in vrs.iter().zip(values) {
@@ -341,7 +341,7 @@ impl<L: Log> Instance<L> {
         Ok(status)
     }
 
-    /// Whether an `fmi2SetInteger` in continuous-time mode changes nothing:
+    /// Whether setting these Integers in continuous-time mode changes nothing:
     /// every value is the one its discrete input already holds. The standard
     /// lets a discrete input change only in event mode, but importers that set
     /// every input at every solver call (fmpy's CVode does) set it to its
@@ -355,7 +355,7 @@ impl<L: Log> Instance<L> {
             })
     }
 
-    /// `fmi2GetBoolean` and `fmi2GetString`: this FMU has no such variables, so
+    /// Reads or sets Booleans or Strings: this FMU has no such variables, so
     /// only an empty request succeeds.
     pub fn refuse_unknown_kind(&self, vrs: &[ValueReference], kind: Kind) -> Outcome {
         for &vr in vrs {
@@ -364,7 +364,7 @@ impl<L: Log> Instance<L> {
         OK
     }
 
-    /// `fmi2DoStep`: integrates from the FMU's time to
+    /// A Co-Simulation step: integrates from the FMU's time to
     /// `current_communication_point + communication_step_size`.
     pub fn do_step(
         &mut self,
@@ -424,7 +424,7 @@ impl<L: Log> Instance<L> {
         }
     }
 
-    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`: the time of the last completed step.
+    /// The time of the last completed step (FMI 2.0: `fmi2LastSuccessfulTime`).
     pub fn last_successful_time(&self) -> f64 {
         self.current.simulation.time
     }
@@ -580,4 +580,219 @@ fn with_article(word: &str) -> String {
 /// same point: importers accumulate round-off when they add up step sizes.
 fn communication_point_tolerance(time: f64, step: f64) -> f64 {
     1e-6 * step + 64.0 * f64::EPSILON * time.abs().max(1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::log::LogKind;
+    use crate::core::status::Severity;
+    use crate::core::test_logger::test_instance;
+    use crate::interface::vr;
+
+    // Ranges from modelDescription.xml: delta in [-0.5, 0.5] rad, m >= 1 kg,
+    // gear in 1..=5, tyreModel in 1..=2.
+
+    fn real(instance: &Instance<impl Log>, vr: ValueReference) -> f64 {
+        let mut value = [f64::NAN];
+        instance.get_real(&[vr], &mut value).unwrap();
+        value[0]
+    }
+
+    fn initialized(
+        interface: InterfaceKind,
+    ) -> Instance<crate::core::test_logger::RecordingLogger> {
+        let mut instance = test_instance(interface);
+        instance.enter_initialization_mode().unwrap();
+        instance.exit_initialization_mode().unwrap();
+        instance
+    }
+
+    #[test]
+    fn a_co_simulation_instance_passes_through_its_phases_and_a_reset_starts_again() {
+        let mut instance = test_instance(InterfaceKind::CoSimulation);
+        assert_eq!(instance.phase(), Phase::Instantiated);
+        assert_eq!(instance.setup_experiment(Some(1e-6), 2.0, None), OK);
+        instance.enter_initialization_mode().unwrap();
+        assert_eq!(instance.phase(), Phase::InitializationMode);
+        instance.exit_initialization_mode().unwrap();
+        assert_eq!(instance.phase(), Phase::StepMode);
+        assert_eq!(instance.do_step(2.0, 0.25), OK);
+        assert_eq!(instance.last_successful_time(), 2.25);
+        instance.terminate().unwrap();
+        assert_eq!(instance.phase(), Phase::Terminated);
+        instance.reset().unwrap();
+        assert_eq!(instance.phase(), Phase::Instantiated);
+        assert_eq!(instance.simulation().time, DEFAULT_EXPERIMENT.start_time);
+        let events = instance.logger().of(LogKind::Event);
+        assert!(
+            events[0].contains("instantiated for Co-Simulation"),
+            "{events:?}"
+        );
+        assert!(
+            events
+                .iter()
+                .any(|e| e.contains("terminated at t = 2.25 s")),
+            "{events:?}"
+        );
+    }
+
+    #[test]
+    fn a_model_exchange_instance_leaves_initialization_in_event_mode() {
+        let instance = initialized(InterfaceKind::ModelExchange);
+        assert_eq!(instance.phase(), Phase::EventMode);
+    }
+
+    #[test]
+    fn a_foreign_guid_is_refused_and_the_logger_handed_back() {
+        let refused = Instance::instantiate(
+            InterfaceKind::CoSimulation,
+            "{not-this-fmu}",
+            crate::core::test_logger::RecordingLogger::default(),
+        );
+        let (_logger, refusal) = refused.expect_err("a foreign GUID is refused");
+        assert_eq!(refusal.severity(), Severity::Error);
+        assert!(refusal.message().contains("{not-this-fmu}"), "{refusal}");
+    }
+
+    #[test]
+    fn an_output_is_refused_in_every_phase_that_sets_values() {
+        let mut instance = test_instance(InterfaceKind::CoSimulation);
+        let refusal = instance.set_real(&[vr::a_y], &[1.0]).unwrap_err();
+        assert!(
+            refusal
+                .message()
+                .contains("a_y (value reference 21) is an output"),
+            "{refusal}"
+        );
+        instance.enter_initialization_mode().unwrap();
+        assert!(instance.set_real(&[vr::a_y], &[1.0]).is_err());
+        instance.exit_initialization_mode().unwrap();
+        assert!(instance.set_real(&[vr::a_y], &[1.0]).is_err());
+    }
+
+    #[test]
+    fn a_parameter_is_refused_after_initialization_naming_the_phase_in_the_faces_words() {
+        let mut instance = initialized(InterfaceKind::CoSimulation);
+        let mass = real(&instance, vr::m);
+        let refusal = instance.set_real(&[vr::m], &[1500.0]).unwrap_err();
+        assert_eq!(refusal.severity(), Severity::Error);
+        assert!(refusal.message().contains("a fixed parameter"), "{refusal}");
+        // The test logger calls the phase "step mode".
+        assert!(
+            refusal.message().ends_with("in the state step mode"),
+            "{refusal}"
+        );
+        assert_eq!(real(&instance, vr::m), mass);
+    }
+
+    #[test]
+    fn in_continuous_time_mode_states_and_new_discrete_inputs_are_refused() {
+        let mut instance = initialized(InterfaceKind::ModelExchange);
+        instance.enter_continuous_time_mode().unwrap();
+        let refusal = instance.set_real(&[vr::v], &[5.0]).unwrap_err();
+        assert!(
+            refusal.message().contains("fmi2SetContinuousStates"),
+            "{refusal}"
+        );
+        let refusal = instance.set_integer(&[vr::gear], &[4]).unwrap_err();
+        assert!(refusal.message().contains("discrete input"), "{refusal}");
+        // Its current value (the start value 3) changes nothing and is let through.
+        assert!(instance.holds_integer_inputs(&[vr::gear], &[3]));
+        assert!(!instance.holds_integer_inputs(&[vr::gear], &[4]));
+    }
+
+    #[test]
+    fn a_step_from_another_time_is_refused_and_changes_nothing() {
+        let mut instance = initialized(InterfaceKind::CoSimulation);
+        let refusal = instance.do_step(1.0, 0.1).unwrap_err();
+        assert!(
+            refusal.message().contains("is not the FMU's time 0"),
+            "{refusal}"
+        );
+        assert_eq!(instance.phase(), Phase::StepMode);
+        assert_eq!(instance.last_successful_time(), 0.0);
+    }
+
+    #[test]
+    fn an_input_outside_its_range_is_clamped_with_a_warning_logged_once_per_run() {
+        let mut instance = initialized(InterfaceKind::CoSimulation);
+        assert_eq!(
+            instance.set_real(&[vr::delta], &[0.7]),
+            Ok(Success::Warning)
+        );
+        assert_eq!(real(&instance, vr::delta), 0.5);
+        assert_eq!(
+            instance.set_real(&[vr::delta], &[-2.0]),
+            Ok(Success::Warning)
+        );
+        assert_eq!(real(&instance, vr::delta), -0.5);
+        assert_eq!(
+            instance.set_integer(&[vr::gear], &[9]),
+            Ok(Success::Warning)
+        );
+        let mut gear = [0];
+        instance.get_integer(&[vr::gear], &mut gear).unwrap();
+        assert_eq!(gear, [5]);
+        let warnings = instance.logger().of(LogKind::Warning);
+        assert_eq!(warnings.len(), 2, "one per variable: {warnings:?}");
+        assert!(
+            warnings[0].starts_with("delta = 0.7 is outside its range"),
+            "{warnings:?}"
+        );
+        instance.reset().unwrap();
+        assert_eq!(
+            instance.set_real(&[vr::delta], &[0.7]),
+            Ok(Success::Warning)
+        );
+        assert_eq!(instance.logger().of(LogKind::Warning).len(), 3);
+    }
+
+    #[test]
+    fn a_value_outside_a_parameters_range_is_refused_and_nothing_is_stored() {
+        let mut instance = test_instance(InterfaceKind::CoSimulation);
+        let (mass, delta) = (real(&instance, vr::m), real(&instance, vr::delta));
+        // All or nothing: the admissible delta is not stored either.
+        let refusal = instance
+            .set_real(&[vr::delta, vr::m], &[0.1, 0.5])
+            .unwrap_err();
+        assert!(
+            refusal
+                .message()
+                .starts_with("m = 0.5 is outside its range"),
+            "{refusal}"
+        );
+        assert_eq!(
+            (real(&instance, vr::m), real(&instance, vr::delta)),
+            (mass, delta)
+        );
+        assert!(instance.set_integer(&[vr::tyreModel], &[3]).is_err());
+        assert!(instance.set_real(&[vr::delta], &[f64::NAN]).is_err());
+        assert_eq!(real(&instance, vr::delta), delta);
+    }
+
+    #[test]
+    fn a_tolerance_below_double_precision_is_raised_with_a_warning() {
+        let mut instance = test_instance(InterfaceKind::CoSimulation);
+        assert_eq!(
+            instance.setup_experiment(Some(1e-20), 0.0, None),
+            Ok(Success::Warning)
+        );
+        assert_eq!(instance.current.experiment.tolerance, MIN_TOLERANCE);
+        assert!(instance.setup_experiment(Some(-1.0), 0.0, None).is_err());
+        assert!(instance.setup_experiment(None, 1.0, Some(0.5)).is_err());
+    }
+
+    #[test]
+    fn a_real_of_another_type_is_refused_with_the_function_to_use() {
+        let instance = test_instance(InterfaceKind::CoSimulation);
+        let refusal = instance.get_real(&[vr::gear], &mut [0.0]).unwrap_err();
+        assert!(
+            refusal
+                .message()
+                .contains("gear (value reference 5) is an Integer, not a Real"),
+            "{refusal}"
+        );
+        assert!(instance.get_real(&[999_999], &mut [0.0]).is_err());
+    }
 }

@@ -34,13 +34,13 @@ pub struct EventInfo {
 }
 
 impl<L: Log> Instance<L> {
-    /// `fmi2EnterEventMode`.
+    /// Enters event mode.
     pub fn enter_event_mode(&mut self) -> Outcome {
         self.current.phase = Phase::EventMode;
         OK
     }
 
-    /// `fmi2NewDiscreteStates`: one iteration settles the mode, so it never
+    /// The event iteration: one iteration settles the mode, so it never
     /// asks for another.
     pub fn new_discrete_states(&mut self) -> Outcome<EventInfo> {
         let update = self.current.simulation.update_mode();
@@ -69,21 +69,21 @@ impl<L: Log> Instance<L> {
         });
     }
 
-    /// `fmi2EnterContinuousTimeMode`.
+    /// Enters continuous-time mode.
     pub fn enter_continuous_time_mode(&mut self) -> Outcome {
         self.current.phase = Phase::ContinuousTimeMode;
         OK
     }
 
-    /// `fmi2CompletedIntegratorStep`: the model has no step events
+    /// The solver completed a step: the model has no step events
     /// (`completedIntegratorStepNotNeeded="true"`), so it never asks for an
     /// event and never to terminate.
     pub fn completed_integrator_step(&mut self) -> Outcome<(bool, bool)> {
         Ok((false, false))
     }
 
-    /// `fmi2SetTime`. The model is autonomous: the time only counts, for
-    /// messages and `fmi2GetFMUstate`.
+    /// Sets the time. The model is autonomous: the time only counts, for
+    /// messages and FMU states.
     pub fn set_time(&mut self, time: f64) -> Outcome {
         if !time.is_finite() {
             return refuse(format!("time = {time} must be a finite number"));
@@ -92,7 +92,7 @@ impl<L: Log> Instance<L> {
         OK
     }
 
-    /// `fmi2SetContinuousStates`: all or nothing.
+    /// Sets the continuous states: all or nothing.
     pub fn set_continuous_states(&mut self, x: &[f64]) -> Outcome {
         let x = state_vector(x, "nx")?;
         if let Some(i) = x.iter().position(|value| !value.is_finite()) {
@@ -106,7 +106,7 @@ impl<L: Log> Instance<L> {
         OK
     }
 
-    /// `fmi2GetContinuousStates`.
+    /// Reads the continuous states.
     pub fn get_continuous_states(&self, x: &mut [f64]) -> Outcome {
         check_length(x.len(), "nx")?;
         x.copy_from_slice(
@@ -120,7 +120,7 @@ impl<L: Log> Instance<L> {
         OK
     }
 
-    /// `fmi2GetDerivatives`, in the current mode.
+    /// The state derivatives, in the current mode.
     pub fn get_derivatives(&self, derivatives: &mut [f64]) -> Outcome {
         check_length(derivatives.len(), "nx")?;
         let d = self.current.simulation.derivatives().to_vector();
@@ -136,7 +136,7 @@ impl<L: Log> Instance<L> {
         OK
     }
 
-    /// `fmi2GetEventIndicators`.
+    /// The event indicators.
     pub fn get_event_indicators(&self, indicators: &mut [f64]) -> Outcome {
         if indicators.len() != NUMBER_OF_EVENT_INDICATORS {
             return refuse(format!(
@@ -157,7 +157,7 @@ impl<L: Log> Instance<L> {
         OK
     }
 
-    /// `fmi2GetNominalsOfContinuousStates`: the states' `nominal` attributes.
+    /// The nominals of the continuous states: their `nominal` attributes.
     pub fn get_nominals_of_continuous_states(&self, nominals: &mut [f64]) -> Outcome {
         check_length(nominals.len(), "nx")?;
         nominals.copy_from_slice(STATE_NOMINALS.as_slice());

@@ -463,3 +463,70 @@ mod tests {
         );
     }
 }
+
+#[cfg(test)]
+mod instance_tests {
+    use super::*;
+    use crate::core::phase::InterfaceKind;
+    use crate::core::test_logger::test_instance;
+
+    #[test]
+    fn an_fmu_state_restores_the_instance_and_survives_serialization_into_another() {
+        let mut instance = test_instance(InterfaceKind::CoSimulation);
+        instance.enter_initialization_mode().unwrap();
+        instance.exit_initialization_mode().unwrap();
+        let saved = instance.get_fmu_state(std::ptr::null_mut()).unwrap();
+        let at_start = instance.current;
+        instance.do_step(0.0, 0.5).unwrap();
+        assert_ne!(instance.current, at_start);
+        instance.set_fmu_state(saved).unwrap();
+        assert_eq!(instance.current, at_start);
+
+        let mut bytes = vec![0; instance.serialized_fmu_state_size(saved).unwrap()];
+        instance.serialize_fmu_state(saved, &mut bytes).unwrap();
+        let mut other = test_instance(InterfaceKind::CoSimulation);
+        let copy = other
+            .deserialize_fmu_state(&bytes, std::ptr::null_mut())
+            .unwrap();
+        other.set_fmu_state(copy).unwrap();
+        assert_eq!(other.current, at_start);
+    }
+
+    #[test]
+    fn a_freed_or_foreign_fmu_state_is_refused() {
+        let mut instance = test_instance(InterfaceKind::CoSimulation);
+        let mut other = test_instance(InterfaceKind::CoSimulation);
+        let foreign = other.get_fmu_state(std::ptr::null_mut()).unwrap();
+        assert!(instance.set_fmu_state(foreign).is_err());
+        let own = instance.get_fmu_state(std::ptr::null_mut()).unwrap();
+        instance.free_fmu_state(own).unwrap();
+        let refusal = instance.set_fmu_state(own).unwrap_err();
+        assert!(
+            refusal.message().contains("not one this instance made"),
+            "{refusal}"
+        );
+        assert!(instance.free_fmu_state(own).is_err());
+    }
+
+    #[test]
+    fn a_state_of_the_other_interface_is_refused_naming_its_phase() {
+        let mut co_simulation = test_instance(InterfaceKind::CoSimulation);
+        co_simulation.enter_initialization_mode().unwrap();
+        co_simulation.exit_initialization_mode().unwrap();
+        let handle = co_simulation.get_fmu_state(std::ptr::null_mut()).unwrap();
+        let mut bytes = vec![0; serialized_size()];
+        co_simulation
+            .serialize_fmu_state(handle, &mut bytes)
+            .unwrap();
+        let mut model_exchange = test_instance(InterfaceKind::ModelExchange);
+        let refusal = model_exchange
+            .deserialize_fmu_state(&bytes, std::ptr::null_mut())
+            .unwrap_err();
+        // "step mode" is the test logger's name of the phase.
+        assert!(
+            refusal.message().contains("in the state step mode"),
+            "{refusal}"
+        );
+        assert!(refusal.message().contains("other interface"), "{refusal}");
+    }
+}

@@ -13,17 +13,6 @@ pub enum Success {
     Warning,
 }
 
-impl Success {
-    /// The worse of two successes, for a call made of several parts.
-    pub fn and(self, other: Success) -> Success {
-        if self == Success::Warning || other == Success::Warning {
-            Success::Warning
-        } else {
-            Success::Ok
-        }
-    }
-}
-
 /// How serious a refusal is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Severity {

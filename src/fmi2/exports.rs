@@ -617,3 +617,85 @@ instance_functions! {
         = GetNominalsOfContinuousStates
         => |instance| instance.get_nominals_of_continuous_states(slice_mut(x_nominal, nx, "x_nominal")?);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn instantiate(fmu_type: fmi2Type) -> fmi2Component {
+        let functions = fmi2CallbackFunctions {
+            logger: None,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        };
+        let guid = std::ffi::CString::new(crate::interface::GUID).unwrap();
+        // SAFETY: valid strings and callbacks, copied by fmi2Instantiate.
+        unsafe {
+            fmi2Instantiate(
+                c"test".as_ptr(),
+                fmu_type,
+                guid.as_ptr(),
+                std::ptr::null(),
+                &functions,
+                fmi2False,
+                fmi2False,
+            )
+        }
+    }
+
+    #[test]
+    fn a_freed_foreign_or_misaligned_component_is_refused_without_being_read() {
+        let live = instantiate(fmi2CoSimulation);
+        assert!(!live.is_null());
+        // SAFETY: `live` is an instance; the others are refused before any read.
+        unsafe {
+            assert_eq!(fmi2EnterInitializationMode(live), fmi2OK);
+            let misaligned = live.cast::<u8>().wrapping_add(1).cast();
+            assert_eq!(fmi2ExitInitializationMode(misaligned), fmi2Error);
+            // Memory that is no instance, filled with what a stale read would see.
+            let mut foreign = [u64::MAX; 64];
+            assert_eq!(fmi2Terminate(foreign.as_mut_ptr().cast()), fmi2Error);
+            assert_eq!(fmi2Reset(std::ptr::null_mut()), fmi2Error);
+            fmi2FreeInstance(live);
+            assert_eq!(fmi2Terminate(live), fmi2Error);
+            // A second free is a no-op, not a double free.
+            fmi2FreeInstance(live);
+            fmi2FreeInstance(foreign.as_mut_ptr().cast());
+        }
+    }
+
+    #[test]
+    fn instances_stay_distinct_while_others_come_and_go() {
+        let first = instantiate(fmi2CoSimulation);
+        let second = instantiate(fmi2ModelExchange);
+        // SAFETY: both are instances until they are freed below.
+        unsafe {
+            fmi2FreeInstance(first);
+            assert_eq!(fmi2EnterInitializationMode(second), fmi2OK);
+            assert_eq!(fmi2ExitInitializationMode(second), fmi2OK);
+            assert_eq!(fmi2EnterContinuousTimeMode(second), fmi2OK);
+            fmi2FreeInstance(second);
+        }
+    }
+
+    #[test]
+    fn a_status_kind_that_does_not_apply_is_discarded() {
+        let c = instantiate(fmi2CoSimulation);
+        // SAFETY: `c` is an instance; `value` is writable.
+        unsafe {
+            assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
+            assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
+            let mut value = fmi2OK;
+            assert_eq!(fmi2GetStatus(c, fmi2DoStepStatus, &mut value), fmi2Discard);
+            let mut time = f64::NAN;
+            assert_eq!(
+                fmi2GetRealStatus(c, fmi2LastSuccessfulTime, &mut time),
+                fmi2OK
+            );
+            assert_eq!(time, 0.0);
+            fmi2FreeInstance(c);
+        }
+    }
+}
