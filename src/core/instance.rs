@@ -1,16 +1,17 @@
-//! One FMU instance: its phase in the state machine, its experiment, its
-//! simulation, and what each FMI function does to them.
+//! One FMU instance as any FMI version sees it: its interface, its phase, its
+//! experiment, its simulation, and what each call does to them.
 //!
-//! The exported functions in [`super::exports`] have already checked the
-//! pointers and the phase when they call in here; a method returns the status
-//! of a call that went through, or the message of one that did not.
+//! The face has already checked the pointers and, in its own state machine,
+//! that the call is allowed in the instance's phase when it calls in here. A
+//! method returns a [`Success`] or a [`Refusal`] with its message; it logs
+//! warnings and events itself, and leaves logging a refusal to the face.
 
 use std::fmt::Display;
 
-use crate::fmi2::logger::Logger;
-use crate::fmi2::snapshot::FmuStates;
-use crate::fmi2::state_machine::{Interface, Phase};
-use crate::fmi2::types::{fmi2CoSimulation, fmi2ModelExchange, fmi2Status, fmi2Type};
+use crate::core::log::Log;
+use crate::core::phase::{InterfaceKind, Phase};
+use crate::core::snapshot::FmuStates;
+use crate::core::status::{Outcome, Refusal, Success};
 use crate::interface::{
     Causality, DEFAULT_EXPERIMENT, GUID, Kind, Role, STATE_DERIVATIVES, VARIABLES, ValueReference,
     Variability, Variable,
@@ -18,17 +19,18 @@ use crate::interface::{
 use crate::model::{Evaluation, Motion};
 use crate::simulation::Simulation;
 
-/// What a call that went through returns: `fmi2OK` or `fmi2Warning`; the
-/// message of an `fmi2Error` otherwise.
-pub type Outcome = Result<fmi2Status, String>;
+pub(super) const OK: Outcome = Ok(Success::Ok);
 
-const OK: Outcome = Ok(fmi2Status::fmi2OK);
+/// A refusal at the level of an error, as an [`Outcome`] of any type.
+pub(super) fn refuse<T>(message: String) -> Outcome<T> {
+    Err(Refusal::error(message))
+}
 
 /// The smallest relative tolerance the integrator is given: below it, `f64`
 /// round-off dominates the error estimate.
 pub const MIN_TOLERANCE: f64 = 1e-14;
 
-/// The arguments of `fmi2SetupExperiment`, or the `<DefaultExperiment>`.
+/// The arguments of the experiment's setup, or the `<DefaultExperiment>`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Experiment {
     pub tolerance: f64,
@@ -46,17 +48,19 @@ impl Default for Experiment {
     }
 }
 
-/// Everything from `fmi2Instantiate` or `fmi2Reset` on that an FMU state restores.
+/// Everything an FMU state saves and restores: what instantiation or a reset
+/// starts afresh.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Episode {
+pub struct FmuState {
     pub phase: Phase,
     pub experiment: Experiment,
     pub simulation: Simulation,
-    /// Per variable (index in `VARIABLES`): whether its clamping was logged.
+    /// Per variable (index in `VARIABLES`): whether its clamping was logged,
+    /// so that it is logged once per run, not at every step.
     pub clamp_logged: [bool; VARIABLES.len()],
 }
 
-impl Default for Episode {
+impl Default for FmuState {
     fn default() -> Self {
         Self {
             phase: Phase::Instantiated,
@@ -67,54 +71,40 @@ impl Default for Episode {
     }
 }
 
-/// One instance of the FMU.
+/// One instance of the FMU, talking to the importer through the face's logger `L`.
 #[derive(Debug)]
-pub struct Instance {
-    /// What `fmi2Instantiate` was asked for; fixed for the instance's life.
-    pub interface: Interface,
-    pub logger: Logger,
-    pub episode: Episode,
-    /// The FMU states handed out by `fmi2GetFMUstate` and `fmi2DeSerializeFMUstate`.
-    pub states: FmuStates,
+pub struct Instance<L> {
+    /// What the instance was instantiated for; fixed for its life.
+    pub(super) interface: InterfaceKind,
+    pub(super) logger: L,
+    pub(super) current: FmuState,
+    /// The FMU states handed out to the importer and not yet freed.
+    pub(super) states: FmuStates,
 }
 
-/// How a Real given to `fmi2SetReal` will be stored.
-enum Admission {
+/// How a value given for a variable will be stored.
+enum Stored {
     AsGiven,
     Clamped(f64),
 }
 
-impl Instance {
-    /// `fmi2Instantiate`: an instance of either interface, of this GUID.
+impl<L: Log> Instance<L> {
+    /// An instance of `interface` for the FMU of `guid`.
     pub fn instantiate(
-        fmu_type: fmi2Type,
+        interface: InterfaceKind,
         guid: &str,
-        logger: Logger,
-    ) -> Result<Self, (Logger, String)> {
-        let interface = match fmu_type {
-            t if t == fmi2ModelExchange => Interface::ModelExchange,
-            t if t == fmi2CoSimulation => Interface::CoSimulation,
-            other => {
-                return Err((
-                    logger,
-                    format!(
-                        "fmuType = {other} is no FMI 2.0 interface; use fmi2ModelExchange ({fmi2ModelExchange}) or fmi2CoSimulation ({fmi2CoSimulation})"
-                    ),
-                ));
-            }
-        };
+        logger: L,
+    ) -> Result<Self, (L, Refusal)> {
         if guid != GUID {
-            return Err((
-                logger,
-                format!(
-                    "fmuGUID \"{guid}\" is not this FMU's GUID {GUID}; the model description and the binary do not belong together"
-                ),
-            ));
+            let message = format!(
+                "fmuGUID \"{guid}\" is not this FMU's GUID {GUID}; the model description and the binary do not belong together"
+            );
+            return Err((logger, Refusal::error(message)));
         }
         let instance = Self {
             interface,
             logger,
-            episode: Episode::default(),
+            current: FmuState::default(),
             states: FmuStates::default(),
         };
         instance
@@ -123,12 +113,38 @@ impl Instance {
         Ok(instance)
     }
 
-    /// The state machine's phase.
-    pub fn phase(&self) -> Phase {
-        self.episode.phase
+    /// The interface the instance was instantiated for.
+    pub fn interface(&self) -> InterfaceKind {
+        self.interface
     }
 
-    /// `fmi2SetupExperiment`.
+    /// The importer's logger.
+    pub fn logger(&self) -> &L {
+        &self.logger
+    }
+
+    /// The importer's logger, to change what it passes on.
+    pub fn logger_mut(&mut self) -> &mut L {
+        &mut self.logger
+    }
+
+    /// The simulation: variables, time, integrator.
+    pub fn simulation(&self) -> &Simulation {
+        &self.current.simulation
+    }
+
+    /// Puts the instance into the error phase, after a failure that left it
+    /// in an unknown state (a panic caught at the C ABI).
+    pub fn enter_error_phase(&mut self) {
+        self.current.phase = Phase::Error;
+    }
+
+    /// The state machine's phase.
+    pub fn phase(&self) -> Phase {
+        self.current.phase
+    }
+
+    /// Sets the tolerance, start and stop time (FMI 2.0: `fmi2SetupExperiment`).
     pub fn setup_experiment(
         &mut self,
         tolerance: Option<f64>,
@@ -136,20 +152,20 @@ impl Instance {
         stop_time: Option<f64>,
     ) -> Outcome {
         if !start_time.is_finite() {
-            return Err(format!("startTime = {start_time} must be a finite number"));
+            return refuse(format!("startTime = {start_time} must be a finite number"));
         }
         if let Some(stop) = stop_time
             && !(stop.is_finite() && stop >= start_time)
         {
-            return Err(format!(
+            return refuse(format!(
                 "stopTime = {stop} must be a finite number not before startTime = {start_time}"
             ));
         }
-        let mut status = fmi2Status::fmi2OK;
+        let mut status = Success::Ok;
         let tolerance = match tolerance {
             None => DEFAULT_EXPERIMENT.tolerance,
             Some(t) if !(t.is_finite() && t > 0.0) => {
-                return Err(format!(
+                return refuse(format!(
                     "tolerance = {t} must be a positive number, such as 1e-6"
                 ));
             }
@@ -157,12 +173,12 @@ impl Instance {
                 self.logger.warning(&format!(
                     "fmi2SetupExperiment: tolerance = {t:e} is below what double precision can meet; using {MIN_TOLERANCE:e}"
                 ));
-                status = fmi2Status::fmi2Warning;
+                status = Success::Warning;
                 MIN_TOLERANCE
             }
             Some(t) => t,
         };
-        self.episode.experiment = Experiment {
+        self.current.experiment = Experiment {
             tolerance,
             start_time,
             stop_time,
@@ -170,32 +186,32 @@ impl Instance {
         Ok(status)
     }
 
-    /// `fmi2EnterInitializationMode`.
+    /// Enters initialization mode at the start time.
     pub fn enter_initialization_mode(&mut self) -> Outcome {
-        self.episode.simulation.time = self.episode.experiment.start_time;
-        self.episode.phase = Phase::InitializationMode;
+        self.current.simulation.time = self.current.experiment.start_time;
+        self.current.phase = Phase::InitializationMode;
         self.logger.event("entered initialization mode");
         OK
     }
 
-    /// `fmi2ExitInitializationMode`: into step mode (Co-Simulation), or into
+    /// Leaves initialization mode: into step mode (Co-Simulation), or into
     /// event mode with the mode of the initial state (Model Exchange).
     pub fn exit_initialization_mode(&mut self) -> Outcome {
-        let time = self.episode.simulation.time;
+        let time = self.current.simulation.time;
         match self.interface {
-            Interface::CoSimulation => {
-                self.episode.phase = Phase::StepComplete;
+            InterfaceKind::CoSimulation => {
+                self.current.phase = Phase::StepMode;
                 self.logger.event(&format!(
                     "initialized at t = {time} s with relative tolerance {:e}",
-                    self.episode.experiment.tolerance
+                    self.current.experiment.tolerance
                 ));
             }
-            Interface::ModelExchange => {
-                self.episode.simulation.update_mode();
-                self.episode.phase = Phase::EventMode;
+            InterfaceKind::ModelExchange => {
+                self.current.simulation.update_mode();
+                self.current.phase = Phase::EventMode;
                 self.logger.event(&format!(
                     "initialized at t = {time} s, {} (Model Exchange: the importer's solver integrates)",
-                    match self.episode.simulation.motion() {
+                    match self.current.simulation.motion() {
                         Motion::Rolling => "rolling",
                         Motion::Stopped => "at rest",
                     }
@@ -205,31 +221,24 @@ impl Instance {
         OK
     }
 
-    /// `fmi2Terminate`.
+    /// Ends the simulation; values can still be read.
     pub fn terminate(&mut self) -> Outcome {
-        self.episode.phase = Phase::Terminated;
+        self.current.phase = Phase::Terminated;
         self.logger.event(&format!(
             "terminated at t = {} s",
-            self.episode.simulation.time
+            self.current.simulation.time
         ));
         OK
     }
 
-    /// `fmi2Reset`: back to the start values, as after `fmi2Instantiate`.
+    /// Back to the start values, as after instantiation.
     pub fn reset(&mut self) -> Outcome {
-        self.episode = Episode::default();
+        self.current = FmuState::default();
         self.logger.event("reset to the start values");
         OK
     }
 
-    /// `fmi2SetDebugLogging`.
-    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Outcome {
-        self.logger
-            .set_debug_logging(on, categories)
-            .map(|()| fmi2Status::fmi2OK)
-    }
-
-    /// `fmi2GetReal`: stored variables as they are, outputs and state
+    /// Reads Reals: stored variables as they are, outputs and state
     /// derivatives computed from them.
     pub fn get_real(&self, vrs: &[ValueReference], values: &mut [f64]) -> Outcome {
         // The quick check of every call; the one that explains a refusal only
@@ -242,7 +251,7 @@ impl Instance {
                 variable_of_kind(vr, Kind::Real)?;
             }
         }
-        let simulation = &self.episode.simulation;
+        let simulation = &self.current.simulation;
         let mut evaluation: Option<Evaluation> = None;
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
             // The model is evaluated once per call, and only if a computed value is asked for.
@@ -260,7 +269,7 @@ impl Instance {
             *value = found.ok_or_else(|| format!("value reference {vr} has no value"))?;
             if !value.is_finite() {
                 let name = Variable::find(vr).map_or("?", |v| v.name);
-                return Err(format!(
+                return refuse(format!(
                     "{name} = {value} is not finite: the state, inputs and parameters are \
                      beyond what f64 can evaluate the model at (a speed, force or coefficient \
                      many orders of magnitude above a car's); bring them back into a physical range"
@@ -270,39 +279,39 @@ impl Instance {
         OK
     }
 
-    /// `fmi2SetReal`: all values are checked before any is stored, so a refused
+    /// Sets Reals: all values are checked before any is stored, so a refused
     /// call changes nothing.
     pub fn set_real(&mut self, vrs: &[ValueReference], values: &[f64]) -> Outcome {
         for (&vr, &value) in vrs.iter().zip(values) {
             let variable = self.settable(vr, Kind::Real)?;
             self.admit_real(variable, value)?;
         }
-        let mut status = fmi2Status::fmi2OK;
+        let mut status = Success::Ok;
         for (&vr, &value) in vrs.iter().zip(values) {
             let variable = self.settable(vr, Kind::Real)?;
             let stored = match self.admit_real(variable, value)? {
-                Admission::AsGiven => value,
-                Admission::Clamped(clamped) => {
+                Stored::AsGiven => value,
+                Stored::Clamped(clamped) => {
                     self.warn_clamped(variable, value, clamped);
-                    status = fmi2Status::fmi2Warning;
+                    status = Success::Warning;
                     clamped
                 }
             };
-            if let Some(slot) = self.episode.simulation.variables.real_mut(vr) {
+            if let Some(slot) = self.current.simulation.variables.real_mut(vr) {
                 *slot = stored;
             }
         }
         Ok(status)
     }
 
-    /// `fmi2GetInteger`.
+    /// Reads Integers.
     pub fn get_integer(&self, vrs: &[ValueReference], values: &mut [i32]) -> Outcome {
         for &vr in vrs {
             variable_of_kind(vr, Kind::Integer)?;
         }
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
             *value = self
-                .episode
+                .current
                 .simulation
                 .variables
                 .integer(vr)
@@ -311,22 +320,22 @@ impl Instance {
         OK
     }
 
-    /// `fmi2SetInteger`: inputs outside their range are clamped, parameters
+    /// Sets Integers: inputs outside their range are clamped, parameters
     /// outside it (a `tyreModel` code other than 1 and 2) are refused.
     pub fn set_integer(&mut self, vrs: &[ValueReference], values: &[i32]) -> Outcome {
         for (&vr, &value) in vrs.iter().zip(values) {
             let variable = self.settable(vr, Kind::Integer)?;
             self.admit_integer(variable, value)?;
         }
-        let mut status = fmi2Status::fmi2OK;
+        let mut status = Success::Ok;
         for (&vr, &value) in vrs.iter().zip(values) {
             let variable = self.settable(vr, Kind::Integer)?;
             let stored = self.admit_integer(variable, value)?;
             if stored != value {
                 self.warn_clamped(variable, value, stored);
-                status = fmi2Status::fmi2Warning;
+                status = Success::Warning;
             }
-            self.episode
+            self.current
                 .simulation
                 .variables
                 .set_integer(vr, stored)
@@ -335,21 +344,21 @@ impl Instance {
         Ok(status)
     }
 
-    /// Whether an `fmi2SetInteger` in continuous-time mode changes nothing:
+    /// Whether setting these Integers in continuous-time mode changes nothing:
     /// every value is the one its discrete input already holds. The standard
     /// lets a discrete input change only in event mode, but importers that set
     /// every input at every solver call (fmpy's CVode does) set it to its
     /// unchanged value there too; a new value is still refused.
     pub fn holds_integer_inputs(&self, vrs: &[ValueReference], values: &[i32]) -> bool {
-        self.episode.phase == Phase::ContinuousTimeMode
+        self.current.phase == Phase::ContinuousTimeMode
             && !vrs.is_empty()
             && vrs.iter().zip(values).all(|(&vr, &value)| {
                 Variable::find(vr).is_some_and(|v| v.causality == Causality::Input)
-                    && self.episode.simulation.variables.integer(vr) == Some(value)
+                    && self.current.simulation.variables.integer(vr) == Some(value)
             })
     }
 
-    /// `fmi2GetBoolean` and `fmi2GetString`: this FMU has no such variables, so
+    /// Reads or sets Booleans or Strings: this FMU has no such variables, so
     /// only an empty request succeeds.
     pub fn refuse_unknown_kind(&self, vrs: &[ValueReference], kind: Kind) -> Outcome {
         for &vr in vrs {
@@ -358,7 +367,7 @@ impl Instance {
         OK
     }
 
-    /// `fmi2DoStep`: integrates from the FMU's time to
+    /// A Co-Simulation step: integrates from the FMU's time to
     /// `current_communication_point + communication_step_size`.
     pub fn do_step(
         &mut self,
@@ -367,29 +376,29 @@ impl Instance {
     ) -> Outcome {
         let (t, h) = (current_communication_point, communication_step_size);
         if !(h.is_finite() && h > 0.0) {
-            return Err(format!(
+            return refuse(format!(
                 "communicationStepSize = {h} must be a positive finite number"
             ));
         }
-        let time = self.episode.simulation.time;
+        let time = self.current.simulation.time;
         if !t.is_finite() || (t - time).abs() > communication_point_tolerance(time, h) {
-            return Err(format!(
+            return refuse(format!(
                 "currentCommunicationPoint = {t} is not the FMU's time {time}; \
                  each step must start where the previous one ended"
             ));
         }
         let t_end = t + h;
-        if let Some(stop) = self.episode.experiment.stop_time
+        if let Some(stop) = self.current.experiment.stop_time
             && t_end > stop + communication_point_tolerance(stop, h)
         {
-            return Err(format!(
+            return refuse(format!(
                 "the step would end at t = {t_end}, after the stopTime {stop} given to fmi2SetupExperiment"
             ));
         }
-        let tolerance = self.episode.experiment.tolerance;
+        let tolerance = self.current.experiment.tolerance;
         let logger = &self.logger;
         let advanced = self
-            .episode
+            .current
             .simulation
             .advance_to(t_end, tolerance, |change| {
                 logger.event_with(|| match change.motion {
@@ -409,8 +418,8 @@ impl Instance {
                 OK
             }
             Err(error) => {
-                self.episode.phase = Phase::Error;
-                Err(format!(
+                self.current.phase = Phase::Error;
+                refuse(format!(
                     "the step from t = {time} s to {t_end} s failed: {error}; the instance stays at t = {time} s \
                      (restore an earlier FMU state or reset it to go on)"
                 ))
@@ -418,24 +427,24 @@ impl Instance {
         }
     }
 
-    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`: the time of the last completed step.
+    /// The time of the last completed step (FMI 2.0: `fmi2LastSuccessfulTime`).
     pub fn last_successful_time(&self) -> f64 {
-        self.episode.simulation.time
+        self.current.simulation.time
     }
 
     /// The variable behind `vr` if the importer may set it now, as `kind`.
-    fn settable(&self, vr: ValueReference, kind: Kind) -> Result<&'static Variable, String> {
+    fn settable(&self, vr: ValueReference, kind: Kind) -> Outcome<&'static Variable> {
         let variable = variable_of_kind(vr, kind)?;
-        let phase = self.episode.phase;
+        let phase = self.current.phase;
         let name = variable.name;
         match variable.role {
             Role::Output => {
-                return Err(format!(
+                return refuse(format!(
                     "{name} (value reference {vr}) is an output computed by the model; it cannot be set"
                 ));
             }
             Role::Derivative => {
-                return Err(format!(
+                return refuse(format!(
                     "{name} (value reference {vr}) is a state derivative computed by the model; it cannot be set"
                 ));
             }
@@ -443,19 +452,19 @@ impl Instance {
         }
         let initialized = matches!(
             phase,
-            Phase::StepComplete | Phase::EventMode | Phase::ContinuousTimeMode
+            Phase::StepMode | Phase::EventMode | Phase::ContinuousTimeMode
         );
         if phase == Phase::ContinuousTimeMode
             && variable.causality == Causality::Input
             && variable.variability != Variability::Continuous
         {
-            return Err(format!(
+            return refuse(format!(
                 "{name} (value reference {vr}) is a discrete input; it can change only at an event: \
                  call fmi2EnterEventMode first (setting it to its current value is accepted)"
             ));
         }
         if phase == Phase::ContinuousTimeMode && variable.role == Role::State {
-            return Err(format!(
+            return refuse(format!(
                 "{name} (value reference {vr}) is a continuous state; in continuous-time mode \
                  the solver sets it with fmi2SetContinuousStates"
             ));
@@ -466,34 +475,35 @@ impl Instance {
             } else {
                 "a fixed parameter"
             };
-            return Err(format!(
+            return refuse(format!(
                 "{name} (value reference {vr}) is {what}; it can be set only before \
-                 fmi2ExitInitializationMode, and the instance is in the state {phase}"
+                 fmi2ExitInitializationMode, and the instance is in the state {}",
+                self.logger.phase_name(phase)
             ));
         }
         Ok(variable)
     }
 
     /// Whether `value` may be stored in `variable`, and how.
-    fn admit_real(&self, variable: &Variable, value: f64) -> Result<Admission, String> {
+    fn admit_real(&self, variable: &Variable, value: f64) -> Outcome<Stored> {
         let current = self
-            .episode
+            .current
             .simulation
             .variables
             .real(variable.value_reference)
             .unwrap_or(f64::NAN);
         if !value.is_finite() {
-            return Err(format!(
+            return refuse(format!(
                 "{} = {value} is not a finite number; the value stays {current}",
                 variable.name
             ));
         }
         if variable.contains(value) {
-            Ok(Admission::AsGiven)
+            Ok(Stored::AsGiven)
         } else if variable.causality == Causality::Input {
-            Ok(Admission::Clamped(variable.clamp(value)))
+            Ok(Stored::Clamped(variable.clamp(value)))
         } else {
-            Err(format!(
+            refuse(format!(
                 "{} = {value} is outside its range {}; the value stays {current}",
                 variable.name,
                 variable.range_text()
@@ -504,7 +514,7 @@ impl Instance {
     /// The value to store for `value` in an Integer variable. A parameter's
     /// range is the set of its codes (the `interface` tests check that every
     /// value in it is stored), so refusing what lies outside it suffices.
-    fn admit_integer(&self, variable: &Variable, value: i32) -> Result<i32, String> {
+    fn admit_integer(&self, variable: &Variable, value: i32) -> Outcome<i32> {
         let value_f64 = f64::from(value);
         if variable.contains(value_f64) {
             Ok(value)
@@ -513,12 +523,12 @@ impl Instance {
             Ok(variable.clamp(value_f64) as i32)
         } else {
             let current = self
-                .episode
+                .current
                 .simulation
                 .variables
                 .integer(variable.value_reference)
                 .map_or("unset".to_owned(), |current| current.to_string());
-            Err(format!(
+            refuse(format!(
                 "{} = {value} is outside its range {}; the value stays {current}",
                 variable.name,
                 variable.range_text()
@@ -526,11 +536,11 @@ impl Instance {
         }
     }
 
-    /// Logs that an input was clamped, once per variable and episode.
+    /// Logs that an input was clamped, once per variable and run (until a reset or a restored FMU state).
     /// The values are formatted only for that one message, so that a clamped
     /// input costs no allocation at every step of a running simulation.
     fn warn_clamped(&mut self, variable: &Variable, given: impl Display, stored: impl Display) {
-        let logged = &mut self.episode.clamp_logged[variable.index()];
+        let logged = &mut self.current.clamp_logged[variable.index()];
         if !*logged {
             *logged = true;
             self.logger.warning(&format!(
@@ -544,11 +554,11 @@ impl Instance {
 }
 
 /// The variable behind `vr`, if it is of the FMI type `kind`.
-fn variable_of_kind(vr: ValueReference, kind: Kind) -> Result<&'static Variable, String> {
+fn variable_of_kind(vr: ValueReference, kind: Kind) -> Outcome<&'static Variable> {
     let variable = Variable::find(vr)
         .ok_or_else(|| format!("value reference {vr} is not a variable of this FMU"))?;
     if variable.kind != kind {
-        return Err(format!(
+        return refuse(format!(
             "{} (value reference {vr}) is {}, not {}; use fmi2Get{}/fmi2Set{}",
             variable.name,
             with_article(variable.kind.fmi_name()),
@@ -573,4 +583,219 @@ fn with_article(word: &str) -> String {
 /// same point: importers accumulate round-off when they add up step sizes.
 fn communication_point_tolerance(time: f64, step: f64) -> f64 {
     1e-6 * step + 64.0 * f64::EPSILON * time.abs().max(1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::log::LogKind;
+    use crate::core::status::Severity;
+    use crate::core::test_logger::test_instance;
+    use crate::interface::vr;
+
+    // Ranges from modelDescription.xml: delta in [-0.5, 0.5] rad, m >= 1 kg,
+    // gear in 1..=5, tyreModel in 1..=2.
+
+    fn real(instance: &Instance<impl Log>, vr: ValueReference) -> f64 {
+        let mut value = [f64::NAN];
+        instance.get_real(&[vr], &mut value).unwrap();
+        value[0]
+    }
+
+    fn initialized(
+        interface: InterfaceKind,
+    ) -> Instance<crate::core::test_logger::RecordingLogger> {
+        let mut instance = test_instance(interface);
+        instance.enter_initialization_mode().unwrap();
+        instance.exit_initialization_mode().unwrap();
+        instance
+    }
+
+    #[test]
+    fn a_co_simulation_instance_passes_through_its_phases_and_a_reset_starts_again() {
+        let mut instance = test_instance(InterfaceKind::CoSimulation);
+        assert_eq!(instance.phase(), Phase::Instantiated);
+        assert_eq!(instance.setup_experiment(Some(1e-6), 2.0, None), OK);
+        instance.enter_initialization_mode().unwrap();
+        assert_eq!(instance.phase(), Phase::InitializationMode);
+        instance.exit_initialization_mode().unwrap();
+        assert_eq!(instance.phase(), Phase::StepMode);
+        assert_eq!(instance.do_step(2.0, 0.25), OK);
+        assert_eq!(instance.last_successful_time(), 2.25);
+        instance.terminate().unwrap();
+        assert_eq!(instance.phase(), Phase::Terminated);
+        instance.reset().unwrap();
+        assert_eq!(instance.phase(), Phase::Instantiated);
+        assert_eq!(instance.simulation().time, DEFAULT_EXPERIMENT.start_time);
+        let events = instance.logger().of(LogKind::Event);
+        assert!(
+            events[0].contains("instantiated for Co-Simulation"),
+            "{events:?}"
+        );
+        assert!(
+            events
+                .iter()
+                .any(|e| e.contains("terminated at t = 2.25 s")),
+            "{events:?}"
+        );
+    }
+
+    #[test]
+    fn a_model_exchange_instance_leaves_initialization_in_event_mode() {
+        let instance = initialized(InterfaceKind::ModelExchange);
+        assert_eq!(instance.phase(), Phase::EventMode);
+    }
+
+    #[test]
+    fn a_foreign_guid_is_refused_and_the_logger_handed_back() {
+        let refused = Instance::instantiate(
+            InterfaceKind::CoSimulation,
+            "{not-this-fmu}",
+            crate::core::test_logger::RecordingLogger::default(),
+        );
+        let (_logger, refusal) = refused.expect_err("a foreign GUID is refused");
+        assert_eq!(refusal.severity(), Severity::Error);
+        assert!(refusal.message().contains("{not-this-fmu}"), "{refusal}");
+    }
+
+    #[test]
+    fn an_output_is_refused_in_every_phase_that_sets_values() {
+        let mut instance = test_instance(InterfaceKind::CoSimulation);
+        let refusal = instance.set_real(&[vr::a_y], &[1.0]).unwrap_err();
+        assert!(
+            refusal
+                .message()
+                .contains("a_y (value reference 21) is an output"),
+            "{refusal}"
+        );
+        instance.enter_initialization_mode().unwrap();
+        assert!(instance.set_real(&[vr::a_y], &[1.0]).is_err());
+        instance.exit_initialization_mode().unwrap();
+        assert!(instance.set_real(&[vr::a_y], &[1.0]).is_err());
+    }
+
+    #[test]
+    fn a_parameter_is_refused_after_initialization_naming_the_phase_in_the_faces_words() {
+        let mut instance = initialized(InterfaceKind::CoSimulation);
+        let mass = real(&instance, vr::m);
+        let refusal = instance.set_real(&[vr::m], &[1500.0]).unwrap_err();
+        assert_eq!(refusal.severity(), Severity::Error);
+        assert!(refusal.message().contains("a fixed parameter"), "{refusal}");
+        // The test logger calls the phase "step mode".
+        assert!(
+            refusal.message().ends_with("in the state step mode"),
+            "{refusal}"
+        );
+        assert_eq!(real(&instance, vr::m), mass);
+    }
+
+    #[test]
+    fn in_continuous_time_mode_states_and_new_discrete_inputs_are_refused() {
+        let mut instance = initialized(InterfaceKind::ModelExchange);
+        instance.enter_continuous_time_mode().unwrap();
+        let refusal = instance.set_real(&[vr::v], &[5.0]).unwrap_err();
+        assert!(
+            refusal.message().contains("fmi2SetContinuousStates"),
+            "{refusal}"
+        );
+        let refusal = instance.set_integer(&[vr::gear], &[4]).unwrap_err();
+        assert!(refusal.message().contains("discrete input"), "{refusal}");
+        // Its current value (the start value 3) changes nothing and is let through.
+        assert!(instance.holds_integer_inputs(&[vr::gear], &[3]));
+        assert!(!instance.holds_integer_inputs(&[vr::gear], &[4]));
+    }
+
+    #[test]
+    fn a_step_from_another_time_is_refused_and_changes_nothing() {
+        let mut instance = initialized(InterfaceKind::CoSimulation);
+        let refusal = instance.do_step(1.0, 0.1).unwrap_err();
+        assert!(
+            refusal.message().contains("is not the FMU's time 0"),
+            "{refusal}"
+        );
+        assert_eq!(instance.phase(), Phase::StepMode);
+        assert_eq!(instance.last_successful_time(), 0.0);
+    }
+
+    #[test]
+    fn an_input_outside_its_range_is_clamped_with_a_warning_logged_once_per_run() {
+        let mut instance = initialized(InterfaceKind::CoSimulation);
+        assert_eq!(
+            instance.set_real(&[vr::delta], &[0.7]),
+            Ok(Success::Warning)
+        );
+        assert_eq!(real(&instance, vr::delta), 0.5);
+        assert_eq!(
+            instance.set_real(&[vr::delta], &[-2.0]),
+            Ok(Success::Warning)
+        );
+        assert_eq!(real(&instance, vr::delta), -0.5);
+        assert_eq!(
+            instance.set_integer(&[vr::gear], &[9]),
+            Ok(Success::Warning)
+        );
+        let mut gear = [0];
+        instance.get_integer(&[vr::gear], &mut gear).unwrap();
+        assert_eq!(gear, [5]);
+        let warnings = instance.logger().of(LogKind::Warning);
+        assert_eq!(warnings.len(), 2, "one per variable: {warnings:?}");
+        assert!(
+            warnings[0].starts_with("delta = 0.7 is outside its range"),
+            "{warnings:?}"
+        );
+        instance.reset().unwrap();
+        assert_eq!(
+            instance.set_real(&[vr::delta], &[0.7]),
+            Ok(Success::Warning)
+        );
+        assert_eq!(instance.logger().of(LogKind::Warning).len(), 3);
+    }
+
+    #[test]
+    fn a_value_outside_a_parameters_range_is_refused_and_nothing_is_stored() {
+        let mut instance = test_instance(InterfaceKind::CoSimulation);
+        let (mass, delta) = (real(&instance, vr::m), real(&instance, vr::delta));
+        // All or nothing: the admissible delta is not stored either.
+        let refusal = instance
+            .set_real(&[vr::delta, vr::m], &[0.1, 0.5])
+            .unwrap_err();
+        assert!(
+            refusal
+                .message()
+                .starts_with("m = 0.5 is outside its range"),
+            "{refusal}"
+        );
+        assert_eq!(
+            (real(&instance, vr::m), real(&instance, vr::delta)),
+            (mass, delta)
+        );
+        assert!(instance.set_integer(&[vr::tyreModel], &[3]).is_err());
+        assert!(instance.set_real(&[vr::delta], &[f64::NAN]).is_err());
+        assert_eq!(real(&instance, vr::delta), delta);
+    }
+
+    #[test]
+    fn a_tolerance_below_double_precision_is_raised_with_a_warning() {
+        let mut instance = test_instance(InterfaceKind::CoSimulation);
+        assert_eq!(
+            instance.setup_experiment(Some(1e-20), 0.0, None),
+            Ok(Success::Warning)
+        );
+        assert_eq!(instance.current.experiment.tolerance, MIN_TOLERANCE);
+        assert!(instance.setup_experiment(Some(-1.0), 0.0, None).is_err());
+        assert!(instance.setup_experiment(None, 1.0, Some(0.5)).is_err());
+    }
+
+    #[test]
+    fn a_real_of_another_type_is_refused_with_the_function_to_use() {
+        let instance = test_instance(InterfaceKind::CoSimulation);
+        let refusal = instance.get_real(&[vr::gear], &mut [0.0]).unwrap_err();
+        assert!(
+            refusal
+                .message()
+                .contains("gear (value reference 5) is an Integer, not a Real"),
+            "{refusal}"
+        );
+        assert!(instance.get_real(&[999_999], &mut [0.0]).is_err());
+    }
 }
