@@ -12,29 +12,14 @@ use crate::model::{Inputs, Outputs, Parameters, State, TyreModel};
 /// An FMI value reference.
 pub type ValueReference = u32;
 
-/// The FMI type of a variable.
+/// The type of a variable; each FMI face names it in its standard's words
+/// (`Real` and `Float64`, `Integer` and `Int32`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kind {
-    /// `fmi2Real`.
     Real,
-    /// `fmi2Integer`.
     Integer,
-    /// `fmi2Boolean`.
     Boolean,
-    /// `fmi2String`.
     String,
-}
-
-impl Kind {
-    /// The name used in the standard's function names, e.g. `Integer` in `fmi2SetInteger`.
-    pub fn fmi_name(self) -> &'static str {
-        match self {
-            Kind::Real => "Real",
-            Kind::Integer => "Integer",
-            Kind::Boolean => "Boolean",
-            Kind::String => "String",
-        }
-    }
 }
 
 /// The causality of a variable.

@@ -8,7 +8,7 @@
 
 use std::fmt::Display;
 
-use crate::core::log::Log;
+use crate::core::log::{Function, Log};
 use crate::core::phase::{InterfaceKind, Phase};
 use crate::core::snapshot::FmuStates;
 use crate::core::status::{Outcome, Refusal, Success};
@@ -171,7 +171,8 @@ impl<L: Log> Instance<L> {
             }
             Some(t) if t < MIN_TOLERANCE => {
                 self.logger.warning(&format!(
-                    "fmi2SetupExperiment: tolerance = {t:e} is below what double precision can meet; using {MIN_TOLERANCE:e}"
+                    "{}: tolerance = {t:e} is below what double precision can meet; using {MIN_TOLERANCE:e}",
+                    self.logger.function_name(Function::SetupExperiment)
                 ));
                 status = Success::Warning;
                 MIN_TOLERANCE
@@ -248,7 +249,7 @@ impl<L: Log> Instance<L> {
             .all(|&vr| Variable::find(vr).is_some_and(|v| v.kind == Kind::Real));
         if !all_real {
             for &vr in vrs {
-                variable_of_kind(vr, Kind::Real)?;
+                self.variable_of_kind(vr, Kind::Real)?;
             }
         }
         let simulation = &self.current.simulation;
@@ -307,7 +308,7 @@ impl<L: Log> Instance<L> {
     /// Reads Integers.
     pub fn get_integer(&self, vrs: &[ValueReference], values: &mut [i32]) -> Outcome {
         for &vr in vrs {
-            variable_of_kind(vr, Kind::Integer)?;
+            self.variable_of_kind(vr, Kind::Integer)?;
         }
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
             *value = self
@@ -362,7 +363,7 @@ impl<L: Log> Instance<L> {
     /// only an empty request succeeds.
     pub fn refuse_unknown_kind(&self, vrs: &[ValueReference], kind: Kind) -> Outcome {
         for &vr in vrs {
-            variable_of_kind(vr, kind)?;
+            self.variable_of_kind(vr, kind)?;
         }
         OK
     }
@@ -392,7 +393,8 @@ impl<L: Log> Instance<L> {
             && t_end > stop + communication_point_tolerance(stop, h)
         {
             return refuse(format!(
-                "the step would end at t = {t_end}, after the stopTime {stop} given to fmi2SetupExperiment"
+                "the step would end at t = {t_end}, after the stopTime {stop} given to {}",
+                self.logger.function_name(Function::SetupExperiment)
             ));
         }
         let tolerance = self.current.experiment.tolerance;
@@ -434,7 +436,7 @@ impl<L: Log> Instance<L> {
 
     /// The variable behind `vr` if the importer may set it now, as `kind`.
     fn settable(&self, vr: ValueReference, kind: Kind) -> Outcome<&'static Variable> {
-        let variable = variable_of_kind(vr, kind)?;
+        let variable = self.variable_of_kind(vr, kind)?;
         let phase = self.current.phase;
         let name = variable.name;
         match variable.role {
@@ -460,13 +462,15 @@ impl<L: Log> Instance<L> {
         {
             return refuse(format!(
                 "{name} (value reference {vr}) is a discrete input; it can change only at an event: \
-                 call fmi2EnterEventMode first (setting it to its current value is accepted)"
+                 call {} first (setting it to its current value is accepted)",
+                self.logger.function_name(Function::EnterEventMode)
             ));
         }
         if phase == Phase::ContinuousTimeMode && variable.role == Role::State {
             return refuse(format!(
                 "{name} (value reference {vr}) is a continuous state; in continuous-time mode \
-                 the solver sets it with fmi2SetContinuousStates"
+                 the solver sets it with {}",
+                self.logger.function_name(Function::SetContinuousStates)
             ));
         }
         if initialized && variable.causality != Causality::Input {
@@ -477,8 +481,27 @@ impl<L: Log> Instance<L> {
             };
             return refuse(format!(
                 "{name} (value reference {vr}) is {what}; it can be set only before \
-                 fmi2ExitInitializationMode, and the instance is in the state {}",
+                 {}, and the instance is in the state {}",
+                self.logger.function_name(Function::ExitInitializationMode),
                 self.logger.phase_name(phase)
+            ));
+        }
+        Ok(variable)
+    }
+
+    /// The variable behind `vr`, if it is of the FMI type `kind`.
+    fn variable_of_kind(&self, vr: ValueReference, kind: Kind) -> Outcome<&'static Variable> {
+        let variable = Variable::find(vr)
+            .ok_or_else(|| format!("value reference {vr} is not a variable of this FMU"))?;
+        if variable.kind != kind {
+            let name = |kind| self.logger.type_name(kind);
+            return refuse(format!(
+                "{} (value reference {vr}) is {}, not {}; use {}/{}",
+                variable.name,
+                with_article(name(variable.kind)),
+                with_article(name(kind)),
+                self.logger.function_name(Function::Get(variable.kind)),
+                self.logger.function_name(Function::Set(variable.kind))
             ));
         }
         Ok(variable)
@@ -551,23 +574,6 @@ impl<L: Log> Instance<L> {
             ));
         }
     }
-}
-
-/// The variable behind `vr`, if it is of the FMI type `kind`.
-fn variable_of_kind(vr: ValueReference, kind: Kind) -> Outcome<&'static Variable> {
-    let variable = Variable::find(vr)
-        .ok_or_else(|| format!("value reference {vr} is not a variable of this FMU"))?;
-    if variable.kind != kind {
-        return refuse(format!(
-            "{} (value reference {vr}) is {}, not {}; use fmi2Get{}/fmi2Set{}",
-            variable.name,
-            with_article(variable.kind.fmi_name()),
-            with_article(kind.fmi_name()),
-            variable.kind.fmi_name(),
-            variable.kind.fmi_name()
-        ));
-    }
-    Ok(variable)
 }
 
 fn with_article(word: &str) -> String {
@@ -695,7 +701,7 @@ mod tests {
         instance.enter_continuous_time_mode().unwrap();
         let refusal = instance.set_real(&[vr::v], &[5.0]).unwrap_err();
         assert!(
-            refusal.message().contains("fmi2SetContinuousStates"),
+            refusal.message().contains("set-continuous-states"),
             "{refusal}"
         );
         let refusal = instance.set_integer(&[vr::gear], &[4]).unwrap_err();
@@ -793,7 +799,7 @@ mod tests {
         assert!(
             refusal
                 .message()
-                .contains("gear (value reference 5) is an Integer, not a Real"),
+                .contains("gear (value reference 5) is an Int32, not a Float64; use Get(Integer)"),
             "{refusal}"
         );
         assert!(instance.get_real(&[999_999], &mut [0.0]).is_err());

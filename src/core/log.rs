@@ -1,8 +1,9 @@
 //! How the instance talks to the importer: through a logger the face
 //! provides, which knows the importer's callback, what it wants to hear, and
-//! the names its standard gives the phases.
+//! the names its standard gives the phases, functions and types.
 
 use crate::core::phase::Phase;
+use crate::interface::Kind;
 
 /// The kinds of message the instance sends.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -15,6 +16,18 @@ pub enum LogKind {
     Warning,
     /// A call was refused.
     Error,
+}
+
+/// The functions of its standard that the instance's messages point the
+/// importer to; the face names them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Function {
+    SetupExperiment,
+    ExitInitializationMode,
+    EnterEventMode,
+    SetContinuousStates,
+    Get(Kind),
+    Set(Kind),
 }
 
 /// A logger, as the face provides it.
@@ -30,6 +43,12 @@ pub trait Log {
     /// The standard's name of `phase`, for messages ("step complete" in FMI
     /// 2.0 is "Step Mode" in FMI 3.0).
     fn phase_name(&self, phase: Phase) -> &'static str;
+
+    /// The standard's name of `function`, for messages (`fmi2SetReal`, `fmi3SetFloat64`).
+    fn function_name(&self, function: Function) -> String;
+
+    /// The standard's name of a variable type, for messages (`Real`, `Float64`).
+    fn type_name(&self, kind: Kind) -> &'static str;
 
     fn error(&self, message: &str) {
         self.log(LogKind::Error, message);

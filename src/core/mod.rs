@@ -19,7 +19,7 @@ pub mod status;
 mod test_logger;
 
 pub use instance::{Experiment, FmuState, Instance, MIN_TOLERANCE};
-pub use log::{Log, LogKind};
+pub use log::{Function, Log, LogKind};
 pub use model_exchange::EventInfo;
 pub use phase::{InterfaceKind, Phase};
 pub use snapshot::Handle;

@@ -163,7 +163,7 @@ pub fn serialize(saved: &FmuState, out: &mut [u8]) -> Result<(), String> {
     let size = serialized_size();
     if out.len() != size {
         return Err(format!(
-            "the buffer holds {} bytes, but a serialized state takes {size} (see fmi2SerializedFMUstateSize)",
+            "the buffer holds {} bytes, but a serialized state takes {size}, the size the FMU reports for it",
             out.len()
         ));
     }

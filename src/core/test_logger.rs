@@ -3,9 +3,9 @@
 use std::cell::RefCell;
 
 use crate::core::instance::Instance;
-use crate::core::log::{Log, LogKind};
+use crate::core::log::{Function, Log, LogKind};
 use crate::core::phase::{InterfaceKind, Phase};
-use crate::interface::GUID;
+use crate::interface::{GUID, Kind};
 
 /// Every message, wanted or not, with its kind.
 #[derive(Debug, Default)]
@@ -32,6 +32,22 @@ impl Log for RecordingLogger {
 
     fn log(&self, kind: LogKind, message: &str) {
         self.messages.borrow_mut().push((kind, message.to_owned()));
+    }
+
+    fn function_name(&self, function: Function) -> String {
+        match function {
+            Function::SetContinuousStates => "set-continuous-states".to_owned(),
+            other => format!("{other:?}"),
+        }
+    }
+
+    fn type_name(&self, kind: Kind) -> &'static str {
+        match kind {
+            Kind::Real => "Float64",
+            Kind::Integer => "Int32",
+            Kind::Boolean => "Boolean",
+            Kind::String => "String",
+        }
     }
 
     fn phase_name(&self, phase: Phase) -> &'static str {

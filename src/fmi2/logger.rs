@@ -9,7 +9,8 @@ use std::ffi::{CString, c_int};
 
 use super::state_machine::MachineState;
 use super::types::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
-use crate::core::{Log, LogKind, Phase};
+use crate::core::{Function, Log, LogKind, Phase};
+use crate::interface::Kind;
 
 /// The `<LogCategories>` of the model description.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -152,6 +153,26 @@ impl Log for Logger {
 
     fn phase_name(&self, phase: Phase) -> &'static str {
         MachineState::of(phase).name()
+    }
+
+    fn function_name(&self, function: Function) -> String {
+        match function {
+            Function::SetupExperiment => "fmi2SetupExperiment".to_owned(),
+            Function::ExitInitializationMode => "fmi2ExitInitializationMode".to_owned(),
+            Function::EnterEventMode => "fmi2EnterEventMode".to_owned(),
+            Function::SetContinuousStates => "fmi2SetContinuousStates".to_owned(),
+            Function::Get(kind) => format!("fmi2Get{}", self.type_name(kind)),
+            Function::Set(kind) => format!("fmi2Set{}", self.type_name(kind)),
+        }
+    }
+
+    fn type_name(&self, kind: Kind) -> &'static str {
+        match kind {
+            Kind::Real => "Real",
+            Kind::Integer => "Integer",
+            Kind::Boolean => "Boolean",
+            Kind::String => "String",
+        }
     }
 }
 
