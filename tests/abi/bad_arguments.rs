@@ -1087,7 +1087,12 @@ fn adopt(c: fmi2Component, log: Box<Log>, what: &str) -> Instance {
         "{what}: fmi2Instantiate returned null, log {:?}",
         log.messages()
     );
-    Instance { api: api(), c, log }
+    Instance {
+        fmu: crate::raw::packaged(),
+        api: api(),
+        c,
+        log,
+    }
 }
 
 /// Initialises with the default experiment and steps 0.1 s from the default start.

@@ -1298,6 +1298,7 @@ impl Fixture {
             format!("fmi2Instantiate: {:?}", log.messages())
         })?;
         let fmu = Instance {
+            fmu: crate::raw::packaged(),
             api: crate::raw::api(),
             c,
             log,

@@ -11,9 +11,9 @@
 //!   ([`test_suite`]).
 //! - `bench` runs the criterion benchmarks and the peers, and writes
 //!   `BENCHMARKS.md` ([`bench`]).
-//! - `memcheck` runs a loop over the FMU's functions under valgrind and fails
-//!   on a leak or a memory error ([`memcheck`]); the loop itself is the hidden
-//!   task `memcheck-loop` ([`memcheck_loop`]).
+//! - `memcheck` runs the test kit's loop over the FMU's functions
+//!   (`tests/kit`) under valgrind and fails on a leak or a memory error
+//!   ([`memcheck`]).
 
 mod bench;
 mod binaries;
@@ -28,7 +28,6 @@ mod docs;
 mod fmi2_types;
 mod macho;
 mod memcheck;
-mod memcheck_loop;
 mod model_description;
 mod package;
 mod packaged_fmu;
@@ -93,7 +92,6 @@ fn main() -> ExitCode {
         ["test"] => run_test(),
         ["bench", options @ ..] => run_bench(options),
         ["memcheck", options @ ..] => run_memcheck(options),
-        ["memcheck-loop", options @ ..] => run_memcheck_loop(options),
         [] | ["help"] | ["-h"] | ["--help"] => {
             println!("{USAGE}");
             ExitCode::SUCCESS
@@ -166,7 +164,7 @@ fn run_bench(options: &[&str]) -> ExitCode {
 
 fn run_memcheck(options: &[&str]) -> ExitCode {
     let checked =
-        memcheck::parse_options(options, memcheck::TEST_SUITE_CYCLES, false).and_then(|options| {
+        memcheck::parse_options(options, memcheck::TEST_SUITE_CYCLES).and_then(|options| {
             let workspace = Workspace::locate()?;
             let archive = match env::var_os(packaged_fmu::FMU_VARIABLE) {
                 Some(path) => PathBuf::from(path),
@@ -177,26 +175,6 @@ fn run_memcheck(options: &[&str]) -> ExitCode {
     match checked {
         Ok(account) => {
             println!("memcheck: {account}");
-            ExitCode::SUCCESS
-        }
-        Err(error) => fail(&error),
-    }
-}
-
-/// The loop that `memcheck` runs under valgrind.
-fn run_memcheck_loop(options: &[&str]) -> ExitCode {
-    let ran =
-        memcheck::parse_options(options, memcheck::TEST_SUITE_CYCLES, true).and_then(|options| {
-            let workspace = Workspace::locate()?;
-            let archive = match options.fmu {
-                Some(path) => path,
-                None => package::archive_path(&workspace)?,
-            };
-            memcheck_loop::run(&archive, &workspace.unpacked_binaries(), options.cycles)
-        });
-    match ran {
-        Ok(tally) => {
-            println!("memcheck-loop: {tally}");
             ExitCode::SUCCESS
         }
         Err(error) => fail(&error),

@@ -1,9 +1,10 @@
-//! `cargo xtask memcheck [--cycles N]`: the loop of [`crate::memcheck_loop`]
+//! `cargo xtask memcheck [--cycles N]`: the test kit's scenario (`tests/kit`,
+//! its `memcheck-loop` binary, which calls every function of both interfaces)
 //! run under valgrind's memcheck, which fails on memory that the FMU leaks and
 //! on any invalid memory access or use of uninitialised memory.
 //!
-//! The loop runs in the xtask binary itself (`xtask memcheck-loop`), with the
-//! binary of the packaged FMU loaded from the archive. Valgrind's own output
+//! The loop is built with cargo and loads the binary of the packaged FMU from
+//! the archive. Valgrind's own output
 //! goes to `target/memcheck/valgrind.log`; its summaries are parsed from there
 //! and printed, and the whole log is printed when the check fails.
 
@@ -25,6 +26,10 @@ pub const TEST_SUITE_CYCLES: u64 = 1000;
 /// Cycles for the long run documented in the README: about 10 minutes
 /// (35.7 million allocations).
 pub const LONG_RUN_CYCLES: u64 = 100_000;
+
+/// The test kit's package and its binary that loops over the scenario.
+const KIT_PACKAGE: &str = "fmu-test-kit";
+const LOOP_BINARY: &str = "memcheck-loop";
 
 /// Valgrind's exit status when it found an error; the loop driver itself
 /// exits with 0 or 1.
@@ -50,23 +55,16 @@ fn valgrind_arguments(log: &Path) -> Vec<String> {
     ]
 }
 
-/// Command-line options of `memcheck` and of the hidden `memcheck-loop`.
+/// Command-line options of `memcheck`.
 #[derive(Debug, PartialEq)]
 pub struct Options {
     pub cycles: u64,
-    /// The FMU archive; `memcheck-loop` only.
-    pub fmu: Option<PathBuf>,
 }
 
-/// Parses `[--cycles N]`, and `[--fmu PATH]` when `fmu_allowed`.
-pub fn parse_options(
-    arguments: &[&str],
-    default_cycles: u64,
-    fmu_allowed: bool,
-) -> Result<Options, String> {
+/// Parses `[--cycles N]`.
+pub fn parse_options(arguments: &[&str], default_cycles: u64) -> Result<Options, String> {
     let mut options = Options {
         cycles: default_cycles,
-        fmu: None,
     };
     let mut rest = arguments.iter();
     while let Some(&option) = rest.next() {
@@ -87,7 +85,6 @@ pub fn parse_options(
                         "--cycles takes a positive whole number, not `{text}`"
                     ))?;
             }
-            "--fmu" if fmu_allowed => options.fmu = Some(PathBuf::from(value()?)),
             _ => return Err(format!("unknown option `{option}`")),
         }
     }
@@ -113,13 +110,12 @@ pub fn run(workspace: &Workspace, archive: &Path, cycles: u64) -> Result<String,
         fs::create_dir_all(folder).map_err(|e| format!("{}: {e}", folder.display()))?;
     }
     let _ = fs::remove_file(&log);
-    let driver = env::current_exe()
-        .map_err(|e| format!("cannot find the xtask binary to run under valgrind: {e}"))?;
+    let driver = build_loop(workspace)?;
     let mut command = Command::new(valgrind);
     command
         .args(valgrind_arguments(&log))
         .arg(driver)
-        .args(["memcheck-loop", "--cycles", &cycles.to_string(), "--fmu"])
+        .args(["--cycles", &cycles.to_string(), "--fmu"])
         .arg(archive);
     let started = Instant::now();
     let status = process::run_for_status(&mut command)?;
@@ -141,7 +137,7 @@ pub fn run(workspace: &Workspace, archive: &Path, cycles: u64) -> Result<String,
         print_log(&text);
     }
     println!(
-        "valgrind's summary of `memcheck-loop --cycles {cycles}`, {elapsed:.1} s (full log: {}):",
+        "valgrind's summary of `memcheck-loop --cycles {cycles}` (tests/kit), {elapsed:.1} s (full log: {}):",
         log.display()
     );
     for line in &summary.lines {
@@ -174,6 +170,25 @@ pub fn run(workspace: &Workspace, archive: &Path, cycles: u64) -> Result<String,
         "{cycles} cycles in {elapsed:.0} s: {} allocations, {} frees, nothing lost, no memory error",
         summary.allocations, summary.frees
     ))
+}
+
+/// Builds the test kit's loop with cargo's dev profile; returns its path.
+fn build_loop(workspace: &Workspace) -> Result<PathBuf, String> {
+    let mut cargo = workspace.cargo();
+    cargo.args(["build", "--package", KIT_PACKAGE, "--bin", LOOP_BINARY]);
+    process::run(&mut cargo)?;
+    let binary = workspace
+        .target_dir()
+        .join("debug")
+        .join(format!("{LOOP_BINARY}{}", env::consts::EXE_SUFFIX));
+    if binary.is_file() {
+        Ok(binary)
+    } else {
+        Err(format!(
+            "cargo built {KIT_PACKAGE}'s {LOOP_BINARY}, but it is not at {}",
+            binary.display()
+        ))
+    }
 }
 
 /// Prints the log without valgrind's `==pid==` prefixes.
@@ -367,7 +382,7 @@ mod tests {
     const CLEAN: &str = "\
 ==4242== Memcheck, a memory error detector
 ==4242== Copyright (C) 2002-2022, and GNU GPL'd, by Julian Seward et al.
-==4242== Command: target/debug/xtask memcheck-loop --cycles 2
+==4242== Command: target/debug/memcheck-loop --cycles 2
 ==4242== 
 ==4242== 
 ==4242== HEAP SUMMARY:
@@ -395,7 +410,7 @@ mod tests {
 ==77== 
 ==77== 2,400 bytes in 100 blocks are definitely lost in loss record 7 of 7
 ==77==    at 0x4840808: malloc (in /usr/libexec/valgrind/vgpreload_memcheck-amd64-linux.so)
-==77==    by 0x1A2B3C: xtask::memcheck_loop::Driver::one_cycle (memcheck_loop.rs:440)
+==77==    by 0x1A2B3C: fmu_test_kit::scenario::Scenario::one_cycle (scenario.rs:440)
 ==77== 
 ==77== LEAK SUMMARY:
 ==77==    definitely lost: 2,400 bytes in 100 blocks
@@ -587,27 +602,11 @@ mod tests {
     }
 
     #[test]
-    fn options_give_the_cycles_and_the_loop_alone_takes_an_fmu() {
+    fn options_give_the_cycles_and_refuse_anything_else() {
+        assert_eq!(parse_options(&[], 200), Ok(Options { cycles: 200 }));
         assert_eq!(
-            parse_options(&[], 200, false),
-            Ok(Options {
-                cycles: 200,
-                fmu: None
-            })
-        );
-        assert_eq!(
-            parse_options(&["--cycles", "100_000"], 200, false),
-            Ok(Options {
-                cycles: 100_000,
-                fmu: None
-            })
-        );
-        assert_eq!(
-            parse_options(&["--cycles", "3", "--fmu", "a.fmu"], 1, true),
-            Ok(Options {
-                cycles: 3,
-                fmu: Some(PathBuf::from("a.fmu"))
-            })
+            parse_options(&["--cycles", "100_000"], 200),
+            Ok(Options { cycles: 100_000 })
         );
         for refused in [
             &["--fmu", "a.fmu"][..],
@@ -617,7 +616,7 @@ mod tests {
             &["--cycles", "many"],
             &["--leak-check"],
         ] {
-            assert!(parse_options(refused, 200, false).is_err(), "{refused:?}");
+            assert!(parse_options(refused, 200).is_err(), "{refused:?}");
         }
     }
 }

@@ -29,8 +29,6 @@ pub type Instantiate = unsafe extern "C" fn(
     fmi2Boolean,
 ) -> fmi2Component;
 pub type FreeInstance = unsafe extern "C" fn(fmi2Component);
-pub type SetDebugLogging =
-    unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status;
 pub type SetupExperiment =
     unsafe extern "C" fn(fmi2Component, fmi2Boolean, f64, f64, fmi2Boolean, f64) -> fmi2Status;
 /// `fmi2EnterInitializationMode`, `fmi2ExitInitializationMode`,
@@ -47,15 +45,6 @@ pub type SetInteger = unsafe extern "C" fn(
     *const fmi2Integer,
 ) -> fmi2Status;
 pub type DoStep = unsafe extern "C" fn(fmi2Component, f64, f64, fmi2Boolean) -> fmi2Status;
-/// `fmi2GetFMUstate` and `fmi2FreeFMUstate`.
-pub type StateInOut = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
-pub type SetFMUstate = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status;
-pub type SerializedFMUstateSize =
-    unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status;
-pub type SerializeFMUstate =
-    unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status;
-pub type DeSerializeFMUstate =
-    unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status;
 
 /// The variable through which the test suites and `cargo xtask memcheck`
 /// find the packaged FMU.

@@ -60,8 +60,8 @@ pub fn run_every_test(workspace: &Workspace) -> bool {
         // The lane only waits for this; it has nothing to do if it is gone.
         let _ = fmu_ready.send(fmu.clone());
 
-        // The loop under valgrind is this xtask binary; `cargo test` of the
-        // xtask package alone keeps its features, so it stays as it is.
+        // The loop under valgrind is the test kit's `memcheck-loop`, which
+        // the step builds first.
         match (&fmu, have_valgrind) {
             (Some(fmu), true) => {
                 report.run(

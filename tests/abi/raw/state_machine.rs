@@ -9,12 +9,11 @@
 use std::ffi::c_int;
 use std::mem::ManuallyDrop;
 use std::ptr::read;
-use std::sync::OnceLock;
 
 use super::{
-    Instance, Log, Message, archive_file, fmi2Boolean, fmi2DoStepStatus, fmi2Error, fmi2FMUstate,
-    fmi2Integer, fmi2OK, fmi2PendingStatus, fmi2Real, fmi2Status, fmi2String, fmi2ValueReference,
-    model, text, vr,
+    Instance, Log, Message, fmi2Boolean, fmi2DoStepStatus, fmi2Error, fmi2FMUstate, fmi2Integer,
+    fmi2OK, fmi2PendingStatus, fmi2Real, fmi2Status, fmi2String, fmi2ValueReference, model, text,
+    vr,
 };
 
 // --- The table ------------------------------------------------------------------
@@ -93,23 +92,9 @@ pub fn allowed<S: PartialEq>(
 /// An attribute of the `<CoSimulation>` or `<ModelExchange>` element (the
 /// `interface`) of the archive's model description.
 pub fn interface_attribute(interface: &str, name: &str) -> Option<String> {
-    use quick_xml::events::Event;
-    static XML: OnceLock<String> = OnceLock::new();
-    let xml =
-        XML.get_or_init(|| String::from_utf8(archive_file("modelDescription.xml")).expect("UTF-8"));
-    let mut reader = quick_xml::Reader::from_str(xml);
-    loop {
-        match reader.read_event().expect("well-formed XML") {
-            Event::Start(e) | Event::Empty(e) if e.name().as_ref() == interface.as_bytes() => {
-                return e
-                    .try_get_attribute(name)
-                    .expect("a valid attribute")
-                    .map(|a| a.unescape_value().expect("text").into_owned());
-            }
-            Event::Eof => panic!("the model description has no <{interface}> element"),
-            _ => {}
-        }
-    }
+    model()
+        .interface_attribute(interface, name)
+        .map(str::to_owned)
 }
 
 // --- Reaching a state -----------------------------------------------------------

@@ -1,0 +1,479 @@
+//! One instance of an FMU with a recording logger, and its functions called
+//! through the C ABI with arrays and slots of the right lengths: what an
+//! importer's code does. Bad arguments are passed through [`Instance::api`]
+//! and [`Instance::c`] directly.
+
+use std::ffi::{CString, c_int};
+use std::ptr::{null, null_mut};
+
+use crate::fmi2::*;
+use crate::logger::{Log, Message, callbacks};
+use crate::package::{Fmu, model, packaged};
+
+/// One instance of the FMU with a recording logger; freed on drop.
+#[derive(Debug)]
+pub struct Instance {
+    /// The FMU this is an instance of.
+    pub fmu: &'static Fmu,
+    pub api: &'static Api,
+    pub c: fmi2Component,
+    pub log: Box<Log>,
+}
+
+// SAFETY: the FMU's instances may be used from any thread, one call at a time
+// (FMI 2.0, and this FMU keeps no thread-local state); `Instance` is not `Sync`.
+unsafe impl Send for Instance {}
+
+impl Instance {
+    /// A Co-Simulation instance with the archive's GUID and logging on.
+    pub fn new(name: &str) -> Instance {
+        Instance::with(name, fmi2CoSimulation, &model().guid, true).expect("fmi2Instantiate")
+    }
+
+    /// A Model Exchange instance with the archive's GUID and logging on.
+    pub fn new_model_exchange(name: &str) -> Instance {
+        Instance::with(name, fmi2ModelExchange, &model().guid, true).expect("fmi2Instantiate")
+    }
+
+    /// `fmi2Instantiate` of the packaged FMU with a type and a GUID of the
+    /// caller's choice; the log of the refusal if the FMU returned null.
+    pub fn with(
+        name: &str,
+        fmu_type: c_int,
+        guid: &str,
+        logging: bool,
+    ) -> Result<Instance, Vec<Message>> {
+        Instance::of(packaged(), name, fmu_type, guid, logging)
+    }
+
+    /// `fmi2Instantiate` of `fmu`; the log of the refusal if it returned null.
+    pub fn of(
+        fmu: &'static Fmu,
+        name: &str,
+        fmu_type: c_int,
+        guid: &str,
+        logging: bool,
+    ) -> Result<Instance, Vec<Message>> {
+        let api = &fmu.api;
+        let log = Box::new(Log::default());
+        let functions = callbacks(&log);
+        let name = CString::new(name).expect("no NUL");
+        let guid = CString::new(guid).expect("no NUL");
+        let resources = CString::new(format!(
+            "file://{}/resources",
+            std::env::temp_dir().display()
+        ))
+        .expect("no NUL");
+        // SAFETY: valid strings and callbacks; `log` outlives the instance.
+        let c = unsafe {
+            (api.fmi2Instantiate)(
+                name.as_ptr(),
+                fmu_type,
+                guid.as_ptr(),
+                resources.as_ptr(),
+                &functions,
+                fmi2False,
+                if logging { fmi2True } else { fmi2False },
+            )
+        };
+        if c.is_null() {
+            Err(log.messages())
+        } else {
+            Ok(Instance { fmu, api, c, log })
+        }
+    }
+
+    /// Instantiated, with all categories logged, initialised with the
+    /// default experiment (relative tolerance `tolerance` if given) and `start`
+    /// values set in initialisation mode.
+    pub fn initialized(name: &str, tolerance: Option<f64>, start: &[(&str, f64)]) -> Instance {
+        Instance::new(name).initialize(tolerance, start)
+    }
+
+    /// A Model Exchange instance initialised like [`Instance::initialized`]:
+    /// in event mode, right after `fmi2ExitInitializationMode`.
+    pub fn initialized_model_exchange(
+        name: &str,
+        tolerance: Option<f64>,
+        start: &[(&str, f64)],
+    ) -> Instance {
+        Instance::new_model_exchange(name).initialize(tolerance, start)
+    }
+
+    /// This fresh instance with all categories logged, initialised as
+    /// [`Instance::initialized`] says.
+    fn initialize(self, tolerance: Option<f64>, start: &[(&str, f64)]) -> Instance {
+        assert_eq!(self.set_debug_logging(true, &[]), fmi2OK);
+        assert_eq!(self.setup_experiment(tolerance, 0.0, None), fmi2OK);
+        assert_eq!(self.enter_initialization_mode(), fmi2OK);
+        for (name, value) in start {
+            let status = self.set_by_name(name, *value);
+            assert!(status == fmi2OK, "setting {name} = {value}: {status}");
+        }
+        assert_eq!(self.exit_initialization_mode(), fmi2OK);
+        self
+    }
+
+    pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> fmi2Status {
+        let owned: Vec<CString> = categories
+            .iter()
+            .map(|c| CString::new(*c).unwrap())
+            .collect();
+        let pointers: Vec<fmi2String> = owned.iter().map(|c| c.as_ptr()).collect();
+        // SAFETY: a live instance and `pointers.len()` valid strings.
+        unsafe {
+            (self.api.fmi2SetDebugLogging)(
+                self.c,
+                if on { fmi2True } else { fmi2False },
+                pointers.len(),
+                if pointers.is_empty() {
+                    null()
+                } else {
+                    pointers.as_ptr()
+                },
+            )
+        }
+    }
+
+    pub fn setup_experiment(
+        &self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> fmi2Status {
+        // SAFETY: a live instance.
+        unsafe {
+            (self.api.fmi2SetupExperiment)(
+                self.c,
+                tolerance.is_some().into(),
+                tolerance.unwrap_or(0.0),
+                start,
+                stop.is_some().into(),
+                stop.unwrap_or(0.0),
+            )
+        }
+    }
+
+    pub fn enter_initialization_mode(&self) -> fmi2Status {
+        // SAFETY: a live instance.
+        unsafe { (self.api.fmi2EnterInitializationMode)(self.c) }
+    }
+
+    pub fn exit_initialization_mode(&self) -> fmi2Status {
+        // SAFETY: a live instance.
+        unsafe { (self.api.fmi2ExitInitializationMode)(self.c) }
+    }
+
+    pub fn terminate(&self) -> fmi2Status {
+        // SAFETY: a live instance.
+        unsafe { (self.api.fmi2Terminate)(self.c) }
+    }
+
+    pub fn reset(&self) -> fmi2Status {
+        // SAFETY: a live instance.
+        unsafe { (self.api.fmi2Reset)(self.c) }
+    }
+
+    pub fn do_step(&self, t: f64, h: f64) -> fmi2Status {
+        // SAFETY: a live instance.
+        unsafe { (self.api.fmi2DoStep)(self.c, t, h, fmi2True) }
+    }
+
+    pub fn set_reals(&self, vrs: &[u32], values: &[f64]) -> fmi2Status {
+        assert_eq!(vrs.len(), values.len());
+        // SAFETY: arrays of `vrs.len()` elements.
+        unsafe { (self.api.fmi2SetReal)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+
+    pub fn get_reals(&self, vrs: &[u32]) -> (fmi2Status, Vec<f64>) {
+        let mut values = vec![f64::NAN; vrs.len()];
+        // SAFETY: arrays of `vrs.len()` elements.
+        let status =
+            unsafe { (self.api.fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
+        (status, values)
+    }
+
+    pub fn set_integers(&self, vrs: &[u32], values: &[i32]) -> fmi2Status {
+        assert_eq!(vrs.len(), values.len());
+        // SAFETY: arrays of `vrs.len()` elements.
+        unsafe { (self.api.fmi2SetInteger)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+
+    pub fn get_integers(&self, vrs: &[u32]) -> (fmi2Status, Vec<i32>) {
+        let mut values = vec![i32::MIN; vrs.len()];
+        // SAFETY: arrays of `vrs.len()` elements.
+        let status = unsafe {
+            (self.api.fmi2GetInteger)(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+        };
+        (status, values)
+    }
+
+    /// `fmi2SetReal` of one variable.
+    pub fn set_real(&self, vr: fmi2ValueReference, value: f64) -> fmi2Status {
+        self.set_reals(&[vr], &[value])
+    }
+
+    /// `fmi2SetInteger` of one variable.
+    pub fn set_integer(&self, vr: fmi2ValueReference, value: i32) -> fmi2Status {
+        self.set_integers(&[vr], &[value])
+    }
+
+    /// Sets the variable `name` through the setter of its type.
+    pub fn set_by_name(&self, name: &str, value: f64) -> fmi2Status {
+        let variable = self.fmu.model.variable(name);
+        match variable.kind.as_str() {
+            "Real" => self.set_reals(&[variable.value_reference], &[value]),
+            "Integer" => self.set_integers(&[variable.value_reference], &[value as i32]),
+            other => panic!("{name} is a {other}"),
+        }
+    }
+
+    /// The Real variable `name`, which must be readable now.
+    pub fn real(&self, name: &str) -> f64 {
+        let (status, values) = self.get_reals(&[self.fmu.model.variable(name).value_reference]);
+        assert_eq!(status, fmi2OK, "fmi2GetReal({name})");
+        values[0]
+    }
+
+    /// Every Real variable of the description, by value reference.
+    pub fn all_reals(&self) -> (fmi2Status, Vec<f64>) {
+        let vrs: Vec<u32> = self
+            .fmu
+            .model
+            .variables
+            .iter()
+            .filter(|v| v.kind == "Real")
+            .map(|v| v.value_reference)
+            .collect();
+        self.get_reals(&vrs)
+    }
+
+    /// `fmi2GetFMUstate` into a new state.
+    pub fn get_state(&self) -> (fmi2Status, fmi2FMUstate) {
+        let mut state = null_mut();
+        // SAFETY: a live instance and a place for the state.
+        let status = unsafe { (self.api.fmi2GetFMUstate)(self.c, &mut state) };
+        (status, state)
+    }
+
+    pub fn set_state(&self, state: fmi2FMUstate) -> fmi2Status {
+        // SAFETY: a live instance; the FMU checks the state.
+        unsafe { (self.api.fmi2SetFMUstate)(self.c, state) }
+    }
+
+    pub fn free_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: a live instance; the FMU checks the state.
+        unsafe { (self.api.fmi2FreeFMUstate)(self.c, state) }
+    }
+
+    /// `fmi2SerializedFMUstateSize` and `fmi2SerializeFMUstate` of `state`.
+    pub fn serialize(&self, state: fmi2FMUstate) -> (fmi2Status, Vec<u8>) {
+        let mut size = 0usize;
+        // SAFETY: a live instance and a place for the size.
+        let status = unsafe { (self.api.fmi2SerializedFMUstateSize)(self.c, state, &mut size) };
+        if status != fmi2OK {
+            return (status, Vec::new());
+        }
+        let mut bytes = vec![0u8; size];
+        // SAFETY: a buffer of `size` bytes.
+        let status = unsafe {
+            (self.api.fmi2SerializeFMUstate)(self.c, state, bytes.as_mut_ptr().cast(), size)
+        };
+        (status, bytes)
+    }
+
+    /// `fmi2DeSerializeFMUstate` of `bytes` into a new state.
+    pub fn deserialize(&self, bytes: &[u8]) -> (fmi2Status, fmi2FMUstate) {
+        let mut state = null_mut();
+        // SAFETY: `bytes.len()` readable bytes and a place for the state.
+        let status = unsafe {
+            (self.api.fmi2DeSerializeFMUstate)(
+                self.c,
+                bytes.as_ptr().cast(),
+                bytes.len(),
+                &mut state,
+            )
+        };
+        (status, state)
+    }
+}
+
+/// The Model Exchange functions, each called with arrays of the lengths given.
+impl Instance {
+    pub fn enter_event_mode(&self) -> fmi2Status {
+        // SAFETY: a live instance.
+        unsafe { (self.api.fmi2EnterEventMode)(self.c) }
+    }
+
+    /// `fmi2NewDiscreteStates`: the status and the event info it wrote.
+    pub fn new_discrete_states(&self) -> (fmi2Status, fmi2EventInfo) {
+        // Flags the FMU must overwrite: 2 is neither fmi2True nor fmi2False.
+        let mut info = fmi2EventInfo {
+            newDiscreteStatesNeeded: 2,
+            terminateSimulation: 2,
+            nominalsOfContinuousStatesChanged: 2,
+            valuesOfContinuousStatesChanged: 2,
+            nextEventTimeDefined: 2,
+            nextEventTime: f64::NAN,
+        };
+        // SAFETY: a live instance and a place for the event info.
+        let status = unsafe { (self.api.fmi2NewDiscreteStates)(self.c, &mut info) };
+        (status, info)
+    }
+
+    pub fn enter_continuous_time_mode(&self) -> fmi2Status {
+        // SAFETY: a live instance.
+        unsafe { (self.api.fmi2EnterContinuousTimeMode)(self.c) }
+    }
+
+    /// `fmi2CompletedIntegratorStep`: the status, `enterEventMode` and
+    /// `terminateSimulation`.
+    pub fn completed_integrator_step(&self) -> (fmi2Status, fmi2Boolean, fmi2Boolean) {
+        let (mut enter_event_mode, mut terminate) = (2, 2);
+        // SAFETY: a live instance and places for both flags.
+        let status = unsafe {
+            (self.api.fmi2CompletedIntegratorStep)(
+                self.c,
+                fmi2True,
+                &mut enter_event_mode,
+                &mut terminate,
+            )
+        };
+        (status, enter_event_mode, terminate)
+    }
+
+    pub fn set_time(&self, time: f64) -> fmi2Status {
+        // SAFETY: a live instance.
+        unsafe { (self.api.fmi2SetTime)(self.c, time) }
+    }
+
+    pub fn set_continuous_states(&self, x: &[f64]) -> fmi2Status {
+        // SAFETY: an array of `x.len()` elements.
+        unsafe { (self.api.fmi2SetContinuousStates)(self.c, x.as_ptr(), x.len()) }
+    }
+
+    /// `fmi2GetContinuousStates` into `n` elements.
+    pub fn get_continuous_states(&self, n: usize) -> (fmi2Status, Vec<f64>) {
+        self.get_reals_into(self.api.fmi2GetContinuousStates, n)
+    }
+
+    /// `fmi2GetDerivatives` into `n` elements.
+    pub fn get_derivatives(&self, n: usize) -> (fmi2Status, Vec<f64>) {
+        self.get_reals_into(self.api.fmi2GetDerivatives, n)
+    }
+
+    /// `fmi2GetEventIndicators` into `n` elements.
+    pub fn get_event_indicators(&self, n: usize) -> (fmi2Status, Vec<f64>) {
+        self.get_reals_into(self.api.fmi2GetEventIndicators, n)
+    }
+
+    /// `fmi2GetNominalsOfContinuousStates` into `n` elements.
+    pub fn get_nominals_of_continuous_states(&self, n: usize) -> (fmi2Status, Vec<f64>) {
+        self.get_reals_into(self.api.fmi2GetNominalsOfContinuousStates, n)
+    }
+
+    /// `getter`, one of the functions above, into `n` elements that are NaN
+    /// until it writes them.
+    fn get_reals_into(&self, getter: RealsGetter, n: usize) -> (fmi2Status, Vec<f64>) {
+        let mut values = vec![f64::NAN; n];
+        // SAFETY: an array of `n` elements.
+        let status = unsafe { getter(self.c, values.as_mut_ptr(), n) };
+        (status, values)
+    }
+}
+
+/// The Model Exchange functions that fill an array of Reals of a given length.
+type RealsGetter = unsafe extern "C" fn(fmi2Component, *mut fmi2Real, usize) -> fmi2Status;
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        // SAFETY: the instance is live and freed once.
+        unsafe { (self.api.fmi2FreeInstance)(self.c) };
+    }
+}
+
+/// The calls the scenario and the fuzz targets make with buffers and slots
+/// of their own.
+impl Instance {
+    /// `fmi2GetFMUstate` into the slot `state`: a new state if it is null,
+    /// else the state it holds overwritten.
+    pub fn get_state_into(&self, state: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: a live instance and a writable slot; the FMU checks its content.
+        unsafe { (self.api.fmi2GetFMUstate)(self.c, state) }
+    }
+
+    /// `fmi2SerializedFMUstateSize` of `state`.
+    pub fn serialized_size(&self, state: fmi2FMUstate) -> (fmi2Status, usize) {
+        let mut size = 0usize;
+        // SAFETY: a live instance and a place for the size; the FMU checks the state.
+        let status = unsafe { (self.api.fmi2SerializedFMUstateSize)(self.c, state, &mut size) };
+        (status, size)
+    }
+
+    /// `fmi2SerializeFMUstate` of `state` into `bytes`, whose length is the
+    /// size announced.
+    pub fn serialize_into(&self, state: fmi2FMUstate, bytes: &mut [u8]) -> fmi2Status {
+        // SAFETY: a live instance and `bytes.len()` writable bytes.
+        unsafe {
+            (self.api.fmi2SerializeFMUstate)(
+                self.c,
+                state,
+                bytes.as_mut_ptr().cast::<fmi2Byte>(),
+                bytes.len(),
+            )
+        }
+    }
+
+    /// `fmi2DeSerializeFMUstate` of `bytes` into the slot `state`.
+    pub fn deserialize_into(&self, bytes: &[u8], state: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: `bytes.len()` readable bytes and a writable slot.
+        unsafe {
+            (self.api.fmi2DeSerializeFMUstate)(
+                self.c,
+                bytes.as_ptr().cast::<fmi2Byte>(),
+                bytes.len(),
+                state,
+            )
+        }
+    }
+
+    /// `fmi2GetDirectionalDerivative` of `unknowns` along the seed `seed` of
+    /// `knowns`, into `derivatives`.
+    pub fn get_directional_derivative(
+        &self,
+        unknowns: &[fmi2ValueReference],
+        knowns: &[fmi2ValueReference],
+        seed: &[f64],
+        derivatives: &mut [f64],
+    ) -> fmi2Status {
+        assert_eq!(knowns.len(), seed.len(), "a seed per known");
+        assert_eq!(unknowns.len(), derivatives.len(), "a place per unknown");
+        // SAFETY: two arrays of `unknowns.len()` and two of `knowns.len()` elements.
+        unsafe {
+            (self.api.fmi2GetDirectionalDerivative)(
+                self.c,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                knowns.as_ptr(),
+                knowns.len(),
+                seed.as_ptr(),
+                derivatives.as_mut_ptr(),
+            )
+        }
+    }
+
+    /// `fmi2DoStep` with `noSetFMUStatePriorToCurrentPoint` of the caller's choice.
+    pub fn do_step_with(&self, t: f64, h: f64, no_set_prior: bool) -> fmi2Status {
+        // SAFETY: a live instance.
+        unsafe { (self.api.fmi2DoStep)(self.c, t, h, no_set_prior.into()) }
+    }
+
+    /// The time `fmi2GetRealStatus(fmi2LastSuccessfulTime)` gives, if it gives one.
+    pub fn last_successful_time(&self) -> (fmi2Status, f64) {
+        let mut t = f64::NAN;
+        // SAFETY: a live instance and a place for the time.
+        let status =
+            unsafe { (self.api.fmi2GetRealStatus)(self.c, fmi2LastSuccessfulTime, &mut t) };
+        (status, t)
+    }
+}

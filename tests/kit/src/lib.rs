@@ -1,0 +1,34 @@
+//! What the FMU's tests, fuzz targets and leak check share, written once:
+//!
+//! - [`fmi2`]: the FMI 2.0 C types and [`fmi2::Api`], every function of
+//!   both interfaces resolved by its symbol name, from the packaged binary
+//!   (what any C importer sees) or linked in-process (the fuzz targets);
+//! - [`package`]: the packaged FMU, its binary and its model description
+//!   ([`model_description`], the kit's one reader of it);
+//! - [`logger`]: the recording logger, the one place that reads the
+//!   variadic C logger as a fixed-argument function;
+//! - [`instance`]: one instance with its log, freed on drop;
+//! - [`scenario`]: what an importer does with every function, one cycle at a
+//!   time, which the leak check repeats under valgrind.
+//!
+//! Nothing here uses the FMU crate's Rust types: the kit sees the FMU through
+//! its C ABI only.
+
+#![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
+// The harness hands the FMU pointers it handed out, or deliberately foreign,
+// freed or null ones, which the FMU must look up rather than read through;
+// that is what the tests check, so these calls are safe functions.
+#![allow(clippy::not_unsafe_ptr_arg_deref)]
+
+pub mod fmi2;
+pub mod instance;
+pub mod logger;
+pub mod model_description;
+pub mod package;
+pub mod scenario;
+
+pub use fmi2::*;
+pub use instance::Instance;
+pub use logger::{Log, Message, callbacks, text};
+pub use model_description::{ModelDescription, Variable};
+pub use package::{Fmu, api, fmu_path, model, ni, nx, packaged, packaged_file, vr};
