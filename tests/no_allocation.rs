@@ -12,8 +12,10 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::ffi::{CString, c_int};
+use std::ffi::CString;
 use std::ptr::{null, null_mut};
+
+use fmu_test_kit::Log;
 
 use singletrack::fmi2::exports::*;
 use singletrack::fmi2::types::*;
@@ -78,26 +80,18 @@ fn allocations_of(body: impl FnOnce()) -> u64 {
     ALLOCATIONS.with(Cell::get)
 }
 
-/// A logger that would be called with every message; with debug logging off
-/// the stepping path must not even format one.
-extern "C" fn ignore(
-    _environment: fmi2ComponentEnvironment,
-    _instance: fmi2String,
-    _status: c_int,
-    _category: fmi2String,
-    _format: fmi2String,
-    _message: fmi2String,
-) {
-}
-
 fn ok(status: fmi2Status) {
     assert_eq!(status, fmi2OK);
 }
 
-/// An instance initialised at t = 0 with `start` values, freed on drop.
+/// An instance initialised at t = 0 with `start` values, freed on drop. Its
+/// logger is the test kit's recording one: with debug logging off the
+/// stepping path must not even format a message, and recording one would
+/// allocate.
 struct Fmu {
     c: fmi2Component,
     time: f64,
+    log: Box<Log>,
 }
 
 impl Fmu {
@@ -108,27 +102,19 @@ impl Fmu {
     /// Initialised as an instance of `fmu_type`: a Model Exchange one is then
     /// in event mode.
     fn initialized_as(fmu_type: fmi2Type, start: &[(fmi2ValueReference, f64)]) -> Self {
-        type Fixed = extern "C" fn(
-            fmi2ComponentEnvironment,
-            fmi2String,
-            c_int,
-            fmi2String,
-            fmi2String,
-            fmi2String,
-        );
-        // SAFETY: the FMU calls its logger with one string argument after the
-        // format; the variadic signature and this fixed one pass it the same
-        // way on the 64-bit Linux targets the FMU is built for.
-        let logger = unsafe { std::mem::transmute::<Fixed, fmi2CallbackLogger>(ignore) };
+        let log = Box::new(Log::default());
+        let recording = fmu_test_kit::callbacks(&log);
+        // The same C layout, field by field.
         let callbacks = fmi2CallbackFunctions {
-            logger: Some(logger),
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: null_mut(),
+            logger: recording.logger,
+            allocateMemory: recording.allocateMemory,
+            freeMemory: recording.freeMemory,
+            stepFinished: recording.stepFinished,
+            componentEnvironment: recording.componentEnvironment,
         };
         let guid = CString::new(GUID).unwrap();
-        // SAFETY: valid strings and callbacks; the instance is freed on drop.
+        // SAFETY: valid strings and callbacks; the instance is freed on drop,
+        // before its log.
         let c = unsafe {
             fmi2Instantiate(
                 c"no allocation".as_ptr(),
@@ -150,7 +136,7 @@ impl Fmu {
             }
             ok(fmi2ExitInitializationMode(c));
         }
-        Self { c, time: 0.0 }
+        Self { c, time: 0.0, log }
     }
 }
 
@@ -213,6 +199,7 @@ fn allocations_while_driving(
     });
     fmu.time = time;
     assert!(values.iter().all(|v| v.is_finite()));
+    assert!(fmu.log.is_empty(), "logged {:?}", fmu.log.messages());
     allocations
 }
 
@@ -312,6 +299,7 @@ fn a_model_exchange_solver_loop_through_a_stop_allocates_nothing() {
     // SAFETY: a live instance and an array of six.
     ok(unsafe { fmi2GetContinuousStates(c, x.as_mut_ptr(), x.len()) });
     assert_eq!(x[2], 0.0, "and stays at rest");
+    assert!(fmu.log.is_empty(), "logged {:?}", fmu.log.messages());
     assert_eq!(allocations, 0);
 }
 

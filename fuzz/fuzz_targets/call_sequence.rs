@@ -22,13 +22,10 @@ use std::ffi::{c_char, c_int, c_void};
 use std::ptr::{null, null_mut};
 
 use arbitrary::Arbitrary;
+use fmu_test_kit::*;
 use libfuzzer_sys::fuzz_target;
-use singletrack::fmi2::exports::*;
-use singletrack::fmi2::types::*;
-use singletrack::interface::{CONTINUOUS_STATES, GUID, NUMBER_OF_EVENT_INDICATORS, VARIABLES};
 
-use common::{Fmu, assert_valid, callbacks, real_vrs};
-use fmi2Status::{fmi2Error, fmi2OK};
+use common::{Invariants, api, assert_valid, continuous_state_vrs, model, real_vrs};
 
 /// A value reference: one of the variables', or any number.
 #[derive(Arbitrary, Debug, Clone, Copy)]
@@ -40,7 +37,9 @@ enum Vr {
 impl Vr {
     fn resolve(self) -> u32 {
         match self {
-            Vr::Variable(i) => VARIABLES[usize::from(i) % VARIABLES.len()].value_reference,
+            Vr::Variable(i) => {
+                model().variables[usize::from(i) % model().variables.len()].value_reference
+            }
             Vr::Number(n) => n,
         }
     }
@@ -59,7 +58,7 @@ impl Real {
             Real::Bits(x) => x,
             Real::InRange(u) => {
                 let u = f64::from(u) / 255.0;
-                let v = VARIABLES.iter().find(|v| v.value_reference == vr);
+                let v = model().variables.iter().find(|v| v.value_reference == vr);
                 match v.map(|v| (v.min, v.max, v.start)) {
                     Some((Some(min), Some(max), _)) => min + u * (max - min),
                     Some((_, _, Some(start))) if start != 0.0 => start * (0.5 + 1.5 * u),
@@ -244,8 +243,8 @@ struct Input {
 /// The instance under test and what the sequence has collected.
 struct Run {
     model_exchange: bool,
-    fmu: Fmu,
-    other: Fmu,
+    fmu: Instance,
+    other: Instance,
     foreign: fmi2FMUstate,
     foreign_bytes: Vec<u8>,
     states: Vec<fmi2FMUstate>,
@@ -286,7 +285,7 @@ impl Run {
     fn make(&mut self, on_null: bool, call: &Call) {
         let c = if on_null { null_mut() } else { self.fmu.c };
         let now = self.fmu.time();
-        self.fmu.clear_log();
+        self.fmu.log.clear();
         let status = self.invoke(c, call, now);
         let Some(status) = status else { return };
         assert_valid(status);
@@ -311,11 +310,14 @@ impl Run {
         unsafe {
             Some(match call {
                 Call::GetTypesPlatform => {
-                    assert_eq!(std::ffi::CStr::from_ptr(fmi2GetTypesPlatform()), c"default");
+                    assert_eq!(
+                        std::ffi::CStr::from_ptr((api().fmi2GetTypesPlatform)()),
+                        c"default"
+                    );
                     return None;
                 }
                 Call::GetVersion => {
-                    assert_eq!(std::ffi::CStr::from_ptr(fmi2GetVersion()), c"2.0");
+                    assert_eq!(std::ffi::CStr::from_ptr((api().fmi2GetVersion)()), c"2.0");
                     return None;
                 }
                 Call::SetDebugLogging(on, categories) => {
@@ -332,27 +334,30 @@ impl Run {
                                 .iter()
                                 .map(|i| names[usize::from(*i) % names.len()].as_ptr())
                                 .collect();
-                            fmi2SetDebugLogging(
+                            (api().fmi2SetDebugLogging)(
                                 c,
                                 c_int::from(*on),
                                 p.len(),
                                 if p.is_empty() { null() } else { p.as_ptr() },
                             )
                         }
-                        Categories::NullArray(n) => {
-                            fmi2SetDebugLogging(c, c_int::from(*on), usize::from(*n), null())
-                        }
+                        Categories::NullArray(n) => (api().fmi2SetDebugLogging)(
+                            c,
+                            c_int::from(*on),
+                            usize::from(*n),
+                            null(),
+                        ),
                     }
                 }
                 Call::Instantiate(fmu_type, right_guid, with_logger) => {
-                    let log = Box::new(common::Log::default());
+                    let log = Box::new(Log::default());
                     let functions = callbacks(&log);
                     let guid = if *right_guid {
-                        std::ffi::CString::new(GUID).unwrap()
+                        std::ffi::CString::new(model().guid.as_str()).unwrap()
                     } else {
                         c"{not-this-fmu}".into()
                     };
-                    let other = fmi2Instantiate(
+                    let other = (api().fmi2Instantiate)(
                         c"second".as_ptr(),
                         *fmu_type,
                         guid.as_ptr(),
@@ -367,24 +372,19 @@ impl Run {
                     assert_eq!(
                         other.is_null(),
                         !valid,
-                        "fmi2Instantiate({fmu_type}, right GUID: {right_guid})"
+                        "(api().fmi2Instantiate)({fmu_type}, right GUID: {right_guid})"
                     );
                     if other.is_null() && *with_logger {
-                        assert!(
-                            log.lock()
-                                .unwrap()
-                                .iter()
-                                .any(|(s, _)| *s == fmi2Error as c_int)
-                        );
+                        assert!(log.has_error(), "a refused fmi2Instantiate logs why");
                     }
-                    fmi2FreeInstance(other);
+                    (api().fmi2FreeInstance)(other);
                     return None;
                 }
                 Call::FreeInstanceNull => {
-                    fmi2FreeInstance(null_mut());
+                    (api().fmi2FreeInstance)(null_mut());
                     return None;
                 }
-                Call::SetupExperiment(tolerance, start, stop) => fmi2SetupExperiment(
+                Call::SetupExperiment(tolerance, start, stop) => (api().fmi2SetupExperiment)(
                     c,
                     c_int::from(tolerance.is_some()),
                     tolerance.unwrap_or(0.0),
@@ -392,14 +392,19 @@ impl Run {
                     c_int::from(stop.is_some()),
                     stop.unwrap_or(0.0),
                 ),
-                Call::EnterInitializationMode => fmi2EnterInitializationMode(c),
-                Call::ExitInitializationMode => fmi2ExitInitializationMode(c),
-                Call::Terminate => fmi2Terminate(c),
-                Call::Reset => fmi2Reset(c),
+                Call::EnterInitializationMode => (api().fmi2EnterInitializationMode)(c),
+                Call::ExitInitializationMode => (api().fmi2ExitInitializationMode)(c),
+                Call::Terminate => (api().fmi2Terminate)(c),
+                Call::Reset => (api().fmi2Reset)(c),
                 Call::GetAllReals => {
                     if c.is_null() {
                         let mut values = vec![0.0; real_vrs().len()];
-                        fmi2GetReal(c, real_vrs().as_ptr(), values.len(), values.as_mut_ptr())
+                        (api().fmi2GetReal)(
+                            c,
+                            real_vrs().as_ptr(),
+                            values.len(),
+                            values.as_mut_ptr(),
+                        )
                     } else {
                         self.fmu.assert_reals_finite_if_ok()
                     }
@@ -408,11 +413,11 @@ impl Run {
                     let vrs: Vec<u32> = vrs.iter().map(|v| v.resolve()).collect();
                     let mut values = vec![f64::NAN; vrs.len()];
                     let (v, out) = arrays_of(&vrs, values.as_mut_ptr(), *arrays);
-                    let status = fmi2GetReal(c, v, vrs.len(), out);
+                    let status = (api().fmi2GetReal)(c, v, vrs.len(), out);
                     if status == fmi2OK && !out.is_null() {
                         assert!(
                             values.iter().all(|x| x.is_finite()),
-                            "fmi2GetReal({vrs:?}) gave {values:?} with fmi2OK"
+                            "(api().fmi2GetReal)({vrs:?}) gave {values:?} with fmi2OK"
                         );
                     }
                     status
@@ -421,19 +426,19 @@ impl Run {
                     let vrs: Vec<u32> = vrs.iter().map(|v| v.resolve()).collect();
                     let mut values = vec![0; vrs.len()];
                     let (v, out) = arrays_of(&vrs, values.as_mut_ptr(), *arrays);
-                    fmi2GetInteger(c, v, vrs.len(), out)
+                    (api().fmi2GetInteger)(c, v, vrs.len(), out)
                 }
                 Call::GetBoolean(vrs, arrays) => {
                     let vrs: Vec<u32> = vrs.iter().map(|v| v.resolve()).collect();
                     let mut values = vec![0; vrs.len()];
                     let (v, out) = arrays_of(&vrs, values.as_mut_ptr(), *arrays);
-                    fmi2GetBoolean(c, v, vrs.len(), out)
+                    (api().fmi2GetBoolean)(c, v, vrs.len(), out)
                 }
                 Call::GetString(vrs, arrays) => {
                     let vrs: Vec<u32> = vrs.iter().map(|v| v.resolve()).collect();
                     let mut values: Vec<fmi2String> = vec![null(); vrs.len()];
                     let (v, out) = arrays_of(&vrs, values.as_mut_ptr(), *arrays);
-                    fmi2GetString(c, v, vrs.len(), out)
+                    (api().fmi2GetString)(c, v, vrs.len(), out)
                 }
                 Call::SetReal(pairs, arrays) => {
                     let vrs: Vec<u32> = pairs.iter().map(|(v, _)| v.resolve()).collect();
@@ -443,30 +448,30 @@ impl Run {
                         .map(|((_, x), vr)| x.resolve(*vr))
                         .collect();
                     let (v, input) = arrays_of(&vrs, values.as_mut_ptr(), *arrays);
-                    fmi2SetReal(c, v, vrs.len(), input)
+                    (api().fmi2SetReal)(c, v, vrs.len(), input)
                 }
                 Call::SetInteger(pairs, arrays) => {
                     let vrs: Vec<u32> = pairs.iter().map(|(v, _)| v.resolve()).collect();
                     let mut values: Vec<i32> = pairs.iter().map(|(_, x)| *x).collect();
                     let (v, input) = arrays_of(&vrs, values.as_mut_ptr(), *arrays);
-                    fmi2SetInteger(c, v, vrs.len(), input)
+                    (api().fmi2SetInteger)(c, v, vrs.len(), input)
                 }
                 Call::SetBoolean(pairs, arrays) => {
                     let vrs: Vec<u32> = pairs.iter().map(|(v, _)| v.resolve()).collect();
                     let mut values: Vec<c_int> = pairs.iter().map(|(_, x)| *x).collect();
                     let (v, input) = arrays_of(&vrs, values.as_mut_ptr(), *arrays);
-                    fmi2SetBoolean(c, v, vrs.len(), input)
+                    (api().fmi2SetBoolean)(c, v, vrs.len(), input)
                 }
                 Call::SetString(vrs, arrays) => {
                     let vrs: Vec<u32> = vrs.iter().map(|v| v.resolve()).collect();
                     let mut values: Vec<fmi2String> = vec![c"text".as_ptr(); vrs.len()];
                     let (v, input) = arrays_of(&vrs, values.as_mut_ptr(), *arrays);
-                    fmi2SetString(c, v, vrs.len(), input)
+                    (api().fmi2SetString)(c, v, vrs.len(), input)
                 }
                 Call::GetFMUstate(slot) => {
                     let content = self.slot(*slot);
                     let mut held = content.unwrap_or(null_mut());
-                    let status = fmi2GetFMUstate(
+                    let status = (api().fmi2GetFMUstate)(
                         c,
                         if content.is_some() {
                             &mut held
@@ -479,11 +484,11 @@ impl Run {
                     }
                     status
                 }
-                Call::SetFMUstate(state) => fmi2SetFMUstate(c, self.state(*state)),
+                Call::SetFMUstate(state) => (api().fmi2SetFMUstate)(c, self.state(*state)),
                 Call::FreeFMUstate(slot) => {
                     let content = self.slot(*slot);
                     let mut held = content.unwrap_or(null_mut());
-                    let status = fmi2FreeFMUstate(
+                    let status = (api().fmi2FreeFMUstate)(
                         c,
                         if content.is_some() {
                             &mut held
@@ -498,7 +503,7 @@ impl Run {
                 }
                 Call::SerializedFMUstateSize(state, null_size) => {
                     let mut size = 0;
-                    fmi2SerializedFMUstateSize(
+                    (api().fmi2SerializedFMUstateSize)(
                         c,
                         self.state(*state),
                         if *null_size { null_mut() } else { &mut size },
@@ -510,7 +515,7 @@ impl Run {
                         .len()
                         .saturating_add_signed(isize::from(*size_error));
                     let mut bytes = vec![0u8; size];
-                    let status = fmi2SerializeFMUstate(
+                    let status = (api().fmi2SerializeFMUstate)(
                         c,
                         self.state(*state),
                         bytes.as_mut_ptr().cast::<c_char>(),
@@ -554,7 +559,7 @@ impl Run {
                         .map_or(null(), |d| d.as_ptr().cast::<c_char>());
                     let content = self.slot(*slot);
                     let mut held = content.unwrap_or(null_mut());
-                    let status = fmi2DeSerializeFMUstate(
+                    let status = (api().fmi2DeSerializeFMUstate)(
                         c,
                         pointer,
                         size,
@@ -575,7 +580,7 @@ impl Run {
                     let seed = vec![1.0; k.len()];
                     let mut out = vec![0.0; u.len()];
                     let valid = *arrays == Arrays::Valid;
-                    fmi2GetDirectionalDerivative(
+                    (api().fmi2GetDirectionalDerivative)(
                         c,
                         if valid { u.as_ptr() } else { null() },
                         u.len(),
@@ -592,9 +597,9 @@ impl Run {
                     let mut values = vec![0.0; vrs.len()];
                     let (v, out) = arrays_of(&vrs, values.as_mut_ptr(), *arrays);
                     if let Call::SetRealInputDerivatives(..) = call {
-                        fmi2SetRealInputDerivatives(c, v, vrs.len(), orders.as_ptr(), out)
+                        (api().fmi2SetRealInputDerivatives)(c, v, vrs.len(), orders.as_ptr(), out)
                     } else {
-                        fmi2GetRealOutputDerivatives(c, v, vrs.len(), orders.as_ptr(), out)
+                        (api().fmi2GetRealOutputDerivatives)(c, v, vrs.len(), orders.as_ptr(), out)
                     }
                 }
                 Call::DoStep(time, step, no_set_prior) => {
@@ -604,20 +609,28 @@ impl Run {
                         Time::Off(offset) => now + offset,
                         Time::Bits(t) => *t,
                     };
-                    fmi2DoStep(c, t, step.value(), c_int::from(*no_set_prior))
+                    (api().fmi2DoStep)(c, t, step.value(), c_int::from(*no_set_prior))
                 }
-                Call::CancelStep => fmi2CancelStep(c),
+                Call::CancelStep => (api().fmi2CancelStep)(c),
                 Call::GetStatus(kind, null_value) => {
                     let mut value = fmi2OK;
-                    fmi2GetStatus(c, *kind, if *null_value { null_mut() } else { &mut value })
+                    (api().fmi2GetStatus)(
+                        c,
+                        *kind,
+                        if *null_value { null_mut() } else { &mut value },
+                    )
                 }
                 Call::GetRealStatus(kind, null_value) => {
                     let mut value = 0.0;
-                    fmi2GetRealStatus(c, *kind, if *null_value { null_mut() } else { &mut value })
+                    (api().fmi2GetRealStatus)(
+                        c,
+                        *kind,
+                        if *null_value { null_mut() } else { &mut value },
+                    )
                 }
                 Call::GetIntegerStatus(kind, null_value) => {
                     let mut value = 0;
-                    fmi2GetIntegerStatus(
+                    (api().fmi2GetIntegerStatus)(
                         c,
                         *kind,
                         if *null_value { null_mut() } else { &mut value },
@@ -625,7 +638,7 @@ impl Run {
                 }
                 Call::GetBooleanStatus(kind, null_value) => {
                     let mut value = 0;
-                    fmi2GetBooleanStatus(
+                    (api().fmi2GetBooleanStatus)(
                         c,
                         *kind,
                         if *null_value { null_mut() } else { &mut value },
@@ -633,12 +646,16 @@ impl Run {
                 }
                 Call::GetStringStatus(kind, null_value) => {
                     let mut value = null();
-                    fmi2GetStringStatus(c, *kind, if *null_value { null_mut() } else { &mut value })
+                    (api().fmi2GetStringStatus)(
+                        c,
+                        *kind,
+                        if *null_value { null_mut() } else { &mut value },
+                    )
                 }
-                Call::EnterEventMode => fmi2EnterEventMode(c),
+                Call::EnterEventMode => (api().fmi2EnterEventMode)(c),
                 Call::NewDiscreteStates(null_info) => {
                     let mut info = std::mem::MaybeUninit::<fmi2EventInfo>::zeroed();
-                    fmi2NewDiscreteStates(
+                    (api().fmi2NewDiscreteStates)(
                         c,
                         if *null_info {
                             null_mut()
@@ -647,10 +664,10 @@ impl Run {
                         },
                     )
                 }
-                Call::EnterContinuousTimeMode => fmi2EnterContinuousTimeMode(c),
+                Call::EnterContinuousTimeMode => (api().fmi2EnterContinuousTimeMode)(c),
                 Call::CompletedIntegratorStep(nulls) => {
                     let (mut enter, mut terminate) = (fmi2False, fmi2False);
-                    fmi2CompletedIntegratorStep(
+                    (api().fmi2CompletedIntegratorStep)(
                         c,
                         fmi2True,
                         if nulls & 1 != 0 {
@@ -665,14 +682,14 @@ impl Run {
                         },
                     )
                 }
-                Call::SetTime(t) => fmi2SetTime(c, *t),
+                Call::SetTime(t) => (api().fmi2SetTime)(c, *t),
                 Call::SetContinuousStates(values, null_array) => {
                     let x: Vec<f64> = values
                         .iter()
-                        .zip(CONTINUOUS_STATES.iter().cycle())
+                        .zip(continuous_state_vrs().iter().cycle())
                         .map(|(x, vr)| x.resolve(*vr))
                         .collect();
-                    fmi2SetContinuousStates(
+                    (api().fmi2SetContinuousStates)(
                         c,
                         if *null_array { null() } else { x.as_ptr() },
                         x.len(),
@@ -686,14 +703,20 @@ impl Run {
                         unsafe extern "C" fn(fmi2Component, *mut fmi2Real, usize) -> fmi2Status,
                         usize,
                     ) = match call {
-                        Call::GetDerivatives(..) => (fmi2GetDerivatives, CONTINUOUS_STATES.len()),
-                        Call::GetEventIndicators(..) => {
-                            (fmi2GetEventIndicators, NUMBER_OF_EVENT_INDICATORS)
+                        Call::GetDerivatives(..) => {
+                            (api().fmi2GetDerivatives, continuous_state_vrs().len())
                         }
+                        Call::GetEventIndicators(..) => (
+                            api().fmi2GetEventIndicators,
+                            model().number_of_event_indicators,
+                        ),
                         Call::GetContinuousStates(..) => {
-                            (fmi2GetContinuousStates, CONTINUOUS_STATES.len())
+                            (api().fmi2GetContinuousStates, continuous_state_vrs().len())
                         }
-                        _ => (fmi2GetNominalsOfContinuousStates, CONTINUOUS_STATES.len()),
+                        _ => (
+                            api().fmi2GetNominalsOfContinuousStates,
+                            continuous_state_vrs().len(),
+                        ),
                     };
                     let n = right.saturating_add_signed(isize::from(*off));
                     let mut values = vec![f64::NAN; n];
@@ -733,11 +756,10 @@ fn arrays_of<T>(vrs: &[u32], values: *mut T, arrays: Arrays) -> (*const u32, *mu
 }
 
 fuzz_target!(|input: Input| {
-    let other = Fmu::initialized();
+    let other = common::initialized();
     let foreign_bytes = other.serialized_state();
     let mut foreign = null_mut();
-    // SAFETY: a live instance and a place for the state.
-    assert_eq!(unsafe { fmi2GetFMUstate(other.c, &mut foreign) }, fmi2OK);
+    assert_eq!(other.get_state_into(&mut foreign), fmi2OK);
     let fmu_type = if input.model_exchange {
         fmi2ModelExchange
     } else {
@@ -745,7 +767,7 @@ fuzz_target!(|input: Input| {
     };
     let mut run = Run {
         model_exchange: input.model_exchange,
-        fmu: Fmu::instantiate_as(fmu_type, input.logging_on),
+        fmu: common::instance(fmu_type, input.logging_on),
         other,
         foreign,
         foreign_bytes,
@@ -771,9 +793,5 @@ fuzz_target!(|input: Input| {
         run.make(*on_null, call);
     }
     run.make(false, &Call::GetAllReals);
-    // SAFETY: the other instance's live state, freed once.
-    assert_eq!(
-        unsafe { fmi2FreeFMUstate(run.other.c, &mut run.foreign) },
-        fmi2OK
-    );
+    assert_eq!(run.other.free_state(&mut run.foreign), fmi2OK);
 });

@@ -1,178 +1,122 @@
-//! What both fuzz targets share: an instance of the FMU, called through its
-//! exported `extern "C"` functions in-process, with a logger that records
-//! every message, and the invariants every call must keep.
+//! What both fuzz targets share: the FMU crate linked in-process (so that
+//! libFuzzer sees its coverage) and called through its C ABI as the test
+//! kit's `Api::linked` resolves it, instances with the kit's recording
+//! logger, and the invariants every call must keep.
 
-use std::ffi::{CStr, c_char, c_int, c_void};
-use std::ptr::{null, null_mut};
-use std::sync::{Mutex, OnceLock};
+// Each target compiles this module and uses a different part of it.
+#![allow(dead_code)]
 
-use singletrack::fmi2::exports::*;
-use singletrack::fmi2::types::*;
-use singletrack::interface::{GUID, Kind, VARIABLES};
+use std::ptr::null_mut;
+use std::sync::OnceLock;
 
-use fmi2Status::{fmi2Error, fmi2OK};
+use fmu_test_kit::{
+    Api, Fmu, Instance, ModelDescription, STATUSES, fmi2CoSimulation, fmi2Error,
+    fmi2LastSuccessfulTime, fmi2OK, fmi2Status,
+};
+use std::ffi::c_int;
 
-/// Messages one instance logged: (status, text).
-pub type Log = Mutex<Vec<(c_int, String)>>;
+// The exported functions that `Api::linked` resolves by name are the FMU crate's.
+use singletrack as _;
 
-fn text(s: *const c_char) -> String {
-    if s.is_null() {
-        return String::new();
-    }
-    // SAFETY: the FMU passes NUL-terminated strings that live during the call.
-    unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned()
+/// The FMU crate linked into this fuzz target.
+pub fn fmu() -> &'static Fmu {
+    fmu_test_kit::package::linked()
 }
 
-/// Records a message. The FMU calls the logger with the format `"%s"` and one
-/// string argument; on the platforms below, variadic and fixed arguments of
-/// pointer type are passed the same way, so the one argument can be read as a
-/// fixed parameter, as a C logger's `va_arg` reads it.
-extern "C" fn record(
-    environment: fmi2ComponentEnvironment,
-    _instance: fmi2String,
-    status: c_int,
-    _category: fmi2String,
-    format: fmi2String,
-    message: fmi2String,
-) {
-    // SAFETY: the environment is the `Log` given to fmi2Instantiate, which
-    // outlives the instance.
-    let log = unsafe { &*environment.cast::<Log>() };
-    assert_eq!(
-        text(format),
-        "%s",
-        "a message must be the argument of \"%s\""
-    );
-    log.lock().unwrap().push((status, text(message)));
+pub fn api() -> &'static Api {
+    &fmu().api
 }
 
-#[cfg(not(all(
-    target_os = "linux",
-    any(target_arch = "x86_64", target_arch = "aarch64")
-)))]
-compile_error!("the recording logger relies on the Linux x86-64/AArch64 calling convention");
-
-/// Callbacks whose logger records into `log`.
-pub fn callbacks(log: &Log) -> fmi2CallbackFunctions {
-    type Fixed = extern "C" fn(
-        fmi2ComponentEnvironment,
-        fmi2String,
-        c_int,
-        fmi2String,
-        fmi2String,
-        fmi2String,
-    );
-    // SAFETY: see `record`: with one string argument after the format, the
-    // variadic and the fixed signature pass their arguments identically here.
-    let logger = unsafe { std::mem::transmute::<Fixed, fmi2CallbackLogger>(record) };
-    fmi2CallbackFunctions {
-        logger: Some(logger),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::from_ref(log).cast_mut().cast::<c_void>(),
-    }
+pub fn model() -> &'static ModelDescription {
+    &fmu().model
 }
 
 /// The value references of every Real variable.
 pub fn real_vrs() -> &'static [u32] {
     static VRS: OnceLock<Vec<u32>> = OnceLock::new();
     VRS.get_or_init(|| {
-        VARIABLES
+        model()
+            .variables
             .iter()
-            .filter(|v| v.kind == Kind::Real)
+            .filter(|v| v.kind == "Real")
             .map(|v| v.value_reference)
             .collect()
     })
 }
 
-/// Panics unless `status` is one of the six values of `fmi2Status`. In
-/// process the status is a Rust enum, so this holds by its type; the check
-/// says what an importer relies on.
+/// The value references of the continuous states, in the order of the state vector.
+pub fn continuous_state_vrs() -> &'static [u32] {
+    static VRS: OnceLock<Vec<u32>> = OnceLock::new();
+    VRS.get_or_init(|| {
+        model()
+            .continuous_states()
+            .iter()
+            .map(|v| v.value_reference)
+            .collect()
+    })
+}
+
+/// Panics unless `status` is one of the six values of `fmi2Status`.
 pub fn assert_valid(status: fmi2Status) {
-    assert!((0..=5).contains(&(status as c_int)), "{status:?}");
+    assert!(STATUSES.contains(&status), "{status} is no fmi2Status");
 }
 
-/// One instance with a recording logger; freed on drop.
-pub struct Fmu {
-    pub c: fmi2Component,
-    pub log: Box<Log>,
+/// An instance of this FMU's GUID for `fmu_type`, `fmi2ModelExchange` or
+/// `fmi2CoSimulation`.
+pub fn instance(fmu_type: c_int, logging_on: bool) -> Instance {
+    Instance::of(fmu(), "fuzz", fmu_type, &model().guid, logging_on)
+        .unwrap_or_else(|log| panic!("fmi2Instantiate: {log:?}"))
 }
 
-impl Fmu {
-    /// A Co-Simulation instance of this FMU's GUID.
-    pub fn instantiate(logging_on: bool) -> Fmu {
-        Fmu::instantiate_as(fmi2CoSimulation, logging_on)
-    }
+/// A Co-Simulation instance initialised with the default experiment, at t = 0.
+pub fn initialized() -> Instance {
+    let fmu = instance(fmi2CoSimulation, false);
+    assert_eq!(fmu.setup_experiment(None, 0.0, None), fmi2OK);
+    assert_eq!(fmu.enter_initialization_mode(), fmi2OK);
+    assert_eq!(fmu.exit_initialization_mode(), fmi2OK);
+    fmu
+}
 
-    /// An instance of this FMU's GUID for `fmu_type`, `fmi2ModelExchange` or
-    /// `fmi2CoSimulation`.
-    pub fn instantiate_as(fmu_type: fmi2Type, logging_on: bool) -> Fmu {
-        let log = Box::new(Log::default());
-        let functions = callbacks(&log);
-        let guid = std::ffi::CString::new(GUID).unwrap();
-        // SAFETY: valid strings and callbacks; `log` outlives the instance.
-        let c = unsafe {
-            fmi2Instantiate(
-                c"fuzz".as_ptr(),
-                fmu_type,
-                guid.as_ptr(),
-                null(),
-                &functions,
-                fmi2False,
-                if logging_on { fmi2True } else { fmi2False },
-            )
-        };
-        assert!(!c.is_null(), "fmi2Instantiate: {:?}", log.lock().unwrap());
-        Fmu { c, log }
-    }
-
-    /// Instantiated and initialised with the default experiment, at t = 0.
-    pub fn initialized() -> Fmu {
-        let fmu = Fmu::instantiate(false);
-        // SAFETY: a live instance.
-        unsafe {
-            assert_eq!(
-                fmi2SetupExperiment(fmu.c, fmi2False, 0.0, 0.0, fmi2False, 0.0),
-                fmi2OK
-            );
-            assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2OK);
-            assert_eq!(fmi2ExitInitializationMode(fmu.c), fmi2OK);
-        }
-        fmu
-    }
-
-    pub fn clear_log(&self) {
-        self.log.lock().unwrap().clear();
-    }
-
+/// The checks every call's answer must pass.
+pub trait Invariants {
     /// Panics unless `status` is valid and, if it is `fmi2Error`, a message
     /// with status `fmi2Error` was logged since the log was last cleared.
-    pub fn check(&self, call: &dyn std::fmt::Debug, status: fmi2Status) {
+    fn check(&self, call: &dyn std::fmt::Debug, status: fmi2Status);
+
+    /// `fmi2GetReal` of every Real; panics if it returns `fmi2OK` with a
+    /// non-finite value.
+    fn assert_reals_finite_if_ok(&self) -> fmi2Status;
+
+    /// The FMU's time, if `fmi2GetRealStatus(fmi2LastSuccessfulTime)` tells it.
+    fn time(&self) -> Option<f64>;
+
+    /// A new FMU state of this instance, serialized.
+    fn serialized_state(&self) -> Vec<u8>;
+}
+
+impl Invariants for Instance {
+    fn check(&self, call: &dyn std::fmt::Debug, status: fmi2Status) {
         assert_valid(status);
         if status == fmi2Error {
-            let log = self.log.lock().unwrap();
             assert!(
-                log.iter().any(|(s, _)| *s == fmi2Error as c_int),
-                "{call:?} returned fmi2Error without an fmi2Error message; log {log:?}"
+                self.log.has_error(),
+                "{call:?} returned fmi2Error without an fmi2Error message; log {:?}",
+                self.log.messages()
             );
         }
     }
 
-    /// `fmi2GetReal` of every Real; panics if it returns `fmi2OK` with a non-finite value.
-    pub fn assert_reals_finite_if_ok(&self) -> fmi2Status {
-        let vrs = real_vrs();
-        let mut values = vec![f64::NAN; vrs.len()];
-        self.clear_log();
-        // SAFETY: arrays of `vrs.len()` elements.
-        let status = unsafe { fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
+    fn assert_reals_finite_if_ok(&self) -> fmi2Status {
+        self.log.clear();
+        let (status, values) = self.get_reals(real_vrs());
         self.check(&"fmi2GetReal of every Real", status);
         if status == fmi2OK {
-            for (vr, value) in vrs.iter().zip(&values) {
-                let name = VARIABLES
+            for (vr, value) in real_vrs().iter().zip(&values) {
+                let name = &model()
+                    .variables
                     .iter()
                     .find(|v| v.value_reference == *vr)
-                    .unwrap()
+                    .expect("a variable of the description")
                     .name;
                 assert!(
                     value.is_finite(),
@@ -183,11 +127,11 @@ impl Fmu {
         status
     }
 
-    /// The FMU's time, if `fmi2GetRealStatus(fmi2LastSuccessfulTime)` tells it.
-    pub fn time(&self) -> Option<f64> {
+    fn time(&self) -> Option<f64> {
         let mut t = f64::NAN;
         // SAFETY: a live instance and a place for the time.
-        let status = unsafe { fmi2GetRealStatus(self.c, fmi2LastSuccessfulTime, &mut t) };
+        let status =
+            unsafe { (self.api.fmi2GetRealStatus)(self.c, fmi2LastSuccessfulTime, &mut t) };
         assert_valid(status);
         (status == fmi2OK).then(|| {
             assert!(t.is_finite(), "fmi2LastSuccessfulTime = {t}");
@@ -195,29 +139,13 @@ impl Fmu {
         })
     }
 
-    /// A new FMU state of this instance, serialized.
-    pub fn serialized_state(&self) -> Vec<u8> {
-        let mut state = null_mut();
-        let mut size = 0;
-        // SAFETY: a live instance, places for the state and the size, a
-        // buffer of the size the FMU gives.
-        unsafe {
-            assert_eq!(fmi2GetFMUstate(self.c, &mut state), fmi2OK);
-            assert_eq!(fmi2SerializedFMUstateSize(self.c, state, &mut size), fmi2OK);
-            let mut bytes = vec![0u8; size];
-            assert_eq!(
-                fmi2SerializeFMUstate(self.c, state, bytes.as_mut_ptr().cast(), size),
-                fmi2OK
-            );
-            assert_eq!(fmi2FreeFMUstate(self.c, &mut state), fmi2OK);
-            bytes
-        }
-    }
-}
-
-impl Drop for Fmu {
-    fn drop(&mut self) {
-        // SAFETY: the instance is live and freed once.
-        unsafe { fmi2FreeInstance(self.c) };
+    fn serialized_state(&self) -> Vec<u8> {
+        let (status, mut state) = self.get_state();
+        assert_eq!(status, fmi2OK);
+        let (status, bytes) = self.serialize(state);
+        assert_eq!(status, fmi2OK);
+        assert_eq!(self.free_state(&mut state), fmi2OK);
+        assert_eq!(state, null_mut());
+        bytes
     }
 }

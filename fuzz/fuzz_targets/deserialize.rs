@@ -21,27 +21,20 @@ mod common;
 use std::ptr::null_mut;
 use std::sync::OnceLock;
 
+use fmu_test_kit::{fmi2Error, fmi2OK};
 use libfuzzer_sys::fuzz_target;
-use singletrack::fmi2::exports::*;
-use singletrack::fmi2::types::*;
 
-use common::Fmu;
-use fmi2Status::{fmi2Error, fmi2OK};
+use common::{Invariants, initialized, model};
 
 /// A state after a short maneuver: steered, accelerating, a clamped input.
 fn template() -> &'static [u8] {
     static BYTES: OnceLock<Vec<u8>> = OnceLock::new();
     BYTES.get_or_init(|| {
-        let fmu = Fmu::initialized();
-        let vrs = [
-            singletrack::interface::vr::delta,
-            singletrack::interface::vr::phi,
-        ];
-        // SAFETY: arrays of two elements; a live instance.
-        unsafe {
-            fmi2SetReal(fmu.c, vrs.as_ptr(), 2, [0.7, 0.4].as_ptr());
-            assert_eq!(fmi2DoStep(fmu.c, 0.0, 0.05, fmi2True), fmi2OK);
-        }
+        let fmu = initialized();
+        let vrs = ["delta", "phi"].map(|name| model().variable(name).value_reference);
+        // delta is clamped into its range, with a warning.
+        fmu.set_reals(&vrs, &[0.7, 0.4]);
+        assert_eq!(fmu.do_step(0.0, 0.05), fmi2OK);
         fmu.serialized_state()
     })
 }
@@ -69,12 +62,10 @@ fuzz_target!(|data: &[u8]| {
     } else {
         edited_template(mode, rest)
     };
-    let fmu = Fmu::initialized();
-    fmu.clear_log();
+    let fmu = initialized();
+    fmu.log.clear();
     let mut state = null_mut();
-    // SAFETY: `bytes.len()` readable bytes and a place for the state.
-    let status =
-        unsafe { fmi2DeSerializeFMUstate(fmu.c, bytes.as_ptr().cast(), bytes.len(), &mut state) };
+    let status = fmu.deserialize_into(&bytes, &mut state);
     fmu.check(&"fmi2DeSerializeFMUstate", status);
     if status != fmi2OK {
         assert_eq!(status, fmi2Error, "refused with {status:?}");
@@ -82,23 +73,20 @@ fuzz_target!(|data: &[u8]| {
         return;
     }
     assert!(!state.is_null());
-    fmu.clear_log();
-    // SAFETY: a state this instance just handed out.
-    let status = unsafe { fmi2SetFMUstate(fmu.c, state) };
+    fmu.log.clear();
+    let status = fmu.set_state(state);
     assert_eq!(
         status,
         fmi2OK,
         "an accepted state does not set: {:?}",
-        fmu.log.lock().unwrap()
+        fmu.log.messages()
     );
     fmu.assert_reals_finite_if_ok();
     if let Some(t) = fmu.time() {
-        fmu.clear_log();
-        // SAFETY: a live instance.
-        let status = unsafe { fmi2DoStep(fmu.c, t, 0.01, fmi2True) };
+        fmu.log.clear();
+        let status = fmu.do_step(t, 0.01);
         fmu.check(&"fmi2DoStep from the accepted state", status);
         fmu.assert_reals_finite_if_ok();
     }
-    // SAFETY: the state is live and freed once.
-    assert_eq!(unsafe { fmi2FreeFMUstate(fmu.c, &mut state) }, fmi2OK);
+    assert_eq!(fmu.free_state(&mut state), fmi2OK);
 });

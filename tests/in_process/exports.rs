@@ -2,9 +2,11 @@
 //! null pointers, calls in the wrong state, bad values, and the messages
 //! that explain each refusal.
 
-use std::ffi::{CStr, c_char, c_int, c_void};
+use std::ffi::c_int;
 use std::ptr::{null, null_mut};
-use std::sync::Mutex;
+
+use fmu_test_kit::logger::FORMAT_VIOLATION;
+use fmu_test_kit::{Log, Message};
 
 use singletrack::fmi2::exports::*;
 use singletrack::fmi2::types::*;
@@ -12,60 +14,16 @@ use singletrack::interface::{GUID, vr};
 
 use fmi2Status::{fmi2Discard, fmi2Error, fmi2OK, fmi2Warning};
 
-/// Messages a test instance logged: (status, category, format, message).
-type Log = Mutex<Vec<(c_int, String, String, String)>>;
-
-fn text(s: *const c_char) -> String {
-    if s.is_null() {
-        return "<null>".into();
-    }
-    // SAFETY: the FMU passes NUL-terminated strings that live during the call.
-    unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned()
-}
-
-/// Records a message. The FMU calls the logger with the format `"%s"` and one
-/// string argument; on the platforms below, variadic and fixed arguments of
-/// pointer type are passed the same way, so reading the one argument as a
-/// fixed parameter is how a C logger's `va_arg` reads it.
-extern "C" fn record(
-    environment: fmi2ComponentEnvironment,
-    _instance: fmi2String,
-    status: c_int,
-    category: fmi2String,
-    format: fmi2String,
-    message: fmi2String,
-) {
-    // SAFETY: the environment is the &Log the test gave fmi2Instantiate.
-    let log = unsafe { &*environment.cast::<Log>() };
-    log.lock()
-        .unwrap()
-        .push((status, text(category), text(format), text(message)));
-}
-
-#[cfg(not(all(
-    target_os = "linux",
-    any(target_arch = "x86_64", target_arch = "aarch64")
-)))]
-compile_error!("the recording logger relies on the Linux x86-64/AArch64 calling convention");
-
+/// The test kit's recording logger, in the FMU crate's callback struct: the
+/// same C layout, field by field.
 fn callbacks(log: &Log) -> fmi2CallbackFunctions {
-    type Fixed = extern "C" fn(
-        fmi2ComponentEnvironment,
-        fmi2String,
-        c_int,
-        fmi2String,
-        fmi2String,
-        fmi2String,
-    );
-    // SAFETY: see `record`: with one string argument after the format, the
-    // variadic and the fixed signature pass their arguments identically here.
-    let logger = unsafe { std::mem::transmute::<Fixed, fmi2CallbackLogger>(record) };
+    let recording = fmu_test_kit::callbacks(log);
     fmi2CallbackFunctions {
-        logger: Some(logger),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::from_ref(log).cast_mut().cast::<c_void>(),
+        logger: recording.logger,
+        allocateMemory: recording.allocateMemory,
+        freeMemory: recording.freeMemory,
+        stepFinished: recording.stepFinished,
+        componentEnvironment: recording.componentEnvironment,
     }
 }
 
@@ -143,16 +101,16 @@ impl Fmu {
         unsafe { fmi2DoStep(self.c, t, h, fmi2True) }
     }
 
-    fn messages(&self) -> Vec<(c_int, String, String, String)> {
-        self.log.lock().unwrap().clone()
+    fn messages(&self) -> Vec<Message> {
+        self.log.messages()
     }
 
     fn last_error(&self) -> String {
         self.messages()
             .iter()
             .rev()
-            .find(|m| m.0 == fmi2Error as c_int)
-            .map(|m| m.3.clone())
+            .find(|m| m.status == fmi2Error as c_int)
+            .map(|m| m.text.clone())
             .unwrap_or_default()
     }
 }
@@ -242,21 +200,21 @@ fn instantiation_refuses_a_wrong_guid_an_unknown_fmu_type_and_null_arguments() {
         );
         assert!(no_callbacks.is_null());
     }
-    let messages = log.lock().unwrap().clone();
+    let messages = log.messages();
     assert_eq!(messages.len(), 3, "{messages:?}");
-    assert!(messages[0].3.contains("{not-it}") && messages[0].3.contains(GUID));
+    assert!(messages[0].text.contains("{not-it}") && messages[0].text.contains(GUID));
     assert!(
-        messages[1].3.contains("fmuType = 2")
-            && messages[1].3.contains("fmi2ModelExchange")
-            && messages[1].3.contains("fmi2CoSimulation"),
+        messages[1].text.contains("fmuType = 2")
+            && messages[1].text.contains("fmi2ModelExchange")
+            && messages[1].text.contains("fmi2CoSimulation"),
         "{:?}",
         messages[1]
     );
-    assert!(messages[2].3.contains("instanceName"));
+    assert!(messages[2].text.contains("instanceName"));
     assert!(
         messages
             .iter()
-            .all(|m| m.0 == fmi2Error as c_int && m.1 == "logStatusError")
+            .all(|m| m.status == fmi2Error as c_int && m.category == "logStatusError")
     );
 }
 
@@ -290,11 +248,11 @@ fn instantiation_for_model_exchange_gives_an_instance_that_refuses_co_simulation
         assert_eq!(info.assume_init().newDiscreteStatesNeeded, fmi2False);
         fmi2FreeInstance(c);
     }
-    let messages = log.lock().unwrap().clone();
+    let messages = log.messages();
     let errors: Vec<&String> = messages
         .iter()
-        .filter(|m| m.0 == fmi2Error as c_int)
-        .map(|m| &m.3)
+        .filter(|m| m.status == fmi2Error as c_int)
+        .map(|m| &m.text)
         .collect();
     assert_eq!(errors.len(), 1, "{messages:?}");
     assert!(
@@ -341,7 +299,12 @@ fn messages_are_passed_as_the_argument_of_a_percent_s_format() {
     assert_eq!(fmu.step(0.0, 0.1), fmi2Error);
     let messages = fmu.messages();
     assert!(!messages.is_empty());
-    assert!(messages.iter().all(|m| m.2 == "%s"), "{messages:?}");
+    assert!(
+        messages
+            .iter()
+            .all(|m| !m.text.starts_with(FORMAT_VIOLATION)),
+        "{messages:?}"
+    );
 }
 
 #[test]
@@ -423,8 +386,8 @@ fn an_input_outside_its_range_is_clamped_with_a_warning_logged_once() {
     let warnings: Vec<String> = fmu
         .messages()
         .into_iter()
-        .filter(|m| m.0 == fmi2Warning as c_int)
-        .map(|m| m.3)
+        .filter(|m| m.status == fmi2Warning as c_int)
+        .map(|m| m.text)
         .collect();
     assert_eq!(warnings.len(), 2, "{warnings:?}");
     assert!(warnings[0].starts_with("delta = 0.8 is outside its range [-0.5, 0.5]; using 0.5"));
@@ -557,7 +520,7 @@ fn a_car_started_at_rest_stays_there_and_the_log_tells_when_it_pulls_away() {
     let pulled_away = fmu
         .messages()
         .iter()
-        .any(|m| m.1 == "logEvents" && m.3.contains("the car pulled away at t = 1 s"));
+        .any(|m| m.category == "logEvents" && m.text.contains("the car pulled away at t = 1 s"));
     assert!(pulled_away, "{:?}", fmu.messages());
 }
 

@@ -26,6 +26,7 @@ mod docs;
 #[path = "../../src/fmi2/types.rs"]
 #[allow(dead_code)]
 mod fmi2_types;
+mod fuzz;
 mod macho;
 mod memcheck;
 mod model_description;

@@ -12,6 +12,7 @@ use std::sync::mpsc;
 use std::thread;
 use std::time::{Duration, Instant};
 
+use crate::fuzz;
 use crate::memcheck;
 use crate::package;
 use crate::packaged_fmu::FMU_VARIABLE;
@@ -73,6 +74,9 @@ pub fn run_every_test(workspace: &Workspace) -> bool {
             (None, _) => report.skip("memcheck", "needs the packaged FMU"),
             (_, false) => report.skip("memcheck", "needs valgrind"),
         }
+
+        // The fuzz targets link the FMU crate: they need no packaged FMU.
+        report.run("fuzz targets", || fuzz::run(workspace), Clone::clone);
 
         match &fmu {
             Some(fmu) => {
