@@ -21,13 +21,15 @@ use crate::workspace::Workspace;
 const TARGETS: [&str; 2] = ["call_sequence", "deserialize"];
 
 /// Executions per target: enough to pass the inputs libFuzzer tries first
-/// (every short input, then mutations), a few seconds each.
+/// (every short input, then mutations).
 const RUNS: u32 = 3000;
 
 /// The seed of libFuzzer's mutations, fixed so that a run can be repeated.
 const SEED: u32 = 1;
 
-/// A cap per target [s], should an input make the FMU grind.
+/// A cap per target [s], checked between executions: an edited serialized
+/// state with its checksum recomputed can make one `fmi2DoStep` of 10 ms
+/// take half a minute.
 const MAX_SECONDS: u32 = 60;
 
 /// The target triple the targets are built for: this machine's.
@@ -76,8 +78,7 @@ pub fn run(workspace: &Workspace) -> Result<String, String> {
         account.push(format!("{target} {:.0} s", started.elapsed().as_secs_f64()));
     }
     Ok(format!(
-        "{} executions from seed {SEED} without a failure: {}",
-        RUNS,
+        "up to {RUNS} executions or {MAX_SECONDS} s each from seed {SEED}, no failure: {}",
         account.join(", ")
     ))
 }

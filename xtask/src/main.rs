@@ -79,6 +79,9 @@ Tasks:
           states, refused calls, reset and free on the packaged FMU ($SINGLETRACK_FMU
           or target/fmu/SingleTrack.fmu) under valgrind's memcheck, and fail on any
           memory definitely or indirectly lost and on any memory error
+  fuzz    Build the libFuzzer targets of fuzz/ on the stable toolchain (coverage
+          instrumentation, no sanitizer) and run each from a fixed seed for up to
+          3000 executions or 60 s; a failing input is saved in target/fuzz/artifacts/
   help    Show this message
 
 CARGO_TARGET_DIR, when set, replaces target/ in the paths above.";
@@ -93,14 +96,21 @@ fn main() -> ExitCode {
         ["test"] => run_test(),
         ["bench", options @ ..] => run_bench(options),
         ["memcheck", options @ ..] => run_memcheck(options),
+        ["fuzz"] => match Workspace::locate().and_then(|workspace| fuzz::run(&workspace)) {
+            Ok(account) => {
+                println!("fuzz: {account}");
+                ExitCode::SUCCESS
+            }
+            Err(error) => fail(&error),
+        },
         [] | ["help"] | ["-h"] | ["--help"] => {
             println!("{USAGE}");
             ExitCode::SUCCESS
         }
         _ => {
             eprintln!(
-                "error: unknown task `{}`; expected `fmu`, `platforms`, `test`, `bench`, `memcheck` \
-                 or `help`\n\n{USAGE}",
+                "error: unknown task `{}`; expected `fmu`, `platforms`, `test`, `bench`, `memcheck`, \
+                 `fuzz` or `help`\n\n{USAGE}",
                 arguments.join(" ")
             );
             ExitCode::from(2)

@@ -727,11 +727,9 @@ impl Scenario {
         self.refuse(fmu, "fmi2DoStep on a Model Exchange instance", || {
             fmu.do_step(0.0, STEP_SIZE)
         })?;
-        self.refuse(
-            fmu,
-            "fmi2NewDiscreteStates in continuous-time mode",
-            || fmu.new_discrete_states().0,
-        )?;
+        self.refuse(fmu, "fmi2NewDiscreteStates in continuous-time mode", || {
+            fmu.new_discrete_states().0
+        })?;
         self.refuse(fmu, "fmi2SetContinuousStates with a NaN", || {
             let mut x = vec![0.0; nx];
             x[nx - 1] = f64::NAN;
