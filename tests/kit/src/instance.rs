@@ -102,7 +102,7 @@ impl Instance {
 
     /// This fresh instance with all categories logged, initialised as
     /// [`Instance::initialized`] says.
-    fn initialize(self, tolerance: Option<f64>, start: &[(&str, f64)]) -> Instance {
+    pub fn initialize(self, tolerance: Option<f64>, start: &[(&str, f64)]) -> Instance {
         assert_eq!(self.set_debug_logging(true, &[]), fmi2OK);
         assert_eq!(self.setup_experiment(tolerance, 0.0, None), fmi2OK);
         assert_eq!(self.enter_initialization_mode(), fmi2OK);

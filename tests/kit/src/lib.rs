@@ -8,6 +8,8 @@
 //! - [`logger`]: the recording logger, the one place that reads the
 //!   variadic C logger as a fixed-argument function;
 //! - [`instance`]: one instance with its log, freed on drop;
+//! - [`call_sequence`]: the random FMI call-sequence model and the reference
+//!   state machine that predicts each call's status;
 //! - [`scenario`]: what an importer does with every function, one cycle at a
 //!   time, which the leak check repeats under valgrind.
 //!
@@ -20,6 +22,7 @@
 // that is what the tests check, so these calls are safe functions.
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
+pub mod call_sequence;
 pub mod fmi2;
 pub mod instance;
 pub mod logger;
@@ -32,3 +35,4 @@ pub use instance::Instance;
 pub use logger::{Log, Message, callbacks, text};
 pub use model_description::{ModelDescription, Variable};
 pub use package::{Fmu, api, fmu_path, model, ni, nx, packaged, packaged_file, vr};
+pub use proptest;
