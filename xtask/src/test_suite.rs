@@ -145,7 +145,7 @@ fn package_and_locate(workspace: &Workspace) -> Result<PathBuf, String> {
 /// crate's dev-dependencies (the fmi crate's zip with every codec) would
 /// change the xtask's features, and `cargo xtask` would then rebuild it.
 fn cargo_test(workspace: &Workspace, fmu: &Path) -> Result<(), String> {
-    for package in [FMU_PACKAGE, "xtask"] {
+    for package in [FMU_PACKAGE, "xtask", "fmu-test-kit"] {
         let mut cargo = workspace.cargo();
         cargo
             .args(["test", "--package", package, "--all-targets"])
