@@ -19,8 +19,9 @@ use crate::system_packages;
 use crate::workspace::Workspace;
 
 /// Cycles for `cargo xtask test` and the default of `cargo xtask memcheck`:
-/// about 8 s under valgrind (2 s of which load the FMU), and enough that a
-/// leak of one cycle shows as a thousand blocks.
+/// about 85 s under valgrind on two busy cores (100 cycles: 8.6 s, against
+/// 7.3 s for the xtask's former driver), and enough that a leak of one cycle
+/// shows as a thousand blocks.
 pub const TEST_SUITE_CYCLES: u64 = 1000;
 
 /// Cycles for the long run documented in the README: about 10 minutes
