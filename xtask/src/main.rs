@@ -11,9 +11,9 @@
 //!   ([`test_suite`]).
 //! - `bench` runs the criterion benchmarks and the peers, and writes
 //!   `BENCHMARKS.md` ([`bench`]).
-//! - `memcheck` runs a loop over the FMU's functions under valgrind and fails
-//!   on a leak or a memory error ([`memcheck`]); the loop itself is the hidden
-//!   task `memcheck-loop` ([`memcheck_loop`]).
+//! - `memcheck` runs the test kit's loop over the FMU's functions
+//!   (`tests/kit`) under valgrind and fails on a leak or a memory error
+//!   ([`memcheck`]).
 
 mod bench;
 mod binaries;
@@ -26,9 +26,9 @@ mod docs;
 #[path = "../../src/fmi2/types.rs"]
 #[allow(dead_code)]
 mod fmi2_types;
+mod fuzz;
 mod macho;
 mod memcheck;
-mod memcheck_loop;
 mod model_description;
 mod package;
 mod packaged_fmu;
@@ -79,6 +79,9 @@ Tasks:
           states, refused calls, reset and free on the packaged FMU ($SINGLETRACK_FMU
           or target/fmu/SingleTrack.fmu) under valgrind's memcheck, and fail on any
           memory definitely or indirectly lost and on any memory error
+  fuzz    Build the libFuzzer targets of fuzz/ on the stable toolchain (coverage
+          instrumentation, no sanitizer) and run each from a fixed seed for up to
+          3000 executions or 60 s; a failing input is saved in target/fuzz/artifacts/
   help    Show this message
 
 CARGO_TARGET_DIR, when set, replaces target/ in the paths above.";
@@ -93,15 +96,21 @@ fn main() -> ExitCode {
         ["test"] => run_test(),
         ["bench", options @ ..] => run_bench(options),
         ["memcheck", options @ ..] => run_memcheck(options),
-        ["memcheck-loop", options @ ..] => run_memcheck_loop(options),
+        ["fuzz"] => match Workspace::locate().and_then(|workspace| fuzz::run(&workspace)) {
+            Ok(account) => {
+                println!("fuzz: {account}");
+                ExitCode::SUCCESS
+            }
+            Err(error) => fail(&error),
+        },
         [] | ["help"] | ["-h"] | ["--help"] => {
             println!("{USAGE}");
             ExitCode::SUCCESS
         }
         _ => {
             eprintln!(
-                "error: unknown task `{}`; expected `fmu`, `platforms`, `test`, `bench`, `memcheck` \
-                 or `help`\n\n{USAGE}",
+                "error: unknown task `{}`; expected `fmu`, `platforms`, `test`, `bench`, `memcheck`, \
+                 `fuzz` or `help`\n\n{USAGE}",
                 arguments.join(" ")
             );
             ExitCode::from(2)
@@ -166,7 +175,7 @@ fn run_bench(options: &[&str]) -> ExitCode {
 
 fn run_memcheck(options: &[&str]) -> ExitCode {
     let checked =
-        memcheck::parse_options(options, memcheck::TEST_SUITE_CYCLES, false).and_then(|options| {
+        memcheck::parse_options(options, memcheck::TEST_SUITE_CYCLES).and_then(|options| {
             let workspace = Workspace::locate()?;
             let archive = match env::var_os(packaged_fmu::FMU_VARIABLE) {
                 Some(path) => PathBuf::from(path),
@@ -177,26 +186,6 @@ fn run_memcheck(options: &[&str]) -> ExitCode {
     match checked {
         Ok(account) => {
             println!("memcheck: {account}");
-            ExitCode::SUCCESS
-        }
-        Err(error) => fail(&error),
-    }
-}
-
-/// The loop that `memcheck` runs under valgrind.
-fn run_memcheck_loop(options: &[&str]) -> ExitCode {
-    let ran =
-        memcheck::parse_options(options, memcheck::TEST_SUITE_CYCLES, true).and_then(|options| {
-            let workspace = Workspace::locate()?;
-            let archive = match options.fmu {
-                Some(path) => path,
-                None => package::archive_path(&workspace)?,
-            };
-            memcheck_loop::run(&archive, &workspace.unpacked_binaries(), options.cycles)
-        });
-    match ran {
-        Ok(tally) => {
-            println!("memcheck-loop: {tally}");
             ExitCode::SUCCESS
         }
         Err(error) => fail(&error),

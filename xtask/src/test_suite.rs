@@ -12,6 +12,7 @@ use std::sync::mpsc;
 use std::thread;
 use std::time::{Duration, Instant};
 
+use crate::fuzz;
 use crate::memcheck;
 use crate::package;
 use crate::packaged_fmu::FMU_VARIABLE;
@@ -60,8 +61,8 @@ pub fn run_every_test(workspace: &Workspace) -> bool {
         // The lane only waits for this; it has nothing to do if it is gone.
         let _ = fmu_ready.send(fmu.clone());
 
-        // The loop under valgrind is this xtask binary; `cargo test` of the
-        // xtask package alone keeps its features, so it stays as it is.
+        // The loop under valgrind is the test kit's `memcheck-loop`, which
+        // the step builds first.
         match (&fmu, have_valgrind) {
             (Some(fmu), true) => {
                 report.run(
@@ -73,6 +74,9 @@ pub fn run_every_test(workspace: &Workspace) -> bool {
             (None, _) => report.skip("memcheck", "needs the packaged FMU"),
             (_, false) => report.skip("memcheck", "needs valgrind"),
         }
+
+        // The fuzz targets link the FMU crate: they need no packaged FMU.
+        report.run("fuzz targets", || fuzz::run(workspace), Clone::clone);
 
         match &fmu {
             Some(fmu) => {
@@ -142,7 +146,7 @@ fn package_and_locate(workspace: &Workspace) -> Result<PathBuf, String> {
 /// change the xtask's features, and `cargo xtask` would then rebuild it.
 /// `model-description` is the reader of modelDescription.xml they share.
 fn cargo_test(workspace: &Workspace, fmu: &Path) -> Result<(), String> {
-    for package in [FMU_PACKAGE, "model-description", "xtask"] {
+    for package in [FMU_PACKAGE, "model-description", "xtask", "fmu-test-kit"] {
         let mut cargo = workspace.cargo();
         cargo
             .args(["test", "--package", package, "--all-targets"])

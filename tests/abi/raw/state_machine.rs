@@ -92,18 +92,9 @@ pub fn allowed<S: PartialEq>(
 /// An attribute of the `<CoSimulation>` or `<ModelExchange>` element (the
 /// `interface`) of the archive's model description.
 pub fn interface_attribute(interface: &str, name: &str) -> Option<String> {
-    let read = &model().read;
-    let element = match interface {
-        "CoSimulation" => read.co_simulation.as_ref(),
-        "ModelExchange" => read.model_exchange.as_ref(),
-        other => panic!("{other} is no interface of FMI 2.0: CoSimulation or ModelExchange"),
-    }
-    .unwrap_or_else(|| panic!("the model description has no <{interface}> element"));
-    if name == "modelIdentifier" {
-        return Some(element.model_identifier.clone());
-    }
-    let capability = element.capabilities.iter().find(|(key, _)| key == name);
-    capability.map(|(_, value)| value.clone())
+    model()
+        .interface_attribute(interface, name)
+        .map(str::to_owned)
 }
 
 // --- Reaching a state -----------------------------------------------------------
