@@ -11,11 +11,17 @@
 //!   order of `ModelStructure/Derivatives`, the start values of the model's
 //!   structs, and the accessors that map a value reference to a field;
 //! - `enumerations.rs`: a Rust enum for each `Enumeration` type, with its
-//!   conversions from and to the Integer code.
+//!   conversions from and to the Integer code;
+//! - `model_structs.rs`: the model's structs `Parameters`, `Inputs`, `State`
+//!   and `Outputs`, one field per variable named like it and documented with
+//!   its description and unit, and the methods that go over every field
+//!   (`map`, `zip`, `State::to_vector`, `State::from_vector`).
 //!
-//! The field names are the variable names, so a variable without a field (or
-//! the reverse) fails to compile, and a variable the code needs that the XML
-//! lacks fails here with a message naming it.
+//! The field names are the variable names, so a variable the code uses that
+//! the XML lacks fails to compile naming the field, an output the code does
+//! not compute fails to compile naming the missing field, and a variable the
+//! code needs with another type or causality fails here with a message
+//! naming it.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -53,6 +59,79 @@ const CODED_INTEGERS: &[(&str, &str)] = &[("tyreModel", "TyreModel")];
 /// `der(x)` and so on, in this order, as Model Exchange exchanges them.
 const STATES: &[&str] = &["x", "y", "v", "beta", "psi", "w_z"];
 
+/// One of the model's structs that hold the variables, which build.rs
+/// writes into `model_structs.rs`.
+struct ModelStruct {
+    /// The Rust name.
+    name: &'static str,
+    /// The variables it holds: those whose [`home`] this is.
+    home: &'static str,
+    /// Whether its Real fields have the number type `T` (`f64` by default,
+    /// a dual number for the directional derivatives) rather than `f64`.
+    generic: bool,
+    /// Whether it holds Integer variables too (as `i32`, or the Rust enum
+    /// of [`CODED_INTEGERS`]); the others hold Real variables only.
+    integers: bool,
+    /// Whether it has `map`, `f` applied to every field, and `zip`, `f` of
+    /// the fields of two of them: only the methods the model calls, since
+    /// an unused one warns.
+    map: bool,
+    zip: bool,
+    /// Its doc comment, one line per element.
+    doc: &'static [&'static str],
+}
+
+const MODEL_STRUCTS: &[ModelStruct] = &[
+    ModelStruct {
+        name: "Parameters",
+        home: "parameters",
+        generic: false,
+        integers: true,
+        map: false,
+        zip: false,
+        doc: &[
+            "The vehicle's parameters, named like `docs/model.md`'s table, in the order of the model description.",
+            "",
+            "They are `f64` whatever the number type of the state: nothing is differentiated with respect to them.",
+        ],
+    },
+    ModelStruct {
+        name: "Inputs",
+        home: "inputs",
+        generic: true,
+        integers: true,
+        map: false,
+        zip: true,
+        doc: &[
+            "The driver's and the environment's inputs, held constant over a step.",
+            "",
+            "The Real inputs have the number type `T`; the Integer ones are discrete and stay `i32`.",
+        ],
+    },
+    ModelStruct {
+        name: "State",
+        home: "state",
+        generic: true,
+        integers: false,
+        map: true,
+        zip: true,
+        doc: &[
+            "The state of equations of motion I: the continuous states of the model description.",
+            "",
+            "Its time derivative, `der(x)` and so on, is a `State` too.",
+        ],
+    },
+    ModelStruct {
+        name: "Outputs",
+        home: "outputs",
+        generic: true,
+        integers: false,
+        map: true,
+        zip: false,
+        doc: &["The model's computed outputs, consistent with one state and one set of inputs."],
+    },
+];
+
 /// The largest value reference the position table of `Variable::find`
 /// covers: two bytes per value reference up to it.
 const LARGEST_TABLED_REFERENCE: u32 = 32_767;
@@ -64,14 +143,21 @@ fn main() {
         .map_err(|e| format!("cannot read {DESCRIPTION}: {e}"))
         .and_then(|xml| ModelDescription::parse(&xml))
         .and_then(|md| check(&md).map(|()| md))
-        .map(|md| (generate(&md), generate_enumerations(&md)));
+        .map(|md| {
+            (
+                generate(&md),
+                generate_enumerations(&md),
+                generate_structs(&md),
+            )
+        });
     match result {
-        Ok((interface, enumerations)) => {
+        Ok((interface, enumerations, structs)) => {
             let out = std::env::var("OUT_DIR").expect("cargo sets OUT_DIR");
             let out = Path::new(&out);
             std::fs::write(out.join("model_description.rs"), interface)
                 .expect("OUT_DIR is writable");
             std::fs::write(out.join("enumerations.rs"), enumerations).expect("OUT_DIR is writable");
+            std::fs::write(out.join("model_structs.rs"), structs).expect("OUT_DIR is writable");
         }
         Err(message) => {
             eprintln!("error in {DESCRIPTION}: {message}");
@@ -151,6 +237,9 @@ fn check(md: &ModelDescription) -> Result<(), String> {
             check_coded_integer(md, variable, rust_type)?;
         }
     }
+    for variable in &md.variables {
+        check_field(variable)?;
+    }
     for (name, kind, causality) in REQUIRED {
         match md.variables.iter().find(|v| v.name == *name) {
             None => {
@@ -187,14 +276,48 @@ fn check_value_references_fit_the_position_table(md: &ModelDescription) -> Resul
     }
 }
 
+/// Whether `text` can be a Rust name as it stands: a letter, then letters, digits and `_`.
+fn is_identifier(text: &str) -> bool {
+    text.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+        && text.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+/// A variable that a model struct holds becomes a field of the same name:
+/// the name must be a Rust identifier, and the type one the struct can hold
+/// (the state and the outputs are Real numbers, which the dual numbers of
+/// the directional derivatives replace).
+fn check_field(variable: &ScalarVariable) -> Result<(), String> {
+    let name = &variable.name;
+    let Some(model_struct) = MODEL_STRUCTS.iter().find(|s| s.home == home(variable)) else {
+        return Ok(());
+    };
+    if !is_identifier(name) {
+        return Err(format!(
+            "variable \"{name}\" becomes the field of that name of {}: its name must be a letter, then letters, digits and _",
+            model_struct.name
+        ));
+    }
+    let allowed: &[&str] = if model_struct.integers {
+        &["Real", "Integer"]
+    } else {
+        &["Real"]
+    };
+    if !allowed.contains(&variable.kind.as_str()) {
+        return Err(format!(
+            "variable {name} is a {} {}, a field of {}, which holds {} variables only",
+            variable.kind,
+            variable.causality,
+            model_struct.name,
+            allowed.join(" and ")
+        ));
+    }
+    Ok(())
+}
+
 /// An Enumeration type becomes a Rust enum: its name and its items' names
 /// must be Rust identifiers, its values distinct `i32` codes.
 fn check_enumeration(simple_type: &SimpleType) -> Result<(), String> {
     let name = &simple_type.name;
-    let is_identifier = |text: &str| {
-        text.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
-            && text.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
-    };
     if !is_identifier(name) {
         return Err(format!(
             "the Enumeration type \"{name}\" becomes a Rust enum: its name must be letters, digits and _"
@@ -568,6 +691,210 @@ fn generate_enumerations(md: &ModelDescription) -> String {
         .unwrap();
     }
     out
+}
+
+/// `model_structs.rs`: the number of states and the state vector, the
+/// model's structs of [`MODEL_STRUCTS`] with a field for each variable they
+/// hold, in the order of the model description, and their methods.
+fn generate_structs(md: &ModelDescription) -> String {
+    let mut out = format!("// Generated by build.rs from {DESCRIPTION}. Do not edit.\n\n");
+    let w = &mut out;
+    let states: Vec<&str> = md
+        .continuous_states()
+        .iter()
+        .map(|pair| pair.state.name.as_str())
+        .collect();
+    writeln!(
+        w,
+        "/// The number of continuous states, the entries of `ModelStructure/Derivatives`."
+    )
+    .unwrap();
+    writeln!(w, "pub const STATES: usize = {};\n", states.len()).unwrap();
+    writeln!(
+        w,
+        "/// A state vector as the integrator sees it: `[{}]`, the order of `ModelStructure/Derivatives`.",
+        states.join(", ")
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "pub type StateVector = nalgebra::SVector<f64, STATES>;\n"
+    )
+    .unwrap();
+    for model_struct in MODEL_STRUCTS {
+        let fields: Vec<&ScalarVariable> = md
+            .variables
+            .iter()
+            .filter(|v| home(v) == model_struct.home)
+            .collect();
+        generate_struct(w, md, model_struct, &fields);
+        if model_struct.map || model_struct.zip {
+            generate_field_methods(w, model_struct, &fields);
+        }
+    }
+    generate_state_vector(w, &states);
+    out
+}
+
+/// The struct with its doc comment, derives and one documented field per variable.
+fn generate_struct(
+    w: &mut String,
+    md: &ModelDescription,
+    model_struct: &ModelStruct,
+    fields: &[&ScalarVariable],
+) {
+    for line in model_struct.doc {
+        writeln!(w, "///{}{line}", if line.is_empty() { "" } else { " " }).unwrap();
+    }
+    if fields
+        .iter()
+        .any(|v| v.name.chars().any(|c| c.is_ascii_uppercase()))
+    {
+        writeln!(w, "#[allow(non_snake_case)]").unwrap();
+    }
+    writeln!(w, "#[derive(Clone, Copy, Debug, PartialEq)]").unwrap();
+    let parameter = if model_struct.generic {
+        "<T = f64>"
+    } else {
+        ""
+    };
+    writeln!(w, "pub struct {}{parameter} {{", model_struct.name).unwrap();
+    for v in fields {
+        for line in field_doc(md, v) {
+            writeln!(w, "    ///{}{line}", if line.is_empty() { "" } else { " " }).unwrap();
+        }
+        writeln!(w, "    pub {}: {},", v.name, field_type(model_struct, v)).unwrap();
+    }
+    writeln!(w, "}}\n").unwrap();
+}
+
+/// The Rust type of the field that holds the variable `v`.
+fn field_type(model_struct: &ModelStruct, v: &ScalarVariable) -> &'static str {
+    match (v.kind.as_str(), coded_type(&v.name)) {
+        ("Real", _) if model_struct.generic => "T",
+        ("Real", _) => "f64",
+        ("Integer", Some(rust_type)) => rust_type,
+        _ => "i32",
+    }
+}
+
+/// A field's doc comment: the variable's description and unit, then what
+/// the model description declares for it.
+fn field_doc(md: &ModelDescription, v: &ScalarVariable) -> Vec<String> {
+    let attributes = md.effective_attributes(v);
+    let description = v.description.as_deref().unwrap_or(&v.name);
+    let mut summary = markdown_text(description.trim().trim_end_matches('.'));
+    if let Some(unit) = &attributes.unit {
+        write!(summary, " \\[{}\\]", markdown_text(unit)).unwrap();
+    }
+    summary.push('.');
+    let mut declared = format!(
+        "The {} {} `{}`, value reference {}",
+        v.kind, v.causality, v.name, v.value_reference
+    );
+    for (key, value) in [
+        ("start", &v.start),
+        ("min", &attributes.min),
+        ("max", &attributes.max),
+    ] {
+        if let Some(value) = value {
+            write!(declared, ", {key} {}", value.trim()).unwrap();
+        }
+    }
+    declared.push('.');
+    vec![summary, String::new(), declared]
+}
+
+/// Text that rustdoc shows as it is written: a description such as
+/// `v*i_g*i_t/R` is no emphasis, `[m]` no link.
+fn markdown_text(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '\\' | '`' | '*' | '[' | ']' | '<' | '>' => {
+                out.push('\\');
+                out.push(c);
+            }
+            '\n' | '\r' | '\t' => out.push(' '),
+            _ => out.push(c),
+        }
+    }
+    out
+}
+
+/// `map` and `zip`, as [`MODEL_STRUCTS`] asks: each Real field `f` of the
+/// field (of the fields of both), each Integer field that of `self`.
+fn generate_field_methods(w: &mut String, model_struct: &ModelStruct, fields: &[&ScalarVariable]) {
+    let name = model_struct.name;
+    let each_field = |w: &mut String, real: &dyn Fn(&str) -> String| {
+        for v in fields {
+            let value = if v.kind == "Real" {
+                real(&v.name)
+            } else {
+                format!("self.{}", v.name)
+            };
+            writeln!(w, "            {}: {value},", v.name).unwrap();
+        }
+    };
+    writeln!(w, "impl<T: Copy> {name}<T> {{").unwrap();
+    if model_struct.map {
+        writeln!(w, "    /// The `{name}` with `f` applied to each field.").unwrap();
+        writeln!(
+            w,
+            "    fn map<U>(&self, f: impl Fn(T) -> U) -> {name}<U> {{\n        {name} {{"
+        )
+        .unwrap();
+        each_field(w, &|field| format!("f(self.{field})"));
+        writeln!(w, "        }}\n    }}").unwrap();
+        if model_struct.zip {
+            writeln!(w).unwrap();
+        }
+    }
+    if model_struct.zip {
+        let integers = if model_struct.integers {
+            ", the Integer fields those of `self`"
+        } else {
+            ""
+        };
+        writeln!(
+            w,
+            "    /// The `{name}` whose each Real field is `f` of that field of `self` and of `other`{integers}."
+        )
+        .unwrap();
+        writeln!(
+            w,
+            "    fn zip<U: Copy, V>(&self, other: &{name}<U>, f: impl Fn(T, U) -> V) -> {name}<V> {{\n        {name} {{"
+        )
+        .unwrap();
+        each_field(w, &|field| format!("f(self.{field}, other.{field})"));
+        writeln!(w, "        }}\n    }}").unwrap();
+    }
+    writeln!(w, "}}\n").unwrap();
+}
+
+/// `State::to_vector` and `State::from_vector`, in the order of the states'
+/// derivatives in `ModelStructure/Derivatives` (which [`check_derivatives`]
+/// checks is that of [`STATES`]).
+fn generate_state_vector(w: &mut String, states: &[&str]) {
+    let components: Vec<String> = states.iter().map(|s| format!("self.{s}")).collect();
+    writeln!(w, "impl State {{").unwrap();
+    writeln!(w, "    /// The state as the integrator's vector.").unwrap();
+    writeln!(
+        w,
+        "    pub fn to_vector(&self) -> StateVector {{\n        StateVector::from([{}])\n    }}\n",
+        components.join(", ")
+    )
+    .unwrap();
+    writeln!(w, "    /// The state from the integrator's vector.").unwrap();
+    writeln!(
+        w,
+        "    pub fn from_vector(y: &StateVector) -> Self {{\n        Self {{"
+    )
+    .unwrap();
+    for (position, state) in states.iter().enumerate() {
+        writeln!(w, "            {state}: y[{position}],").unwrap();
+    }
+    writeln!(w, "        }}\n    }}\n}}").unwrap();
 }
 
 fn capitalised(word: &str) -> String {

@@ -37,21 +37,8 @@ pub fn tangent(
     ds: &State,
     du: &Inputs,
 ) -> Tangent {
-    let s = State {
-        x: Dual64::new(s.x, ds.x),
-        y: Dual64::new(s.y, ds.y),
-        v: Dual64::new(s.v, ds.v),
-        beta: Dual64::new(s.beta, ds.beta),
-        psi: Dual64::new(s.psi, ds.psi),
-        w_z: Dual64::new(s.w_z, ds.w_z),
-    };
-    let u = Inputs {
-        delta: Dual64::new(u.delta, du.delta),
-        F_B: Dual64::new(u.F_B, du.F_B),
-        phi: Dual64::new(u.phi, du.phi),
-        v_wind: Dual64::new(u.v_wind, du.v_wind),
-        gear: u.gear,
-    };
+    let s = s.zip(ds, Dual64::new);
+    let u = u.zip(du, Dual64::new);
     let held = HeldInputs::new(p, &u).with_heading(heading);
     let evaluation = evaluate(p, &s, &held, motion);
     Tangent {
