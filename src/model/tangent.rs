@@ -50,6 +50,7 @@ pub fn tangent(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::interface::{Role, VARIABLES, Variable};
     use crate::model::TyreModel;
 
     /// The `f64` model at `s` with inputs `u` in mode `motion`.
@@ -177,38 +178,34 @@ mod tests {
         (state, inputs)
     }
 
-    /// The state derivative and the outputs as one named list.
-    fn quantities(e: &Evaluation) -> [(&'static str, f64); 17] {
-        let (d, o) = (&e.derivatives, &e.outputs);
-        [
-            ("x'", d.x),
-            ("y'", d.y),
-            ("v'", d.v),
-            ("beta'", d.beta),
-            ("psi'", d.psi),
-            ("w_z'", d.w_z),
-            ("a_x", o.a_x),
-            ("a_y", o.a_y),
-            ("alpha_f", o.alpha_f),
-            ("alpha_r", o.alpha_r),
-            ("F_sf", o.F_sf),
-            ("F_sr", o.F_sr),
-            ("F_lf", o.F_lf),
-            ("F_lr", o.F_lr),
-            ("w_mot", o.w_mot),
-            ("M_mot", o.M_mot),
-            ("delta_w", o.delta_w),
-        ]
+    /// The state derivative and the outputs as one named list, those of the
+    /// model description in the order of its value references.
+    fn quantities(e: &Evaluation) -> Vec<(&'static str, f64)> {
+        let value = |v: &Variable| match v.role {
+            Role::Derivative => e.derivatives.derivative(v.value_reference),
+            Role::Output => e.outputs.real(v.value_reference),
+            _ => None,
+        };
+        VARIABLES
+            .iter()
+            .filter(|v| matches!(v.role, Role::Derivative | Role::Output))
+            .map(|v| {
+                (
+                    v.name,
+                    value(v).expect("every output and derivative has a value"),
+                )
+            })
+            .collect()
     }
 
     /// The f64 model at `values`: state derivative and outputs.
-    fn model_at(p: &Parameters, point: &Point, values: &[f64; 10]) -> [(&'static str, f64); 17] {
+    fn model_at(p: &Parameters, point: &Point, values: &[f64; 10]) -> Vec<(&'static str, f64)> {
         let (s, u) = split(values, point.gear);
         quantities(&model(p, &s, &u, point.motion))
     }
 
     /// The automatic derivative along `direction`.
-    fn ad(p: &Parameters, point: &Point, direction: &[f64; 10]) -> [(&'static str, f64); 17] {
+    fn ad(p: &Parameters, point: &Point, direction: &[f64; 10]) -> Vec<(&'static str, f64)> {
         let (s, u) = split(&point.values, point.gear);
         let (ds, du) = split(direction, 0);
         quantities(&tangent(p, &s, &u, (point.motion, None), &ds, &du).directional)
@@ -243,7 +240,7 @@ mod tests {
         p: &Parameters,
         point: &Point,
         direction: &[f64; 10],
-    ) -> [(&'static str, f64); 17] {
+    ) -> Vec<(&'static str, f64)> {
         let at = |t: f64| {
             model_at(
                 p,
@@ -252,7 +249,11 @@ mod tests {
             )
         };
         let (ahead, behind) = (at(STEP), at(-STEP));
-        std::array::from_fn(|k| (ahead[k].0, (ahead[k].1 - behind[k].1) / (2.0 * STEP)))
+        ahead
+            .iter()
+            .zip(&behind)
+            .map(|(&(name, ahead), &(_, behind))| (name, (ahead - behind) / (2.0 * STEP)))
+            .collect()
     }
 
     fn tyre_models() -> [Parameters; 2] {
@@ -276,10 +277,10 @@ mod tests {
             for (name, direction) in directions(&point) {
                 let automatic = ad(p, &point, &direction);
                 let finite = central_difference(p, &point, &direction);
-                for k in 0..17 {
-                    let (quantity, ad) = automatic[k];
-                    let fd = finite[k].1;
-                    let scale = values[k].1.abs().max(1.0);
+                for ((&(quantity, ad), &(_, fd)), &(_, value)) in
+                    automatic.iter().zip(&finite).zip(&values)
+                {
+                    let scale = value.abs().max(1.0);
                     let error = (ad - fd).abs() / ad.abs().max(scale);
                     assert!(
                         error <= 1e-6,
@@ -318,15 +319,13 @@ mod tests {
                 let (ja, jb) = (ad(&p, &point, a), ad(&p, &point, b));
                 for (factor, combination) in combinations {
                     let got = ad(&p, &point, &combination);
-                    for k in 0..17 {
-                        let expected = ja[k].1 + factor * jb[k].1;
-                        let size = ja[k].1.abs() + (factor * jb[k].1).abs();
+                    for ((&(quantity, a), &(_, b)), &(_, got)) in ja.iter().zip(&jb).zip(&got) {
+                        let expected = a + factor * b;
+                        let size = a.abs() + (factor * b).abs();
                         assert!(
-                            (got[k].1 - expected).abs() <= 1e-12 * size,
-                            "{}: d{} along a {factor:+} b: {} vs {expected}",
+                            (got - expected).abs() <= 1e-12 * size,
+                            "{}: d{quantity} along a {factor:+} b: {got} vs {expected}",
                             point.name,
-                            ja[k].0,
-                            got[k].1,
                         );
                     }
                 }
