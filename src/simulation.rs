@@ -71,7 +71,7 @@ pub struct ModeChange {
     pub motion: Motion,
 }
 
-/// The time [s] that turns the acceleration at rest into the speed of the
+/// The time \[s\] that turns the acceleration at rest into the speed of the
 /// event indicator while rolling. Any positive time does; this one makes a
 /// pull-away at 1 m/s2 look, to the solver, like rolling at 1 m/s.
 pub const PULL_AWAY_TIME: f64 = 1.0;

@@ -6,21 +6,21 @@ use super::{Inputs, Parameters, Scalar, State, TyreModel};
 #[allow(non_snake_case)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Forces<T = f64> {
-    /// Front slip angle [rad].
+    /// Front slip angle \[rad\].
     pub alpha_f: T,
-    /// Rear slip angle [rad].
+    /// Rear slip angle \[rad\].
     pub alpha_r: T,
-    /// Front lateral tyre force [N].
+    /// Front lateral tyre force \[N\].
     pub F_sf: T,
-    /// Rear lateral tyre force [N].
+    /// Rear lateral tyre force \[N\].
     pub F_sr: T,
-    /// Front longitudinal tyre force [N] (Gerdts's `F_uv`).
+    /// Front longitudinal tyre force \[N\] (Gerdts's `F_uv`).
     pub F_lf: T,
-    /// Rear longitudinal tyre force [N] (Gerdts's `F_uh`).
+    /// Rear longitudinal tyre force \[N\] (Gerdts's `F_uh`).
     pub F_lr: T,
-    /// Longitudinal air resistance [N].
+    /// Longitudinal air resistance \[N\].
     pub F_Ax: T,
-    /// Lateral air force from side wind [N].
+    /// Lateral air force from side wind \[N\].
     pub F_Ay: T,
     /// Engine speed at which the torque is evaluated [rad/s].
     pub w_mot: T,
@@ -46,15 +46,15 @@ pub struct HeldInputs<T = f64> {
     pub f1: T,
     /// The gear ratio `i_g(mu)`.
     pub i_g: f64,
-    /// Front brake force, 2/3 of `F_B` [N].
+    /// Front brake force, 2/3 of `F_B` \[N\].
     pub F_Bf: T,
-    /// Rear brake force, 1/3 of `F_B` [N].
+    /// Rear brake force, 1/3 of `F_B` \[N\].
     pub F_Br: T,
-    /// Static front axle load [N].
+    /// Static front axle load \[N\].
     pub F_zf: f64,
-    /// Static rear axle load [N].
+    /// Static rear axle load \[N\].
     pub F_zr: f64,
-    /// Lateral air force from side wind [N].
+    /// Lateral air force from side wind \[N\].
     pub F_Ay: T,
     /// Whether the car counts as moving forwards or tail first, if that is
     /// held (Model Exchange's discrete state); `None` decides it at each
@@ -329,7 +329,7 @@ fn weighted_engine_torque<T: Scalar>(f1: T, w: T) -> T {
     f1 * full_load_torque(w) + (T::from(1.0) - f1) * drag_torque(w)
 }
 
-/// Static axle loads `(F_zf, F_zr) = (m*l_r*g, m*l_f*g) / (l_f + l_r)` [N].
+/// Static axle loads `(F_zf, F_zr) = (m*l_r*g, m*l_f*g) / (l_f + l_r)` \[N\].
 #[allow(non_snake_case)]
 pub fn axle_loads(p: &Parameters) -> (f64, f64) {
     let weight_per_length = p.m * p.g / p.wheel_base();
@@ -344,12 +344,12 @@ pub fn rolling_resistance_coefficient<T: Scalar>(p: &Parameters, v: T) -> T {
     T::from(p.f_R0) + speed * p.f_R1 + speed_squared * p.f_R4 * speed_squared
 }
 
-/// Longitudinal air resistance `F_Ax = 1/2 * c_w * rho * A * v^2` [N].
+/// Longitudinal air resistance `F_Ax = 1/2 * c_w * rho * A * v^2` \[N\].
 pub fn air_drag<T: Scalar>(p: &Parameters, v: T) -> T {
     v * (0.5 * p.c_w * p.rho * p.A) * v
 }
 
-/// Lateral air force `F_Ay = 1/2 * c_y * rho * A * v_R * |v_R|` [N]: signed, so
+/// Lateral air force `F_Ay = 1/2 * c_y * rho * A * v_R * |v_R|` \[N\]: signed, so
 /// that wind from the right pushes the other way.
 pub fn side_wind_force<T: Scalar>(p: &Parameters, v_wind: T) -> T {
     v_wind * (0.5 * p.c_y * p.rho * p.A) * v_wind.abs()

@@ -20,15 +20,15 @@ pub type InertialVector = SVector<f64, INERTIAL_STATES>;
 /// The state of equations of motion II.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct InertialState {
-    /// Position of the centre of gravity [m].
+    /// Position of the centre of gravity \[m\].
     pub x: f64,
-    /// Position of the centre of gravity, to the left of `x` [m].
+    /// Position of the centre of gravity, to the left of `x` \[m\].
     pub y: f64,
     /// Velocity of the centre of gravity along `x` [m/s].
     pub x_dot: f64,
     /// Velocity of the centre of gravity along `y` [m/s].
     pub y_dot: f64,
-    /// Yaw angle [rad].
+    /// Yaw angle \[rad\].
     pub psi: f64,
     /// Yaw rate [rad/s].
     pub psi_dot: f64,

@@ -1,7 +1,7 @@
 //! The single track model of `docs/model.md`: parameters, inputs, state, forces and
 //! equations of motion. Above `v_blend` it is the dynamic single track model
 //! of M. Gerdts's lecture note, with tyre slip; below, a blend into the
-//! kinematic one ([`low_speed`]).
+//! kinematic one (`low_speed.rs`).
 //!
 //! Plain Rust: no FMI types, no `unsafe`, no allocation. The names of the
 //! fields are those of `docs/model.md` and of the model description, which is
@@ -54,7 +54,7 @@ include!(concat!(env!("OUT_DIR"), "/enumerations.rs"));
 include!(concat!(env!("OUT_DIR"), "/model_structs.rs"));
 
 impl Parameters {
-    /// The wheel base `l_f + l_r` [m].
+    /// The wheel base `l_f + l_r` \[m\].
     pub fn wheel_base(&self) -> f64 {
         self.l_f + self.l_r
     }

@@ -27,7 +27,7 @@ impl<T: Copy> Evaluation<T> {
 
 /// The model at state `s` with the inputs `held` in mode `motion`:
 /// equations of motion I at and above `v_blend`, their blend with the
-/// kinematic model below it (see [`super::low_speed`]).
+/// kinematic model below it (see `low_speed.rs`).
 ///
 /// Below `v_blend` the tyre laws' lateral forces act with the weight of the
 /// dynamic model, and the accelerations are those of the blended motion:
