@@ -303,8 +303,13 @@ fn check_field(variable: &ScalarVariable) -> Result<(), String> {
         &["Real"]
     };
     if !allowed.contains(&variable.kind.as_str()) {
+        let article = if variable.kind.starts_with(['A', 'E', 'I', 'O', 'U']) {
+            "an"
+        } else {
+            "a"
+        };
         return Err(format!(
-            "variable {name} is a {} {}, a field of {}, which holds {} variables only",
+            "variable {name} is {article} {} {}, a field of {}, which holds {} variables only",
             variable.kind,
             variable.causality,
             model_struct.name,
