@@ -3,9 +3,11 @@
 //! of M. Gerdts's lecture note, with tyre slip; below, a blend into the
 //! kinematic one (`low_speed.rs`).
 //!
-//! Plain Rust: no FMI types, no `unsafe`, no allocation. The names of the
-//! fields are those of `docs/model.md` and of the model description, which is
-//! where their defaults come from (see [`crate::interface`]).
+//! Plain Rust: no FMI types, no `unsafe`, no allocation. [`Parameters`],
+//! [`Inputs`], [`State`] and [`Outputs`] have a field for each variable of
+//! the model description, named like it and like `docs/model.md`: build.rs
+//! writes them, with their defaults (see [`crate::interface`]), so that a
+//! new variable is declared once, in the XML, and computed here.
 //!
 //! Inputs, state, forces and outputs are generic over the number type,
 //! [`Scalar`]: `f64`, the default, for simulation, and a dual number for
