@@ -221,6 +221,7 @@ fn check(md: &ModelDescription) -> Result<(), String> {
     experiment(md, "startTime")?;
     experiment(md, "stopTime")?;
     check_derivatives(md)?;
+    check_outputs_are_listed(md)?;
     check_value_references_fit_the_position_table(md)?;
     if let Some(variable) = md.variables.iter().find(|v| v.kind == "Enumeration") {
         return Err(format!(
@@ -255,6 +256,40 @@ fn check(md: &ModelDescription) -> Result<(), String> {
             }
             Some(_) => {}
         }
+    }
+    Ok(())
+}
+
+/// Every output, and no other variable, is an unknown of `ModelStructure/Outputs`:
+/// a variable added to `ModelVariables` shifts no index, but an entry written
+/// with the wrong one names another variable.
+fn check_outputs_are_listed(md: &ModelDescription) -> Result<(), String> {
+    let listed: Vec<&str> = md
+        .variables_of(&md.outputs)
+        .map(|v| v.name.as_str())
+        .collect();
+    if let Some(v) = md
+        .variables
+        .iter()
+        .find(|v| v.causality == "output" && !listed.contains(&v.name.as_str()))
+    {
+        return Err(format!(
+            "the output {} is not in ModelStructure/Outputs: add <Unknown index=\"{}\"/> with its dependencies",
+            v.name,
+            md.variables
+                .iter()
+                .position(|w| w.name == v.name)
+                .map_or(0, |i| i + 1)
+        ));
+    }
+    if let Some(v) = md
+        .variables_of(&md.outputs)
+        .find(|v| v.causality != "output")
+    {
+        return Err(format!(
+            "ModelStructure/Outputs lists {}, which is a {}, not an output: check the index",
+            v.name, v.causality
+        ));
     }
     Ok(())
 }
