@@ -19,6 +19,7 @@ use crate::raw::{
     fmi2ModelExchange, fmi2OK, fmi2Status, fmi2String, fmi2Terminated, fmi2True,
     fmi2ValueReference, fmi2Warning, model, ni, nx, vr,
 };
+use fmu_test_kit::logger::FORMAT_VIOLATION;
 
 const NON_FINITE: [f64; 3] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
 
@@ -141,6 +142,13 @@ fn only_message(log: &Log, status: fmi2Status, what: &str) -> Message {
     assert!(
         complaints.len() == 1 && complaints[0].status == status,
         "{what}: one message of status {status} expected, got {complaints:#?}"
+    );
+    // The text must reach the logger as the argument of a "%s" format, so
+    // that a '%' in it is not read as a conversion.
+    assert!(
+        !complaints[0].text.starts_with(FORMAT_VIOLATION),
+        "{what}: {:?}",
+        complaints[0].text
     );
     complaints[0].clone()
 }
@@ -435,9 +443,13 @@ fn null_value_arrays_are_errors_when_elements_are_announced_and_fine_when_none_a
             ("value = NULL, nvr = 1", vrs.as_ptr(), null_mut()),
             ("vr = value = NULL, nvr = 1", null(), null_mut()),
         ] {
-            tally.refused(&fmu, accessor.name, what, &["null"], || {
-                (accessor.call)(api, fmu.c, vr_array, 1, value_array)
-            });
+            tally.refused(
+                &fmu,
+                accessor.name,
+                what,
+                &["is null, but 1 elements were announced"],
+                || (accessor.call)(api, fmu.c, vr_array, 1, value_array),
+            );
         }
         tally.accepted(
             &fmu,
@@ -472,12 +484,12 @@ fn unknown_value_references_and_those_of_another_type_are_errors_and_change_noth
 
     for accessor in accessors() {
         for &vr in &unknown {
-            let number = vr.to_string();
+            let unknown = format!("value reference {vr} is not a variable of this FMU");
             tally.refused(
                 &fmu,
                 accessor.name,
                 &format!("vr = {vr}"),
-                &[&number],
+                &[&unknown],
                 || accessor.on(&fmu, &[vr]),
             );
         }
@@ -489,12 +501,16 @@ fn unknown_value_references_and_those_of_another_type_are_errors_and_change_noth
             .iter()
             .filter(|v| !accessor.serves(&v.kind))
         {
-            let number = variable.value_reference.to_string();
+            let named = format!(
+                "{} (value reference {}) is a",
+                variable.name, variable.value_reference
+            );
+            let wanted = format!("not a{} {}", article(accessor.kind), accessor.kind);
             tally.refused(
                 &fmu,
                 accessor.name,
                 &format!("{} (a {})", variable.name, variable.kind),
-                &[&number, &variable.name],
+                &[&named, &wanted],
                 || accessor.on(&fmu, &[variable.value_reference]),
             );
         }
@@ -519,6 +535,15 @@ fn unknown_value_references_and_those_of_another_type_are_errors_and_change_noth
     assert_eq!(expected, 474);
 }
 
+/// "n" before a type name that starts with a vowel: "an Integer".
+fn article(kind: &str) -> &'static str {
+    if kind.starts_with(['A', 'E', 'I', 'O', 'U']) {
+        "n"
+    } else {
+        ""
+    }
+}
+
 #[test]
 fn computed_outputs_cannot_be_set_at_all() {
     let mut tally = Tally::new("outputs set");
@@ -528,7 +553,11 @@ fn computed_outputs_cannot_be_set_at_all() {
         .with_causality("output")
         .filter(|v| v.start.is_none())
     {
-        tally.refused(&fmu, "fmi2SetReal", &output.name, &[&output.name], || {
+        let computed = format!(
+            "{} (value reference {}) is an output computed by the model; it cannot be set",
+            output.name, output.value_reference
+        );
+        tally.refused(&fmu, "fmi2SetReal", &output.name, &[&computed], || {
             fmu.set_reals(&[output.value_reference], &[1.0])
         });
     }
@@ -610,11 +639,20 @@ fn parameters_and_start_values_are_set_before_initialisation_and_refused_after()
             } else {
                 "fmi2SetInteger"
             };
+            let what = if variable.causality == "parameter" {
+                "a fixed parameter"
+            } else {
+                "the initial value of a state"
+            };
+            let fixed = format!(
+                "{} (value reference {}) is {what}; it can be set only before",
+                variable.name, variable.value_reference
+            );
             tally.refused(
                 &fmu,
                 function,
                 &format!("{} = {start}", variable.name),
-                &[&variable.name],
+                &[&fixed],
                 || fmu.set_by_name(&variable.name, start),
             );
         }
@@ -652,6 +690,17 @@ fn non_finite_values_are_refused_for_every_real_input_parameter_and_start_value(
         .collect();
     assert_eq!((settable.len(), inputs.len()), (45, 4));
 
+    // Instantiated, where nothing can be read yet: every start value stays.
+    let fresh = Instance::new("non-finite, instantiated");
+    refuse_all(&mut tally, &fresh, &settable, false);
+    assert_eq!(fresh.setup_experiment(None, 0.0, None), fmi2OK);
+    assert_eq!(fresh.enter_initialization_mode(), fmi2OK);
+    for variable in &settable {
+        let start = variable.start.unwrap_or(0.0);
+        assert_eq!(fresh.real(&variable.name), start, "{}", variable.name);
+    }
+    drop(fresh);
+
     let fmu = initializing("non-finite");
     let good = [
         ("delta", 0.1),
@@ -662,31 +711,10 @@ fn non_finite_values_are_refused_for_every_real_input_parameter_and_start_value(
     for (name, value) in good {
         assert_eq!(fmu.set_by_name(name, value), fmi2OK);
     }
-    let refuse_all = |tally: &mut Tally, variables: &[&Variable]| {
-        for variable in variables {
-            for bad in NON_FINITE {
-                let before = fmu.real(&variable.name).to_bits();
-                let text = bad.to_string();
-                tally.refused(
-                    &fmu,
-                    "fmi2SetReal",
-                    &format!("{} = {bad}", variable.name),
-                    &[&variable.name, &text],
-                    || fmu.set_reals(&[variable.value_reference], &[bad]),
-                );
-                assert_eq!(
-                    fmu.real(&variable.name).to_bits(),
-                    before,
-                    "{} kept its value",
-                    variable.name
-                );
-            }
-        }
-    };
-    refuse_all(&mut tally, &settable);
+    refuse_all(&mut tally, &fmu, &settable, true);
     assert_eq!(fmu.exit_initialization_mode(), fmi2OK);
     assert_eq!(fmu.do_step(0.0, 0.1), fmi2OK);
-    refuse_all(&mut tally, &inputs);
+    refuse_all(&mut tally, &fmu, &inputs, true);
 
     // A NaN among good values: the call changes nothing at all.
     let before = everything(&fmu);
@@ -702,7 +730,30 @@ fn non_finite_values_are_refused_for_every_real_input_parameter_and_start_value(
         assert_eq!(fmu.real(name), value, "{name}");
     }
     steps_on(&fmu);
-    tally.finish(3 * settable.len() + 3 * inputs.len() + 1);
+    tally.finish(2 * 3 * settable.len() + 3 * inputs.len() + 1);
+}
+
+/// Each of `variables` set to NaN, +Inf and -Inf is refused and, if the
+/// instance can be `read` in its state, keeps its value.
+fn refuse_all(tally: &mut Tally, fmu: &Instance, variables: &[&Variable], read: bool) {
+    let value = |variable: &Variable| read.then(|| fmu.real(&variable.name).to_bits());
+    for variable in variables {
+        for bad in NON_FINITE {
+            let before = value(variable);
+            let not_finite = format!(
+                "{} = {bad} is not a finite number; the value stays",
+                variable.name
+            );
+            tally.refused(
+                fmu,
+                "fmi2SetReal",
+                &format!("{} = {bad}", variable.name),
+                &[&not_finite],
+                || fmu.set_reals(&[variable.value_reference], &[bad]),
+            );
+            assert_eq!(value(variable), before, "{} kept its value", variable.name);
+        }
+    }
 }
 
 #[test]
@@ -748,11 +799,28 @@ fn out_of_range_inputs_are_clamped_with_one_warning_per_variable_and_episode() {
         for (i, (value, bound)) in cases.into_iter().enumerate() {
             let what = format!("{name} = {value}");
             tally.clamped(&fmu, &what, name, i == 0, || fmu.set_by_name(name, value));
+            if i == 0 {
+                let warning = &fmu.log.warnings()[0];
+                let clamped =
+                    format!("{name} = {value} is outside its range [{min}, {max}]; using {bound}");
+                assert!(warning.contains(&clamped), "{warning:?}: {clamped:?}");
+            }
             assert_eq!(
                 value_of(&fmu, variable),
                 bound,
                 "{what} is clamped to {bound}"
             );
+            if name == "gear" {
+                // The clamped gear is the one that drives the engine:
+                // w_mot = max(v i_g i_t / R, w_idle) at v = 20 m/s.
+                let i_g = fmu.real(&format!("i_g{bound}"));
+                let w_mot = (20.0 * i_g * fmu.real("i_t") / fmu.real("R")).max(fmu.real("w_idle"));
+                let got = fmu.real("w_mot");
+                assert!(
+                    (got - w_mot).abs() <= 1e-14 * w_mot,
+                    "{what}: w_mot = {got}, not {w_mot}"
+                );
+            }
         }
     }
     // The clamped value is what the model uses: delta_w = i_L*delta.
@@ -760,6 +828,8 @@ fn out_of_range_inputs_are_clamped_with_one_warning_per_variable_and_episode() {
         fmu.set_by_name("delta", 0.9)
     });
     assert_eq!(fmu.real("delta_w"), fmu.real("i_L") * 0.5);
+    // At the start (beta = w_z = 0) the front slip angle is the steering angle.
+    assert_eq!(fmu.real("alpha_f"), 0.5);
     // Within one episode, no variable warns again, not even after a step.
     assert_eq!(fmu.do_step(0.0, 0.1), fmi2OK);
     for variable in &ranged {
@@ -832,11 +902,13 @@ fn out_of_range_parameters_and_unknown_tyre_model_codes_are_refused() {
             outside.extend([max + 1.0, f64::MAX]);
         }
         for value in outside {
+            let refused = format!("{name} = {value} is outside its range");
+            let stays = format!("; the value stays {start}");
             tally.refused(
                 &fmu,
                 "fmi2SetReal",
                 &format!("{name} = {value}"),
-                &[name],
+                &[&refused, &stays],
                 || fmu.set_by_name(name, value),
             );
             assert_eq!(fmu.real(name), start, "{name} kept its value");
@@ -844,11 +916,22 @@ fn out_of_range_parameters_and_unknown_tyre_model_codes_are_refused() {
     }
     // The mass, explicitly: docs/fmu.md requires masses > 0.
     for m in [0.0, -1239.0] {
-        tally.refused(&fmu, "fmi2SetReal", &format!("m = {m}"), &["m"], || {
-            fmu.set_by_name("m", m)
-        });
+        let refused = format!("m = {m} is outside its range [1, inf); the value stays 1239");
+        tally.refused(
+            &fmu,
+            "fmi2SetReal",
+            &format!("m = {m}"),
+            &[&refused],
+            || fmu.set_by_name("m", m),
+        );
     }
     assert_eq!(fmu.real("m"), 1239.0);
+    // A start value below its minimum: the speed is v >= 0.
+    let refused = "v = -1 is outside its range [0, inf); the value stays 20";
+    tally.refused(&fmu, "fmi2SetReal", "v = -1", &[refused], || {
+        fmu.set_by_name("v", -1.0)
+    });
+    assert_eq!(fmu.real("v"), 20.0);
 
     // The tyre model's codes are AT = 1 and Pacejka = 2; the message names the range.
     let tyre = model().variable("tyreModel");
@@ -858,14 +941,14 @@ fn out_of_range_parameters_and_unknown_tyre_model_codes_are_refused() {
             &fmu,
             "fmi2SetInteger",
             &format!("tyreModel = {code}"),
-            &["tyreModel", &text, "[1, 2]"],
+            &["tyreModel", &text, "[1, 2]", "the value stays 2"],
             || fmu.set_integers(&[tyre.value_reference], &[code]),
         );
         assert_eq!(value_of(&fmu, tyre), 2.0, "tyreModel stays Pacejka");
     }
     assert_eq!(fmu.exit_initialization_mode(), fmi2OK);
     steps_on(&fmu);
-    tally.finish(31 * 4 + 2 + 5);
+    tally.finish(31 * 4 + 2 + 1 + 5);
 }
 
 // --- Stepping ---------------------------------------------------------------------------------
@@ -886,13 +969,10 @@ fn bad_step_sizes_and_communication_points_are_refused_and_leave_the_instance_wh
         f64::INFINITY,
         f64::NEG_INFINITY,
     ] {
-        tally.refused(
-            &fmu,
-            "fmi2DoStep",
-            &format!("h = {h}"),
-            &["communicationStepSize"],
-            || fmu.do_step(t, h),
-        );
+        let refused = format!("communicationStepSize = {h} must be a positive finite number");
+        tally.refused(&fmu, "fmi2DoStep", &format!("h = {h}"), &[&refused], || {
+            fmu.do_step(t, h)
+        });
         assert_eq!(
             (time(&fmu), everything(&fmu)),
             (t, before.clone()),
@@ -910,11 +990,12 @@ fn bad_step_sizes_and_communication_points_are_refused_and_leave_the_instance_wh
         t + 1e-3,
         0.0,
     ] {
+        let refused = format!("currentCommunicationPoint = {point} is not the FMU's time {t}");
         tally.refused(
             &fmu,
             "fmi2DoStep",
             &format!("t = {point}"),
-            &["currentCommunicationPoint"],
+            &[&refused],
             || fmu.do_step(point, 0.01),
         );
         assert_eq!(
@@ -946,7 +1027,75 @@ fn bad_step_sizes_and_communication_points_are_refused_and_leave_the_instance_wh
         summing.do_step(1.0, 0.1)
     });
     assert!((time(&summing) - 1.1).abs() < 1e-12 && (time(&exact) - 1.1).abs() < 1e-12);
-    tally.finish(7 + 7 + 2);
+
+    // Three steps of 0.1 end at 0.30000000000000004, whatever the FMU's own
+    // sum; the points a neighbouring ulp or two away are the same point.
+    for point in [0.3, 0.30000000000000004, 0.3 + 1e-16, 0.3 - 1e-16] {
+        let other = Instance::initialized("three tenths", None, &[]);
+        for k in 0..3 {
+            assert_eq!(other.do_step(f64::from(k) * 0.1, 0.1), fmi2OK);
+        }
+        tally.accepted(
+            &other,
+            &format!("t = {point:e} after three steps of 0.1"),
+            || other.do_step(point, 0.1),
+        );
+    }
+    // A whole run whose communication points are added up ends at the stop time.
+    t += 0.1;
+    for _ in 0..89 {
+        assert_eq!(summing.do_step(t, 0.1), fmi2OK);
+        t += 0.1;
+    }
+    assert!((time(&summing) - 10.0).abs() < 1e-13, "{}", time(&summing));
+    tally.finish(7 + 7 + 2 + 4);
+}
+
+// --- Calls in a state that forbids them -----------------------------------------------------
+
+/// `state_machine.rs` calls every function in every reachable state and asks
+/// that the refusal names the function or the state; here the whole message
+/// of the commonest mistakes, and a terminated instance whose final values stay
+/// readable.
+#[test]
+fn a_call_in_a_state_that_forbids_it_names_the_function_and_the_state() {
+    let mut tally = Tally::new("forbidden states");
+    let fresh = Instance::new("instantiated");
+    tally.refused(
+        &fresh,
+        "fmi2DoStep",
+        "before initialisation",
+        &["fmi2DoStep must not be called in the state instantiated"],
+        || fresh.do_step(0.0, 0.1),
+    );
+    runs(&fresh);
+
+    let fmu = Instance::initialized("terminated", None, &[]);
+    for k in 0..10 {
+        assert_eq!(fmu.do_step(f64::from(k) * 0.01, 0.01), fmi2OK);
+    }
+    let t = time(&fmu);
+    let before = everything(&fmu);
+    assert_eq!(fmu.terminate(), fmi2OK);
+    assert_eq!(everything(&fmu), before, "the final values are readable");
+    tally.refused(
+        &fmu,
+        "fmi2DoStep",
+        "after fmi2Terminate",
+        &["fmi2DoStep must not be called in the state terminated"],
+        || fmu.do_step(t, 0.01),
+    );
+    tally.refused(
+        &fmu,
+        "fmi2SetReal",
+        "delta after fmi2Terminate",
+        &["fmi2SetReal must not be called in the state terminated"],
+        || fmu.set_by_name("delta", 0.1),
+    );
+    assert_eq!(everything(&fmu), before, "nothing was set");
+    assert_eq!(fmu.reset(), fmi2OK);
+    runs(&fmu);
+    tally.finish(3);
 }
 
 // --- fmi2Instantiate --------------------------------------------------------------------------
@@ -984,6 +1133,8 @@ fn instantiate_refuses_arguments_that_describe_no_instance_of_this_fmu() {
     let ours = guid();
     let ours = Some(ours.as_c_str());
     let other_guid = c"{00000000-0000-0000-0000-000000000000}";
+    // A wrong GUID's message gives both, the one passed and this FMU's.
+    let own = model().guid.as_str();
     // What is refused, the instance name, fmuType, fmuGUID, what the message mentions.
     type Case<'a> = (
         &'a str,
@@ -998,7 +1149,7 @@ fn instantiate_refuses_arguments_that_describe_no_instance_of_this_fmu() {
             Some(c"name"),
             fmi2CoSimulation,
             Some(other_guid),
-            &["GUID", "{00000000-0000"],
+            &["GUID", "{00000000-0000", own],
         ),
         (
             "an empty GUID",
@@ -1054,7 +1205,7 @@ fn instantiate_refuses_arguments_that_describe_no_instance_of_this_fmu() {
             Some(c"name"),
             fmi2ModelExchange,
             Some(other_guid),
-            &["GUID", "{00000000-0000"],
+            &["GUID", "{00000000-0000", own],
         ),
     ];
     for (what, name, fmu_type, guid, mentions) in cases {
@@ -1115,11 +1266,15 @@ fn instantiate_without_a_logger_or_with_any_resource_location_gives_a_working_in
     let mut tally = Tally::new("odd fmi2Instantiate arguments");
     let guid = guid();
     let guid = Some(guid.as_c_str());
-    // A null logger: the FMU works silently, bad calls included.
+    // No callbacks at all (and logging on): the FMU works silently, bad
+    // calls included.
     let log = Box::new(Log::default());
     let silent = fmi2CallbackFunctions {
         logger: None,
-        ..callbacks(&log)
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: null_mut(),
     };
     let fmu = adopt(
         instantiate(Some(c"silent"), fmi2CoSimulation, guid, None, Some(&silent)),
@@ -1177,18 +1332,19 @@ fn set_debug_logging_refuses_unknown_categories_and_null_pointers_and_keeps_its_
     let mut tally = Tally::new("fmi2SetDebugLogging");
     let fmu = Instance::initialized("debug logging", None, &[]);
     let function = "fmi2SetDebugLogging";
-    for (on, categories, mention) in [
+    for (on, categories, unknown) in [
         (true, &["logNonsense"][..], "logNonsense"),
-        (true, &[""][..], "\"\""),
+        (true, &[""][..], ""),
         (true, &["logall"][..], "logall"),
         (true, &["logEvents", "logBogus"][..], "logBogus"),
         (false, &["logBogus"][..], "logBogus"),
     ] {
+        let mention = format!("unknown log category \"{unknown}\"");
         tally.refused(
             &fmu,
             function,
             &format!("{categories:?}"),
-            &[mention],
+            &[&mention],
             || fmu.set_debug_logging(on, categories),
         );
     }
@@ -1209,7 +1365,11 @@ fn set_debug_logging_refuses_unknown_categories_and_null_pointers_and_keeps_its_
     assert_eq!(fmu.do_step(0.0, 0.1), fmi2OK);
     let logged = fmu.log.messages();
     assert!(logged.iter().any(|m| m.category == "logAll"), "{logged:?}");
-    tally.finish(5 + 3);
+    // A known category alone is accepted.
+    tally.accepted(&fmu, "[\"logEvents\"]", || {
+        fmu.set_debug_logging(true, &["logEvents"])
+    });
+    tally.finish(5 + 3 + 1);
 }
 
 #[test]
@@ -1263,7 +1423,7 @@ fn setup_experiment_refuses_impossible_experiments_and_keeps_the_last_good_one()
         &fmu,
         "fmi2DoStep",
         "a step past stopTime",
-        &["stopTime"],
+        &["after the stopTime 3"],
         || fmu.do_step(3.0, 0.5),
     );
     assert_eq!((time(&fmu), everything(&fmu)), (3.0, before));
@@ -1271,6 +1431,19 @@ fn setup_experiment_refuses_impossible_experiments_and_keeps_the_last_good_one()
 }
 
 // --- FMU states -------------------------------------------------------------------------------
+
+/// Deterministic bytes that look like nothing the FMU wrote (xorshift64).
+fn noise(len: usize) -> Vec<u8> {
+    let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+    (0..len)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x.to_le_bytes()[0]
+        })
+        .collect()
+}
 
 #[test]
 fn fmu_state_functions_refuse_null_foreign_freed_and_wrongly_sized_states() {
@@ -1369,17 +1542,38 @@ fn fmu_state_functions_refuse_null_foreign_freed_and_wrongly_sized_states() {
     // Bytes of the right size that are no state of this FMU.
     let mut flipped = bytes.clone();
     flipped[n / 2] ^= 0x10;
-    for (what, garbage) in [("a flipped bit", flipped), ("zeros", vec![0u8; n])] {
+    tally.refused(
+        &a,
+        "fmi2DeSerializeFMUstate",
+        "a flipped bit",
+        &["the bytes are corrupted"],
+        || deserialize(flipped.as_ptr().cast(), n, &mut null_mut()),
+    );
+    for (what, garbage) in [("zeros", vec![0u8; n]), ("noise", noise(n))] {
         tally.refused(&a, "fmi2DeSerializeFMUstate", what, &[], || {
             deserialize(garbage.as_ptr().cast(), n, &mut null_mut())
+        });
+    }
+    // Bytes of another size, given with their own size.
+    let text = b"SingleTrack state, honest".to_vec();
+    for (what, garbage) in [
+        ("the first half", bytes[..n / 2].to_vec()),
+        ("a text", text),
+    ] {
+        tally.refused(&a, "fmi2DeSerializeFMUstate", what, &[], || {
+            deserialize(garbage.as_ptr().cast(), garbage.len(), &mut null_mut())
         });
     }
 
     // A state of another instance: move it by serializing, not by handle.
     let mut foreign = saved_b;
-    tally.refused(&a, "fmi2SetFMUstate", "b's state", &["state"], || {
-        set(foreign)
-    });
+    tally.refused(
+        &a,
+        "fmi2SetFMUstate",
+        "b's state",
+        &["serialize it"],
+        || set(foreign),
+    );
     tally.refused(&a, "fmi2GetFMUstate", "into b's state", &["state"], || {
         get(&mut foreign)
     });
@@ -1434,6 +1628,13 @@ fn fmu_state_functions_refuse_null_foreign_freed_and_wrongly_sized_states() {
     );
     assert_eq!(copy, stale, "the importer's handle is untouched");
 
+    // A pointer to something that is no FMU state at all: compared, never read.
+    let mut bogus = 12345_u64;
+    let bogus: fmi2FMUstate = std::ptr::from_mut(&mut bogus).cast();
+    tally.refused(&a, "fmi2SetFMUstate", "a bogus pointer", &["state"], || {
+        set(bogus)
+    });
+
     // Both instances and their states are unharmed.
     assert_eq!(a.do_step(0.2, 0.1), fmi2OK);
     assert_eq!(b.do_step(0.3, 0.1), fmi2OK);
@@ -1443,7 +1644,7 @@ fn fmu_state_functions_refuse_null_foreign_freed_and_wrongly_sized_states() {
     assert_eq!(a.serialize(saved_a), (fmi2OK, bytes));
     steps_on(&a);
     steps_on(&b);
-    tally.finish(9 + 1 + 3 + 3 + 2 + 5 + 5);
+    tally.finish(9 + 1 + 3 + 3 + 1 + 2 + 2 + 5 + 5 + 1);
 }
 
 #[test]
@@ -1492,7 +1693,8 @@ fn instantiate_for_model_exchange_gives_a_working_instance_of_that_interface() {
     assert_eq!(fmu.setup_experiment(None, 0.0, None), fmi2OK);
     assert_eq!(fmu.enter_initialization_mode(), fmi2OK);
     assert_eq!(fmu.exit_initialization_mode(), fmi2OK);
-    assert_eq!(fmu.new_discrete_states().0, fmi2OK);
+    let (status, info) = fmu.new_discrete_states();
+    assert_eq!((status, info.newDiscreteStatesNeeded), (fmi2OK, fmi2False));
     assert_eq!(fmu.enter_continuous_time_mode(), fmi2OK);
     let (status, dx) = fmu.get_derivatives(nx());
     assert_eq!(status, fmi2OK);
@@ -1505,7 +1707,9 @@ fn instantiate_for_model_exchange_gives_a_working_instance_of_that_interface() {
     assert_eq!(fmu.do_step(0.0, 0.1), fmi2Error);
     let message = only_message(&fmu.log, fmi2Error, "fmi2DoStep on Model Exchange");
     assert!(
-        message.text.contains("fmi2DoStep") && message.text.contains("Co-Simulation"),
+        message
+            .text
+            .contains("fmi2DoStep is a Co-Simulation function"),
         "{message:?}"
     );
 }
