@@ -1,9 +1,9 @@
 //! The packaged FMU through the `fmi` crate's FMI 2.0 importer: Co-Simulation
-//! and Model Exchange runs against the independent reference of `common`, and
-//! the calls the FMU refuses.
+//! and Model Exchange runs against the independent reference of `common`.
+//! (The calls the FMU refuses are tested over the raw C symbols, in
+//! tests/abi/bad_arguments.rs.)
 
 mod common;
 
-mod bad_calls;
 mod cosimulation;
 mod model_exchange;
