@@ -9,6 +9,10 @@
 //! communication point off by accumulated round-off) are tried here too and
 //! must work. Each test counts what it tried and asserts the count, so that a
 //! loop over the model description cannot silently lose its cases.
+//!
+//! This is the suite's one harness for bad calls: what any C importer sees.
+//! Calls in a state that forbids them are checked function by function and
+//! state by state in `state_machine.rs` and `state_machine_me.rs`.
 
 use std::ffi::{CStr, c_char, c_int, c_void};
 use std::ptr::{null, null_mut};
