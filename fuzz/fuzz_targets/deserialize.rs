@@ -6,7 +6,7 @@
 //! - odd: edits to a real serialized state, `(offset low, offset high, byte)`
 //!   triples that overwrite bytes of it, and, if bit 1 of the first byte is
 //!   set, the CRC-32 at its end recomputed afterwards (the layout is in
-//!   `src/fmi2/snapshot.rs`), so that the checks behind the checksum are
+//!   `src/core/snapshot.rs`), so that the checks behind the checksum are
 //!   fuzzed too.
 //!
 //! Refused bytes must give `fmi2Error` with a message and no state. Accepted

@@ -1,7 +1,7 @@
 //! The block of the directional derivatives section of docs/fmu.md: for each
 //! interface that declares `providesDirectionalDerivative="true"`, the knowns
 //! and unknowns of `fmi2GetDirectionalDerivative`, read from the model
-//! description (how the FMU computes them is src/fmi2/directional_derivative.rs).
+//! description (how the FMU computes them is src/core/derivatives.rs).
 
 use super::html::{Row, Table};
 use super::model_exchange::links;
