@@ -5,7 +5,7 @@
 //! scratch.
 //!
 //! The state is a car cornering at 20 m/s with some throttle, in the regime
-//! where the note's equations hold exactly (`v >= v_blend`).
+//! where Gerdts's equations hold exactly (`v >= v_blend`).
 
 use std::hint::black_box;
 

@@ -135,7 +135,7 @@ fn default_experiment_coasts_in_third_gear_from_20_to_about_12_m_per_s() {
     for name in ["y", "beta", "psi", "w_z"] {
         assert_close(name, slave.real(name), 0.0, 0.0, 1e-12);
     }
-    // Still in the regime where the note's equations hold.
+    // Still in the regime where Gerdts's equations hold.
     let w_mot = slave.real("w_mot");
     assert!(w_mot > MODEL_TABLE.w_idle, "w_mot {w_mot} above idle");
     let p = MODEL_TABLE;
@@ -296,7 +296,7 @@ fn the_off_default_car_has_every_parameter_moved_and_no_two_alike() {
 #[test]
 fn a_car_with_every_parameter_off_its_default_follows_the_reference() {
     // Every input acts (steering, brake, throttle, side wind) so that every
-    // parameter of the note's equations enters; the engine turns above idle
+    // parameter of Gerdts's equations enters; the engine turns above idle
     // (w_idle enters as the output w_mot's lower bound only), and v stays far
     // above v_blend.
     let car = off_default_car();

@@ -3,7 +3,7 @@ from `docs/model.md` (sections "Slip angles" to "Equations of motion II") and no
 from the FMU's Rust source, so that the tests can compute every expected
 value by hand and compare it with what the FMU reports.
 
-The note's equations (`forces`, `rhs_eom1`, `integrate`) cover the regime
+Gerdts's equations (`forces`, `rhs_eom1`, `integrate`) cover the regime
 in which they hold exactly: `v >= v_blend`, moving forwards. The extension
 at the end (`rhs_extended`, `integrate_extended`) adds docs/model.md's
 "Beyond the note" for a rolling car, `v > 0`: the blend into the kinematic

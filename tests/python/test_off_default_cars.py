@@ -197,7 +197,7 @@ def sine(amplitude, frequency, start, stop):
 #: reference, the FMU's rtol and the bound)
 MANEUVERS = {
     # Through all five gears, steering, a side-wind gust and braking: every
-    # parameter of the note's equations but w_idle and v_blend takes part.
+    # parameter of Gerdts's equations but w_idle and v_blend takes part.
     "every gear, steering, gust, braking": (
         {"v": 6.0},
         [(0.0, {"phi": 0.8, "gear": 1}), *sine(0.03, 0.4, 0.0, 9.0),

@@ -47,7 +47,7 @@ def test_outputs_at_start_equal_hand_computation(open_instance, variables, param
     with open_instance(start) as fmu:
         got = get_reals(fmu, variables, ref.OUTPUT_NAMES + ref.STATE_NAMES)
     expected = ref.outputs(NONTRIVIAL_STATE, NONTRIVIAL_INPUTS, params, tyre)
-    assert got["w_mot"] > params["w_idle"]  # the note's law, no clutch slip
+    assert got["w_mot"] > params["w_idle"]  # Gerdts's law, no clutch slip
     assert_outputs_match(got, expected, f"tyreModel {tyre} at t = 0")
     assert_outputs_match(got, NONTRIVIAL_STATE, "states at t = 0")
 

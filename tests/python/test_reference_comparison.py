@@ -252,7 +252,7 @@ def test_maneuver_keeps_speed_above_2_m_s_and_engine_at_or_above_idle(runs, para
     reference, fmu = runs.reference(name), runs.fmu(name)
     assert reference["v"].min() >= V_MIN, f"reference v down to {reference['v'].min():.3f} m/s"
     assert fmu["v"].min() >= V_MIN, f"FMU v down to {fmu['v'].min():.3f} m/s"
-    # The engine speed of the note's law at or above w_idle: the clutch slip
+    # The engine speed of Gerdts's law at or above w_idle: the clutch slip
     # max(w_mot, w_idle) is inactive, so there is no kink in the right-hand side.
     w_mot = engine_speed_of_the_note(reference, m, params)
     assert w_mot.min() >= params["w_idle"], f"engine down to {w_mot.min():.1f} rad/s"

@@ -52,12 +52,12 @@ def test_coasting_reference_reaches_about_12_m_s_after_10_s(interface_params):
     assert v_euler == pytest.approx(v, abs=1e-3)
 
 
-# --- The extension beyond the note (reference_model.rhs_extended) ---------------------
+# --- The low-speed extension (reference_model.rhs_extended) ---------------------
 
 def test_the_extension_is_the_note_where_the_note_holds(interface_params):
     # Forwards (cos(beta) > 0, both wheels rolling forwards) and at or above
     # v_blend, the extension's general slip angles, signed friction forces and
-    # body-frame accelerations are the note's formulas, to rounding.
+    # body-frame accelerations are Gerdts's formulas, to rounding.
     p = interface_params
     rng = __import__("numpy").random.default_rng(7)
     for _ in range(200):

@@ -29,7 +29,7 @@ def test_default_simulation_coasts_in_third_gear_from_20_to_about_12_m_s(fmu_pat
     expected = ref.integrate(default_state, [], 10.0, params, ref.PACEJKA)["v"][-1]
     assert 11.0 < expected < 13.0  # "about 12 m/s", docs/fmu.md
     assert v[-1] == pytest.approx(expected, abs=V_TOL_DEFAULT_RTOL)
-    # Coasting never leaves the regime of the note's equations.
+    # Coasting never leaves the regime of Gerdts's equations.
     assert np.all(v > params["v_blend"])
     assert np.all(result["w_mot"] > params["w_idle"])
     assert np.all(np.diff(v) < 0)

@@ -2,7 +2,7 @@
 //! equations of motion I) and a fixed-step RK4 integrator, so that tests can
 //! compute what the FMU should return without sharing any of its code.
 //!
-//! Valid where docs/model.md says the note's equations hold: `v >= v_blend` and
+//! Valid where docs/model.md says Gerdts's equations hold: `v >= v_blend` and
 //! `v*i_g*i_t/R >= w_idle`. The low-speed extension is not modelled here.
 
 #![allow(non_snake_case)] // names as in docs/model.md: F_B, I_zz, e_SP, ...
