@@ -7,8 +7,10 @@
 #![allow(dead_code)]
 
 use std::ptr::null_mut;
-use std::sync::OnceLock;
 
+// Every Real's value reference, as the kit's call model reads them from the
+// same linked FMU's model description.
+pub use fmu_test_kit::call_sequence::real_vrs;
 use fmu_test_kit::{
     Api, Fmu, Instance, ModelDescription, STATUSES, fmi2CoSimulation, fmi2Error,
     fmi2LastSuccessfulTime, fmi2OK, fmi2Status,
@@ -29,31 +31,6 @@ pub fn api() -> &'static Api {
 
 pub fn model() -> &'static ModelDescription {
     &fmu().model
-}
-
-/// The value references of every Real variable.
-pub fn real_vrs() -> &'static [u32] {
-    static VRS: OnceLock<Vec<u32>> = OnceLock::new();
-    VRS.get_or_init(|| {
-        model()
-            .variables
-            .iter()
-            .filter(|v| v.kind == "Real")
-            .map(|v| v.value_reference)
-            .collect()
-    })
-}
-
-/// The value references of the continuous states, in the order of the state vector.
-pub fn continuous_state_vrs() -> &'static [u32] {
-    static VRS: OnceLock<Vec<u32>> = OnceLock::new();
-    VRS.get_or_init(|| {
-        model()
-            .continuous_states()
-            .iter()
-            .map(|v| v.value_reference)
-            .collect()
-    })
 }
 
 /// Panics unless `status` is one of the six values of `fmi2Status`.
