@@ -26,7 +26,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use model_description::{ModelDescription, ScalarVariable, SimpleType, number};
+use model_description::{ANNOTATION_TOOL, ModelDescription, ScalarVariable, SimpleType, number};
 
 const DESCRIPTION: &str = "modelDescription/modelDescription.xml";
 
@@ -48,12 +48,6 @@ const REQUIRED: &[(&str, &str, &str)] = &[
     ("v_blend", "Real", "parameter"),
 ];
 
-/// The Integer variables the model keeps as a Rust enum rather than an `i32`,
-/// with the `Enumeration` type of `TypeDefinitions` that names their codes:
-/// the Rust enum of that name is generated from its items. (The variable is
-/// an Integer because libcosim reads no Enumeration variable.)
-const CODED_INTEGERS: &[(&str, &str)] = &[("tyreModel", "TyreModel")];
-
 /// The continuous states in the order of the model's state vector
 /// (`StateVector`): `ModelStructure/Derivatives` must list their derivatives,
 /// `der(x)` and so on, in this order, as Model Exchange exchanges them.
@@ -69,8 +63,9 @@ struct ModelStruct {
     /// Whether its Real fields have the number type `T` (`f64` by default,
     /// a dual number for the directional derivatives) rather than `f64`.
     generic: bool,
-    /// Whether it holds Integer variables too (as `i32`, or the Rust enum
-    /// of [`CODED_INTEGERS`]); the others hold Real variables only.
+    /// Whether it holds Integer variables too (as `i32`, or as the Rust enum
+    /// of the Enumeration type the variable's annotation names); the others
+    /// hold Real variables only.
     integers: bool,
     /// Whether it has `map`, `f` applied to every field, and `zip`, `f` of
     /// the fields of two of them: only the methods the model calls, since
@@ -233,11 +228,12 @@ fn check(md: &ModelDescription) -> Result<(), String> {
     for simple_type in md.types.iter().filter(|t| t.kind == "Enumeration") {
         check_enumeration(simple_type)?;
     }
-    for (name, rust_type) in CODED_INTEGERS {
-        if let Some(variable) = md.variables.iter().find(|v| v.name == *name) {
+    for variable in &md.variables {
+        if let Some(rust_type) = &variable.enumeration {
             check_coded_integer(md, variable, rust_type)?;
         }
     }
+    check_event_indicators(md)?;
     for variable in &md.variables {
         check_field(variable)?;
     }
@@ -498,15 +494,37 @@ fn check_derivatives(md: &ModelDescription) -> Result<(), String> {
     Ok(())
 }
 
-/// Where the instance keeps a variable's value: the model struct it is a field of.
+/// Where the instance keeps a variable's value: the model struct it is a
+/// field of, or `event_indicators`, which the simulation computes apart from
+/// the model's structs.
 fn home(variable: &ScalarVariable) -> &'static str {
     match (variable.causality.as_str(), variable.initial.as_deref()) {
         ("input", _) => "inputs",
         ("parameter", _) => "parameters",
         ("output", Some("exact")) => "state",
         _ if variable.derivative.is_some() => "derivatives",
+        _ if variable.event_indicator.is_some() => "event_indicators",
         _ => "outputs",
     }
+}
+
+/// The event indicator variables are as many as `numberOfEventIndicators`,
+/// the length of the array `fmi2GetEventIndicators` fills: FMI 3.0 counts
+/// its event indicators by these variables, FMI 2.0 by the attribute, and
+/// both must agree.
+fn check_event_indicators(md: &ModelDescription) -> Result<(), String> {
+    let indicators = md.event_indicators();
+    if indicators.len() != md.number_of_event_indicators {
+        let names: Vec<&str> = indicators.iter().map(|v| v.name.as_str()).collect();
+        return Err(format!(
+            "numberOfEventIndicators=\"{}\", but {} variables are annotated as event indicators \
+             ({names:?}); annotate each event indicator with <EventIndicator index=\"...\"/> in \
+             <Annotations><Tool name=\"{ANNOTATION_TOOL}\">, or correct numberOfEventIndicators",
+            md.number_of_event_indicators,
+            indicators.len()
+        ));
+    }
+    Ok(())
 }
 
 /// The `Role` of a variable: what it is to the model.
@@ -516,6 +534,7 @@ fn role(variable: &ScalarVariable) -> &'static str {
         "parameters" => "Parameter",
         "state" => "State",
         "derivatives" => "Derivative",
+        "event_indicators" => "EventIndicator",
         _ => "Output",
     }
 }
@@ -598,6 +617,23 @@ fn generate(md: &ModelDescription) -> String {
         states_of(&|_, derivative| derivative.value_reference.to_string()),
     );
     let nominals = array("f64", states_of(&|state, _| nominal(md, state)));
+    // Checked to be as many as NUMBER_OF_EVENT_INDICATORS, which the type says.
+    let event_indicators = format!(
+        "[ValueReference; NUMBER_OF_EVENT_INDICATORS] = [{}]",
+        md.event_indicators()
+            .iter()
+            .map(|v| v.value_reference.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let enumerations = array(
+        "ValueReference",
+        variables
+            .iter()
+            .filter(|v| v.enumeration.is_some())
+            .map(|v| v.value_reference.to_string())
+            .collect(),
+    );
     let checked = |key| experiment(md, key).expect("checked");
     let mut out = format!(
         "// Generated by build.rs from {DESCRIPTION}. Do not edit.
@@ -614,6 +650,10 @@ pub const CONTINUOUS_STATES: {states};
 pub const CONTINUOUS_STATE_NOMINALS: {nominals};
 /// The value references of the state derivatives, `der(x)` and so on, in the same order.
 pub const STATE_DERIVATIVES: {derivatives};
+/// The value references of the event indicator variables, in the order of the event indicators' array.
+pub const EVENT_INDICATOR_VARIABLES: {event_indicators};
+/// The value references of the Integer variables that hold the codes of an Enumeration type, sorted: FMI 3.0's Enumeration variables.
+pub const ENUMERATION_VARIABLES: {enumerations};
 /// The `<DefaultExperiment>` of the model description.
 pub const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {{ start_time: {start}, stop_time: {stop}, tolerance: {tolerance}, step_size: {step} }};
 
@@ -809,8 +849,8 @@ fn generate_struct(
 }
 
 /// The Rust type of the field that holds the variable `v`.
-fn field_type(model_struct: &ModelStruct, v: &ScalarVariable) -> &'static str {
-    match (v.kind.as_str(), coded_type(&v.name)) {
+fn field_type<'a>(model_struct: &ModelStruct, v: &'a ScalarVariable) -> &'a str {
+    match (v.kind.as_str(), v.enumeration.as_deref()) {
         ("Real", _) if model_struct.generic => "T",
         ("Real", _) => "f64",
         ("Integer", Some(rust_type)) => rust_type,
@@ -945,18 +985,10 @@ fn capitalised(word: &str) -> String {
     }
 }
 
-/// The Rust enum that holds the Integer variable `name`, if it is one of [`CODED_INTEGERS`].
-fn coded_type(name: &str) -> Option<&'static str> {
-    CODED_INTEGERS
-        .iter()
-        .find(|(coded, _)| *coded == name)
-        .map(|&(_, rust_type)| rust_type)
-}
-
 /// The Rust expression of a variable's start value, typed for its field.
 fn start_expression(v: &ScalarVariable) -> String {
     let start = v.start.as_deref().expect("checked in check()");
-    match (v.kind.as_str(), coded_type(&v.name)) {
+    match (v.kind.as_str(), v.enumeration.as_deref()) {
         ("Integer", Some(rust_type)) => format!(
             "{rust_type}::try_from({}_i32).expect(\"the start value of {} is a code of {rust_type}\")",
             start.trim(),
@@ -986,9 +1018,9 @@ fn generate_start_values(w: &mut String, variables: &[&ScalarVariable]) {
 }
 
 fn generate_accessors(w: &mut String, variables: &[&ScalarVariable]) {
-    let settable_reals = variables
-        .iter()
-        .filter(|v| v.kind == "Real" && !matches!(home(v), "outputs" | "derivatives"));
+    let settable_reals = variables.iter().filter(|v| {
+        v.kind == "Real" && !matches!(home(v), "outputs" | "derivatives" | "event_indicators")
+    });
     writeln!(w, "impl Variables {{").unwrap();
     writeln!(
         w,
@@ -1043,7 +1075,7 @@ fn generate_accessors(w: &mut String, variables: &[&ScalarVariable]) {
     )
     .unwrap();
     for v in &integers {
-        let read = match coded_type(&v.name) {
+        let read = match &v.enumeration {
             Some(_) => format!("i32::from(self.{}.{})", home(v), v.name),
             None => format!("self.{}.{}", home(v), v.name),
         };
@@ -1054,7 +1086,7 @@ fn generate_accessors(w: &mut String, variables: &[&ScalarVariable]) {
     writeln!(w, "    /// Stores an Integer value; `None` for an unknown value reference or a code its Rust enum lacks.").unwrap();
     writeln!(w, "    pub fn set_integer(&mut self, vr: u32, value: i32) -> Option<()> {{\n        match vr {{").unwrap();
     for v in &integers {
-        let write = match coded_type(&v.name) {
+        let write = match &v.enumeration {
             Some(rust_type) => format!(
                 "self.{}.{} = {rust_type}::try_from(value).ok()?",
                 home(v),

@@ -282,9 +282,23 @@
     <ScalarVariable name="v_blend" valueReference="134" causality="parameter" variability="fixed" description="Speed below which the model blends into the kinematic single track model">
       <Real declaredType="Velocity" start="1.0" min="0.01"/>
     </ScalarVariable>
-    <!-- An Integer, not an Enumeration: libcosim ignores FMI 2.0 Enumeration variables -->
+    <!-- An Integer, not an Enumeration: libcosim ignores FMI 2.0 Enumeration variables.
+         The annotation makes it an Enumeration of TyreModel in FMI 3.0 and in the code. -->
     <ScalarVariable name="tyreModel" valueReference="200" causality="parameter" variability="fixed" description="Lateral tyre model: 1 = AT (arctangent), 2 = Pacejka (magic formula)">
       <Integer start="2" min="1" max="2"/>
+      <Annotations><Tool name="SingleTrack"><Enumeration declaredType="TyreModel"/></Tool></Annotations>
+    </ScalarVariable>
+
+    <!-- Event indicators of Model Exchange, in the order of fmi2GetEventIndicators: index 65 and 66.
+         FMI 2.0 returns them through fmi2GetEventIndicators; the annotation makes them the
+         EventIndicator variables of FMI 3.0's ModelStructure. -->
+    <ScalarVariable name="z_motion" valueReference="50" causality="local" variability="continuous" initial="calculated" description="Event indicator of the mode: rolling, v + 1 s*max(a_rest, 0), which falls through 0 where the car comes to rest; stopped, the acceleration at rest a_rest, which rises through 0 where it pulls away">
+      <Real/>
+      <Annotations><Tool name="SingleTrack"><EventIndicator index="0"/></Tool></Annotations>
+    </ScalarVariable>
+    <ScalarVariable name="z_heading" valueReference="51" causality="local" variability="continuous" initial="calculated" description="Event indicator of the heading: cos(beta), positive while the car moves forwards along its axis, crossing 0 where a spinning car turns tail first or forwards again">
+      <Real declaredType="Dimensionless"/>
+      <Annotations><Tool name="SingleTrack"><EventIndicator index="1"/></Tool></Annotations>
     </ScalarVariable>
   </ModelVariables>
 

@@ -58,6 +58,9 @@ pub enum Role {
     /// A field of the time derivative of the [`State`], `der(x)` and so on,
     /// computed from the others.
     Derivative,
+    /// One of [`EVENT_INDICATOR_VARIABLES`], computed by the simulation in
+    /// its current mode rather than held in a struct.
+    EventIndicator,
 }
 
 /// One `<ScalarVariable>`.
@@ -168,6 +171,11 @@ mod tests {
                         .derivatives
                         .derivative(v.value_reference)
                         .is_some(),
+                    "{}",
+                    v.name
+                ),
+                Role::EventIndicator => assert!(
+                    EVENT_INDICATOR_VARIABLES.contains(&v.value_reference),
                     "{}",
                     v.name
                 ),

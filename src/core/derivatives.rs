@@ -113,7 +113,7 @@ fn unknown(vr: ValueReference) -> Outcome<&'static Variable> {
         .ok_or_else(|| format!("value reference {vr} is not a variable of this FMU"))?;
     match variable.role {
         Role::Output | Role::Derivative | Role::State => Ok(variable),
-        Role::Input | Role::Parameter => refuse(format!(
+        Role::Input | Role::Parameter | Role::EventIndicator => refuse(format!(
             "{} (value reference {vr}) is no unknown of a directional derivative; \
              the unknowns are the outputs and the state derivatives",
             variable.name

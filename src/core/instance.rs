@@ -450,6 +450,11 @@ impl<L: Log> Instance<L> {
                     "{name} (value reference {vr}) is a state derivative computed by the model; it cannot be set"
                 ));
             }
+            Role::EventIndicator => {
+                return refuse(format!(
+                    "{name} (value reference {vr}) is an event indicator computed by the model; it cannot be set"
+                ));
+            }
             _ => {}
         }
         let initialized = matches!(

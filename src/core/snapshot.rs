@@ -153,9 +153,12 @@ fn payload_size() -> usize {
 }
 
 fn stored_variables() -> impl Iterator<Item = &'static crate::interface::Variable> {
-    VARIABLES
-        .iter()
-        .filter(|v| !matches!(v.role, Role::Output | Role::Derivative))
+    VARIABLES.iter().filter(|v| {
+        !matches!(
+            v.role,
+            Role::Output | Role::Derivative | Role::EventIndicator
+        )
+    })
 }
 
 /// Writes `saved` into `out`, which must be [`serialized_size`] bytes long.

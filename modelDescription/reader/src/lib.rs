@@ -123,7 +123,23 @@ pub struct ScalarVariable {
     /// state (the `derivative` attribute of `<Real>`).
     pub derivative: Option<usize>,
     pub attributes: TypeAttributes,
+    /// For an event indicator, its 0-based position among the event
+    /// indicators (the order of `fmi2GetEventIndicators`), from the project's
+    /// annotation `<EventIndicator index="..."/>`.
+    pub event_indicator: Option<usize>,
+    /// For an Integer that holds the codes of an Enumeration type, the name
+    /// of that type, from the project's annotation
+    /// `<Enumeration declaredType="..."/>`: an Enumeration in FMI 3.0 and a
+    /// Rust enum in the code, an Integer in FMI 2.0 (which libcosim reads).
+    pub enumeration: Option<String>,
 }
+
+/// The `name` of the `<Tool>` of a variable's `<Annotations>` that says what
+/// FMI 2.0 cannot: which variables are event indicators (FMI 3.0 declares
+/// them as variables) and which Integers hold an Enumeration's codes. Other
+/// tools' annotations are ignored; an element of this one the reader does not
+/// know is an error.
+pub const ANNOTATION_TOOL: &str = "SingleTrack";
 
 /// One `<Unknown>` of `<ModelStructure>`: of `<Outputs>`, `<Derivatives>` or
 /// `<InitialUnknowns>`.
@@ -157,7 +173,8 @@ impl ModelDescription {
                 }
                 Event::Empty(element) => parser.open(&element, &reader).map_err(at_line)?,
                 Event::End(_) => {
-                    parser.parents.pop();
+                    let closed = parser.parents.pop();
+                    parser.in_annotation &= closed.as_deref() != Some("Tool");
                 }
                 Event::Eof => break,
                 _ => {}
@@ -217,6 +234,27 @@ impl ModelDescription {
             .collect()
     }
 
+    /// The event indicators, in the order of their indices (that of
+    /// `fmi2GetEventIndicators`).
+    pub fn event_indicators(&self) -> Vec<&ScalarVariable> {
+        let mut indicators: Vec<&ScalarVariable> = self
+            .variables
+            .iter()
+            .filter(|variable| variable.event_indicator.is_some())
+            .collect();
+        indicators.sort_by_key(|variable| variable.event_indicator);
+        indicators
+    }
+
+    /// The 1-based `ModelVariables` index of a variable, as `ModelStructure`
+    /// counts them.
+    pub fn index_of(&self, variable: &ScalarVariable) -> Option<usize> {
+        self.variables
+            .iter()
+            .position(|other| std::ptr::eq(other, variable))
+            .map(|position| position + 1)
+    }
+
     /// The variables of a list of `ModelStructure` unknowns, in its order.
     pub fn variables_of<'a>(
         &'a self,
@@ -270,6 +308,9 @@ const TYPE_ELEMENTS: [&str; 5] = ["Real", "Integer", "Boolean", "String", "Enume
 #[derive(Default)]
 struct Parser {
     parents: Vec<String>,
+    /// Whether the innermost open element is inside a variable's
+    /// `<Tool name="SingleTrack">`.
+    in_annotation: bool,
     header: Option<Attributes>,
     model_exchange: Option<Interface>,
     co_simulation: Option<Interface>,
@@ -364,7 +405,53 @@ impl Parser {
             ("InitialUnknowns", "Unknown") => {
                 self.initial_unknowns.push(read_unknown(attributes)?);
             }
+            ("Annotations", "Tool") if self.grandparent() == Some("ScalarVariable") => {
+                self.in_annotation = attributes.take("name").as_deref() == Some(ANNOTATION_TOOL);
+            }
+            ("Tool", _) if self.in_annotation => self.read_annotation(&name, attributes)?,
             _ => {}
+        }
+        Ok(())
+    }
+
+    /// The element before the parent in the chain of open elements.
+    fn grandparent(&self) -> Option<&str> {
+        let depth = self.parents.len();
+        depth.checked_sub(2).map(|at| self.parents[at].as_str())
+    }
+
+    /// An element of the project's annotation of the last variable.
+    fn read_annotation(&mut self, element: &str, mut attributes: Attributes) -> Result<(), String> {
+        let Some(variable) = self.variables.last_mut() else {
+            return Ok(());
+        };
+        let owner = format!(
+            "{element}> of `{}`'s <Tool name=\"{ANNOTATION_TOOL}\"",
+            variable.name
+        );
+        match element {
+            "EventIndicator" => {
+                let index = attributes.required("index", &owner)?;
+                let position = index.parse::<usize>().map_err(|_| {
+                    format!(
+                        "variable `{}` has <EventIndicator index=\"{index}\">; the index is the \
+                         variable's position among the event indicators, counted from 0",
+                        variable.name
+                    )
+                })?;
+                variable.event_indicator = Some(position);
+            }
+            "Enumeration" => {
+                variable.enumeration = Some(attributes.required("declaredType", &owner)?);
+            }
+            _ => {
+                return Err(format!(
+                    "variable `{}` has <{element}> in its <Tool name=\"{ANNOTATION_TOOL}\"> \
+                     annotation; the project's annotation knows <EventIndicator index=\"...\"/> \
+                     and <Enumeration declaredType=\"...\"/>",
+                    variable.name
+                ));
+            }
         }
         Ok(())
     }
@@ -395,6 +482,8 @@ impl Parser {
             start: None,
             derivative: None,
             attributes: TypeAttributes::default(),
+            event_indicator: None,
+            enumeration: None,
         });
         Ok(())
     }
@@ -433,6 +522,8 @@ impl Parser {
         check_variables_are_complete(&description)?;
         check_declared_types_exist(&description)?;
         check_derivatives_name_variables(&description)?;
+        check_event_indicators(&description)?;
+        check_enumeration_variables(&description)?;
         Ok(description)
     }
 }
@@ -558,6 +649,69 @@ fn check_derivatives_name_variables(description: &ModelDescription) -> Result<()
             return Err(format!(
                 "variable `{}` has derivative=\"{index}\", but ModelVariables has only {count} \
                  variables",
+                variable.name
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The event indicators are local continuous Reals computed by the model,
+/// and their indices number them from 0 without a gap, each once.
+fn check_event_indicators(description: &ModelDescription) -> Result<(), String> {
+    let indicators = description.event_indicators();
+    for (position, variable) in indicators.iter().enumerate() {
+        let name = &variable.name;
+        if variable.kind != "Real"
+            || variable.causality != "local"
+            || variable.variability != "continuous"
+            || variable.initial.as_deref() != Some("calculated")
+        {
+            return Err(format!(
+                "the event indicator `{name}` is a {} {} {} variable with initial={:?}; an \
+                 event indicator must be a Real with causality=\"local\", \
+                 variability=\"continuous\" and initial=\"calculated\"",
+                variable.variability, variable.causality, variable.kind, variable.initial
+            ));
+        }
+        let index = variable.event_indicator.expect("an event indicator");
+        if index != position {
+            return Err(format!(
+                "the event indicators have the indices {:?}; they must be 0 to {}, each once \
+                 (`{name}` has {index})",
+                description
+                    .variables
+                    .iter()
+                    .filter_map(|v| v.event_indicator)
+                    .collect::<Vec<_>>(),
+                indicators.len() - 1
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// An Integer annotated as holding an Enumeration's codes names an
+/// Enumeration type of `TypeDefinitions`.
+fn check_enumeration_variables(description: &ModelDescription) -> Result<(), String> {
+    for variable in &description.variables {
+        let Some(type_name) = &variable.enumeration else {
+            continue;
+        };
+        if variable.kind != "Integer" {
+            return Err(format!(
+                "variable `{}` is annotated as holding the codes of {type_name}, but it is a {}; \
+                 only an Integer can",
+                variable.name, variable.kind
+            ));
+        }
+        if description
+            .simple_type(type_name)
+            .is_none_or(|simple_type| simple_type.kind != "Enumeration")
+        {
+            return Err(format!(
+                "variable `{}` holds the codes of {type_name}: TypeDefinitions needs a \
+                 SimpleType {type_name} with an <Enumeration> and an Item for each code",
                 variable.name
             ));
         }
@@ -859,6 +1013,124 @@ mod tests {
                 .any(|i| i.index == d.index)),
             "every derivative is an initial unknown"
         );
+    }
+
+    /// [`MODEL_EXCHANGE`] with its event indicator `z` and an Integer that
+    /// holds the codes of an Enumeration type, both annotated, and an
+    /// annotation of another tool.
+    fn annotated() -> String {
+        MODEL_EXCHANGE
+            .replace(
+                "<ModelVariables>",
+                r#"<TypeDefinitions>
+    <SimpleType name="Law"><Enumeration><Item name="A" value="1"/></Enumeration></SimpleType>
+  </TypeDefinitions>
+  <ModelVariables>"#,
+            )
+            .replace(
+                "</ModelVariables>",
+                r#"<ScalarVariable name="z" valueReference="5" causality="local" variability="continuous" initial="calculated">
+      <Real/>
+      <Annotations>
+        <Tool name="Other"><EventIndicator index="7"/><Anything/></Tool>
+        <Tool name="SingleTrack"><EventIndicator index="0"/></Tool>
+      </Annotations>
+    </ScalarVariable>
+    <ScalarVariable name="law" valueReference="6" causality="parameter" variability="fixed">
+      <Integer start="1" min="1" max="1"/>
+      <Annotations><Tool name="SingleTrack"><Enumeration declaredType="Law"/></Tool></Annotations>
+    </ScalarVariable>
+  </ModelVariables>"#,
+            )
+    }
+
+    #[test]
+    fn the_project_annotation_marks_event_indicators_and_enumerations() {
+        let description = ModelDescription::parse(&annotated()).expect("valid XML");
+        let indicators: Vec<&str> = description
+            .event_indicators()
+            .iter()
+            .map(|v| v.name.as_str())
+            .collect();
+        assert_eq!(indicators, ["z"]);
+        assert_eq!(description.variables[4].event_indicator, Some(0));
+        assert_eq!(description.variables[5].event_indicator, None);
+        assert_eq!(description.variables[5].enumeration.as_deref(), Some("Law"));
+        assert_eq!(description.variables[4].enumeration, None);
+    }
+
+    #[test]
+    fn event_indicators_must_be_numbered_from_0_each_once() {
+        let xml = annotated().replace(r#"index="0""#, r#"index="1""#);
+        let error = ModelDescription::parse(&xml).expect_err("an error");
+        assert!(
+            error.contains("indices [1]; they must be 0 to 0"),
+            "{error}"
+        );
+        let xml = annotated().replace(r#"index="0""#, r#"index="first""#);
+        let error = ModelDescription::parse(&xml).expect_err("an error");
+        assert!(error.contains("counted from 0"), "{error}");
+    }
+
+    #[test]
+    fn an_event_indicator_must_be_a_calculated_local_real() {
+        let xml = annotated().replace(
+            r#"name="z" valueReference="5" causality="local""#,
+            r#"name="z" valueReference="5" causality="output""#,
+        );
+        let error = ModelDescription::parse(&xml).expect_err("an error");
+        assert!(
+            error.contains("the event indicator `z` is a continuous output Real"),
+            "{error}"
+        );
+    }
+
+    #[test]
+    fn an_enumeration_annotation_needs_an_integer_and_an_enumeration_type() {
+        let xml = annotated().replace(r#"declaredType="Law""#, r#"declaredType="Law2""#);
+        let error = ModelDescription::parse(&xml).expect_err("an error");
+        assert!(
+            error.contains("`law` holds the codes of Law2: TypeDefinitions needs"),
+            "{error}"
+        );
+        let xml = annotated().replace(
+            r#"<Integer start="1" min="1" max="1"/>"#,
+            r#"<Real start="1"/>"#,
+        );
+        let error = ModelDescription::parse(&xml).expect_err("an error");
+        assert!(error.contains("but it is a Real"), "{error}");
+    }
+
+    #[test]
+    fn an_unknown_element_of_the_project_annotation_is_an_error() {
+        let xml = annotated().replace(
+            r#"<EventIndicator index="0"/></Tool>"#,
+            r#"<EventIndicator index="0"/><Indicator/></Tool>"#,
+        );
+        let error = ModelDescription::parse(&xml).expect_err("an error");
+        assert!(
+            error.contains("`z` has <Indicator> in its <Tool name=\"SingleTrack\">"),
+            "{error}"
+        );
+    }
+
+    #[test]
+    fn the_project_names_its_event_indicators_and_its_enumeration() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../modelDescription.xml");
+        let xml = std::fs::read_to_string(path).expect("the model description is readable");
+        let description = ModelDescription::parse(&xml).expect("it parses");
+        let indicators: Vec<&str> = description
+            .event_indicators()
+            .iter()
+            .map(|v| v.name.as_str())
+            .collect();
+        assert_eq!(indicators, ["z_motion", "z_heading"]);
+        let enumerations: Vec<(&str, &str)> = description
+            .variables
+            .iter()
+            .filter_map(|v| Some((v.name.as_str(), v.enumeration.as_deref()?)))
+            .collect();
+        assert_eq!(enumerations, [("tyreModel", "TyreModel")]);
     }
 
     #[test]

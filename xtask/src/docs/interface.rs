@@ -19,6 +19,8 @@ enum Role {
     StateDerivative,
     Output,
     Parameter,
+    /// A variable the project's annotation marks as an event indicator.
+    EventIndicator,
     Other,
 }
 
@@ -29,6 +31,9 @@ impl Role {
         }
         if variable.derivative.is_some() {
             return Role::StateDerivative;
+        }
+        if variable.event_indicator.is_some() {
+            return Role::EventIndicator;
         }
         let is_state = description
             .variables
@@ -77,6 +82,12 @@ pub fn outputs(description: &ModelDescription) -> Option<String> {
 
 pub fn parameters(description: &ModelDescription) -> Option<String> {
     variables(description, Role::Parameter)
+}
+
+/// The table of the event indicator variables, in the order of
+/// `ModelVariables`; `None` when there are none.
+pub fn event_indicator_variables(description: &ModelDescription) -> Option<String> {
+    variables(description, Role::EventIndicator)
 }
 
 /// Variables of no role docs/fmu.md describes, in a section of their own

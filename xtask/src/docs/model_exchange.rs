@@ -36,11 +36,22 @@ pub fn continuous_states(description: &ModelDescription) -> Option<String> {
     ))
 }
 
+/// Their number, and the variables that hold them in the order of the
+/// array of `fmi2GetEventIndicators`.
 pub fn event_indicators(description: &ModelDescription) -> Option<String> {
     description.model_exchange.as_ref()?;
-    Some(format!(
+    let number = format!(
         "<p><code>numberOfEventIndicators=\"{}\"</code></p>\n",
         description.number_of_event_indicators
+    );
+    let indicators = description.event_indicators();
+    if indicators.is_empty() {
+        return Some(number);
+    }
+    let table = super::interface::event_indicator_variables(description).unwrap_or_default();
+    Some(format!(
+        "{number}<p>In the order of the array, the variables that hold them: {}.</p>\n{table}",
+        links(&indicators)
     ))
 }
 
