@@ -138,6 +138,15 @@ fn main() {
         .map_err(|e| format!("cannot read {DESCRIPTION}: {e}"))
         .and_then(|xml| ModelDescription::parse(&xml))
         .and_then(|md| check(&md).map(|()| md))
+        .and_then(|md| {
+            // Packaging writes the FMI 3.0 model description from this one;
+            // a source it cannot translate fails here already.
+            model_description::fmi3_model_description(&md)
+                .map_err(|error| {
+                    format!("the FMI 3.0 model description cannot be written: {error}")
+                })
+                .map(|_| md)
+        })
         .map(|md| {
             (
                 generate(&md),
@@ -654,6 +663,8 @@ pub const STATE_DERIVATIVES: {derivatives};
 pub const EVENT_INDICATOR_VARIABLES: {event_indicators};
 /// The value references of the Integer variables that hold the codes of an Enumeration type, sorted: FMI 3.0's Enumeration variables.
 pub const ENUMERATION_VARIABLES: {enumerations};
+/// The value reference of FMI 3.0's independent variable `{time}`, which the FMI 3.0 model description adds: the simulation time.
+pub const FMI3_TIME: ValueReference = {time_reference};
 /// The `<DefaultExperiment>` of the model description.
 pub const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {{ start_time: {start}, stop_time: {stop}, tolerance: {tolerance}, step_size: {step} }};
 
@@ -661,6 +672,8 @@ pub const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {{ start_tim
         guid = md.guid,
         identifier = md.co_simulation.as_ref().expect("checked").model_identifier,
         indicators = md.number_of_event_indicators,
+        time = model_description::fmi3::TIME.name,
+        time_reference = model_description::fmi3::TIME.value_reference,
         states = state_references,
         start = rust_f64(checked("startTime").unwrap_or(0.0)),
         stop = option_f64(checked("stopTime")),

@@ -65,7 +65,7 @@
     <SimpleType name="MomentOfInertia"><Real quantity="MomentOfInertia" unit="kg.m2"/></SimpleType>
     <SimpleType name="Torque"><Real quantity="Torque" unit="N.m"/></SimpleType>
     <!-- The codes of the Integer parameter tyreModel (libcosim reads no Enumeration variable) -->
-    <SimpleType name="TyreModel" description="The lateral tyre force law (docs/model.md, &quot;Lateral tyre forces&quot;); its value is the code of the Integer parameter tyreModel">
+    <SimpleType name="TyreModel" description="The lateral tyre force law (docs/model.md, &quot;Lateral tyre forces&quot;); the codes of the parameter tyreModel, an Integer in FMI 2.0 and an Enumeration in FMI 3.0">
       <Enumeration>
         <Item name="AT" value="1" description="The arctangent law F_s = cAT1*arctan(cAT2*alpha)"/>
         <Item name="Pacejka" value="2" description="The magic formula of Pacejka"/>
@@ -76,8 +76,8 @@
 
   <LogCategories>
     <Category name="logEvents" description="Lifecycle of the instance: instantiation, initialisation, reset, termination"/>
-    <Category name="logStatusWarning" description="Calls that returned fmi2Warning, such as an input clamped to its range"/>
-    <Category name="logStatusError" description="Calls that returned fmi2Error, with what was wrong and what would be right"/>
+    <Category name="logStatusWarning" description="Calls that returned the status Warning (fmi2Warning, fmi3Warning), such as an input clamped to its range"/>
+    <Category name="logStatusError" description="Calls that returned the status Error (fmi2Error, fmi3Error), with what was wrong and what would be right"/>
     <Category name="logAll" description="Every message, including solver statistics of each communication step"/>
   </LogCategories>
 

@@ -12,6 +12,8 @@
 //! exist); it is not a validator of the whole standard: fmpy's
 //! `validate_fmu` checks the rest.
 
+pub mod fmi3;
+
 use std::collections::{HashMap, HashSet};
 
 use quick_xml::Reader;
@@ -26,9 +28,13 @@ pub struct ModelDescription {
     pub model_name: String,
     pub guid: String,
     pub description: Option<String>,
+    pub author: Option<String>,
     pub version: Option<String>,
+    pub copyright: Option<String>,
     pub license: Option<String>,
     pub generation_tool: Option<String>,
+    /// `variableNamingConvention`, if given (FMI's default is `flat`).
+    pub variable_naming_convention: Option<String>,
     /// Set when the FMU is packed, from the commit.
     pub generation_date_and_time: Option<String>,
     /// `numberOfEventIndicators`; 0 when the attribute is absent.
@@ -132,6 +138,10 @@ pub struct ScalarVariable {
     /// `<Enumeration declaredType="..."/>`: an Enumeration in FMI 3.0 and a
     /// Rust enum in the code, an Integer in FMI 2.0 (which libcosim reads).
     pub enumeration: Option<String>,
+    /// The attributes of `<ScalarVariable>` and of its type element that the
+    /// fields above do not hold (`canHandleMultipleSetPerTimeInstant`,
+    /// `relativeQuantity`, `unbounded`, `reinit`), in document order.
+    pub other_attributes: AttributeList,
 }
 
 /// The `name` of the `<Tool>` of a variable's `<Annotations>` that says what
@@ -150,6 +160,8 @@ pub struct Unknown {
     /// 1-based indices of the variables this unknown depends on directly;
     /// `None` when the attribute is absent, which means "on everything".
     pub dependencies: Option<Vec<usize>>,
+    /// `dependenciesKind` as written, one word per dependency, if given.
+    pub dependencies_kind: Option<String>,
 }
 
 impl ModelDescription {
@@ -398,6 +410,7 @@ impl Parser {
                         .map(|index| parse_derivative(&index, &variable.name))
                         .transpose()?;
                     variable.attributes = TypeAttributes::from_element(&mut attributes);
+                    variable.other_attributes.extend(attributes.into_list());
                 }
             }
             ("Outputs", "Unknown") => self.outputs.push(read_unknown(attributes)?),
@@ -484,6 +497,7 @@ impl Parser {
             attributes: TypeAttributes::default(),
             event_indicator: None,
             enumeration: None,
+            other_attributes: attributes.into_list(),
         });
         Ok(())
     }
@@ -498,9 +512,12 @@ impl Parser {
             model_name: header.required("modelName", "fmiModelDescription")?,
             guid: header.required("guid", "fmiModelDescription")?,
             description: header.take("description"),
+            author: header.take("author"),
             version: header.take("version"),
+            copyright: header.take("copyright"),
             license: header.take("license"),
             generation_tool: header.take("generationTool"),
+            variable_naming_convention: header.take("variableNamingConvention"),
             generation_date_and_time: header.take("generationDateAndTime"),
             number_of_event_indicators: header
                 .take("numberOfEventIndicators")
@@ -738,6 +755,7 @@ fn read_unknown(mut attributes: Attributes) -> Result<Unknown, String> {
     Ok(Unknown {
         index,
         dependencies,
+        dependencies_kind: attributes.take("dependenciesKind"),
     })
 }
 
@@ -817,6 +835,8 @@ fn line_of(text: &str, offset: u64) -> usize {
         .count()
         + 1
 }
+
+pub use fmi3::fmi3_model_description;
 
 #[cfg(test)]
 mod tests {
