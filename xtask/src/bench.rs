@@ -123,7 +123,7 @@ const CRITERION_TABLE: [(&str, &str); 19] = [
 
 /// `cargo xtask bench [--runs N]`.
 pub fn run(workspace: &Workspace, runs: usize) -> Result<(), String> {
-    let archive = package::package_fmu(workspace, package::Selection::All)?;
+    let archive = package::package_fmu(workspace, package::Selection::All)?.fmi2;
     run_criterion(workspace)?;
     let criterion = CRITERION_TABLE
         .iter()

@@ -1,6 +1,6 @@
 //! What each packed binary must be, checked on its bytes before it is packed:
-//! the platform's file format and architectures, exactly the FMI 2.0
-//! functions exported, only the platform's own system libraries imported, the
+//! the platform's file format and architectures, exactly the FMI 2.0 and FMI
+//! 3.0 functions exported (one binary serves both archives), only the platform's own system libraries imported, the
 //! oldest system it loads on, no symbol table, and on macOS a neutral install
 //! name and, for arm64, a valid ad-hoc signature.
 //!
@@ -68,6 +68,100 @@ pub const FMI2_FUNCTIONS: [&str; 44] = [
     "fmi2GetStringStatus",
 ];
 
+/// The FMI 3.0 functions, `fmi3Functions.h` of FMI 3.0: every one of
+/// them, for all three interfaces, as the standard requires of a binary
+/// whatever interfaces it implements (FMI 3.0, 2.3.1). The binary exports
+/// these and [`FMI2_FUNCTIONS`], and nothing else.
+pub const FMI3_FUNCTIONS: [&str; 75] = [
+    // Inquire version numbers and set debug logging.
+    "fmi3GetVersion",
+    "fmi3SetDebugLogging",
+    // Creation and destruction of instances.
+    "fmi3InstantiateModelExchange",
+    "fmi3InstantiateCoSimulation",
+    "fmi3InstantiateScheduledExecution",
+    "fmi3FreeInstance",
+    // Enter and exit the different modes.
+    "fmi3EnterInitializationMode",
+    "fmi3ExitInitializationMode",
+    "fmi3EnterEventMode",
+    "fmi3Terminate",
+    "fmi3Reset",
+    // Getting and setting variable values.
+    "fmi3GetFloat32",
+    "fmi3GetFloat64",
+    "fmi3GetInt8",
+    "fmi3GetUInt8",
+    "fmi3GetInt16",
+    "fmi3GetUInt16",
+    "fmi3GetInt32",
+    "fmi3GetUInt32",
+    "fmi3GetInt64",
+    "fmi3GetUInt64",
+    "fmi3GetBoolean",
+    "fmi3GetString",
+    "fmi3GetBinary",
+    "fmi3GetClock",
+    "fmi3SetFloat32",
+    "fmi3SetFloat64",
+    "fmi3SetInt8",
+    "fmi3SetUInt8",
+    "fmi3SetInt16",
+    "fmi3SetUInt16",
+    "fmi3SetInt32",
+    "fmi3SetUInt32",
+    "fmi3SetInt64",
+    "fmi3SetUInt64",
+    "fmi3SetBoolean",
+    "fmi3SetString",
+    "fmi3SetBinary",
+    "fmi3SetClock",
+    // Getting variable dependency information.
+    "fmi3GetNumberOfVariableDependencies",
+    "fmi3GetVariableDependencies",
+    // Getting and setting the internal FMU state.
+    "fmi3GetFMUState",
+    "fmi3SetFMUState",
+    "fmi3FreeFMUState",
+    "fmi3SerializedFMUStateSize",
+    "fmi3SerializeFMUState",
+    "fmi3DeserializeFMUState",
+    // Getting partial derivatives.
+    "fmi3GetDirectionalDerivative",
+    "fmi3GetAdjointDerivative",
+    // Entering and exiting the Configuration or Reconfiguration Mode.
+    "fmi3EnterConfigurationMode",
+    "fmi3ExitConfigurationMode",
+    // Clock related functions.
+    "fmi3GetIntervalDecimal",
+    "fmi3GetIntervalFraction",
+    "fmi3GetShiftDecimal",
+    "fmi3GetShiftFraction",
+    "fmi3SetIntervalDecimal",
+    "fmi3SetIntervalFraction",
+    "fmi3SetShiftDecimal",
+    "fmi3SetShiftFraction",
+    "fmi3EvaluateDiscreteStates",
+    "fmi3UpdateDiscreteStates",
+    // Functions for Model Exchange.
+    "fmi3EnterContinuousTimeMode",
+    "fmi3CompletedIntegratorStep",
+    "fmi3SetTime",
+    "fmi3SetContinuousStates",
+    "fmi3GetContinuousStateDerivatives",
+    "fmi3GetEventIndicators",
+    "fmi3GetContinuousStates",
+    "fmi3GetNominalsOfContinuousStates",
+    "fmi3GetNumberOfEventIndicators",
+    "fmi3GetNumberOfContinuousStates",
+    // Functions for Co-Simulation.
+    "fmi3EnterStepMode",
+    "fmi3GetOutputDerivatives",
+    "fmi3DoStep",
+    // Functions for Scheduled Execution.
+    "fmi3ActivateModelPartition",
+];
+
 /// The shared libraries of glibc (and GCC's unwinder, which glibc's own
 /// `pthread_cancel` loads) that every Linux distribution has.
 const LINUX_SYSTEM_LIBRARIES: [&str; 8] = [
@@ -104,9 +198,19 @@ fn unprefixed(name: &str) -> String {
     name.strip_prefix('_').unwrap_or(name).to_string()
 }
 
-/// Whether the Mach-O symbol `name` is one of the FMI 2.0 functions.
-pub fn is_fmi2_function(name: &str) -> bool {
-    FMI2_FUNCTIONS.contains(&unprefixed(name).as_str())
+/// Whether the Mach-O symbol `name` is one of the FMI 2.0 or FMI 3.0 functions.
+pub fn is_fmi_function(name: &str) -> bool {
+    let name = unprefixed(name);
+    FMI2_FUNCTIONS.contains(&name.as_str()) || FMI3_FUNCTIONS.contains(&name.as_str())
+}
+
+/// Every function the binary exports: those of FMI 2.0 and of FMI 3.0.
+fn fmi_functions() -> BTreeSet<String> {
+    FMI2_FUNCTIONS
+        .iter()
+        .chain(&FMI3_FUNCTIONS)
+        .map(|name| name.to_string())
+        .collect()
 }
 
 /// Inspects the binary `bytes` that is to be packed for `platform`, and
@@ -160,22 +264,23 @@ impl Account {
     }
 }
 
+/// What the binary exports, in the words of [`check_exports`]' fact.
+pub const EXPORTS_FACT: &str = "exports exactly the 44 FMI 2.0 and the 75 FMI 3.0 functions";
+
 /// Checks that `exported` (symbol names with the platform's prefix removed)
-/// are exactly the FMI 2.0 functions.
+/// are exactly the FMI 2.0 and FMI 3.0 functions.
 fn check_exports(exported: &BTreeSet<String>, what: &str, account: &mut Account) {
-    let expected: BTreeSet<String> = FMI2_FUNCTIONS.iter().map(|name| name.to_string()).collect();
+    let expected = fmi_functions();
     let missing: Vec<&String> = expected.difference(exported).collect();
     let extra: Vec<&String> = exported.difference(&expected).collect();
     account.require(
         missing.is_empty() && extra.is_empty(),
+        format!("{what}{EXPORTS_FACT}"),
         format!(
-            "{what}exports exactly the {} FMI 2.0 functions",
-            expected.len()
-        ),
-        format!(
-            "{what}must export exactly the {} FMI 2.0 functions; it lacks {} and also exports {} \
-             symbol(s){}",
-            expected.len(),
+            "{what}must export exactly the {} FMI 2.0 and {} FMI 3.0 functions; it lacks {} and \
+             also exports {} symbol(s){}",
+            FMI2_FUNCTIONS.len(),
+            FMI3_FUNCTIONS.len(),
             listing(&missing),
             extra.len(),
             if extra.is_empty() {
@@ -409,6 +514,51 @@ fn inspect_universal(
             Err(error) => account.fault(format!("{what}slice is out of the file: {error}")),
         }
     }
+}
+
+/// Inspects one thin Mach-O binary of a universal `platform`'s slices, as
+/// the FMI 3.0 archive holds them: each slice is checked as within the
+/// universal binary.
+pub fn inspect_thin_macho(
+    platform: &Platform,
+    architecture: Architecture,
+    bytes: &[u8],
+) -> Result<Vec<String>, Vec<String>> {
+    let mut account = Account::default();
+    let Format::MachOUniversal { slices } = platform.format else {
+        account.fault(format!("{} has no Mach-O slices", platform.summary));
+        return account.into_result();
+    };
+    match slices.iter().find(|(slice, _)| *slice == architecture) {
+        Some(&(_, oldest_macos)) => {
+            let what = format!("{architecture:?} ");
+            match object::FileKind::parse(bytes) {
+                Ok(object::FileKind::MachO64) => inspect_macho_slice(
+                    bytes,
+                    &what,
+                    &platform.library_name(),
+                    oldest_macos,
+                    &mut account,
+                ),
+                kind => account.fault(format!("is not a thin 64-bit Mach-O file: {kind:?}")),
+            }
+            if let Ok(file) = MachOFile64::<object::Endianness>::parse(bytes) {
+                account.require(
+                    file.architecture() == architecture,
+                    format!("Mach-O for {architecture:?}"),
+                    format!(
+                        "is a Mach-O file for {:?}, not {architecture:?}",
+                        file.architecture()
+                    ),
+                );
+            }
+        }
+        None => account.fault(format!(
+            "{} has no {architecture:?} slice",
+            platform.summary
+        )),
+    }
+    account.into_result()
 }
 
 fn inspect_macho_slice(

@@ -149,7 +149,7 @@ fn join_universal(
     let mut files = Vec::new();
     for slice in slices {
         let mut bytes = package::read(slice)?;
-        let hidden = macho::keep_only_exports(&mut bytes, binaries::is_fmi2_function)
+        let hidden = macho::keep_only_exports(&mut bytes, binaries::is_fmi_function)
             .map_err(|error| format!("{}: {error}", slice.display()))?;
         if !hidden.is_empty() {
             println!(

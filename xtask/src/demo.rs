@@ -85,3 +85,50 @@ pub fn drive_default_experiment(archive: &Path, unpack_to: &Path) -> Result<(), 
         result
     }
 }
+
+/// `fmi3GetVersion` (fmi3FunctionTypes.h).
+type GetVersion = unsafe extern "C" fn() -> *const std::ffi::c_char;
+
+/// Loads the Linux x86_64 binary of the FMI 3.0 archive at `archive` and
+/// prints the FMI version it reports, which must be FMI 3.0's: the
+/// demonstration above drove the same binary through FMI 2.0.
+pub fn show_fmi3_version(archive: &Path, unpack_to: &Path) -> Result<(), String> {
+    let name = format!(
+        "binaries/x86_64-linux/{}.so",
+        crate::platforms::MODEL_IDENTIFIER
+    );
+    let bytes = crate::package::read_entry(archive, &name)?;
+    let binary = unpack_to.join(format!("{}-fmi3.so", crate::platforms::MODEL_IDENTIFIER));
+    replace_file(&binary, &bytes)?;
+    // SAFETY: the library is the FMU's own binary, whose initialisers do
+    // nothing but set up the Rust runtime; fmi3GetVersion has the signature
+    // of GetVersion in the FMI 3.0 headers and returns a static string, read
+    // before the library is unloaded.
+    let version = unsafe {
+        let library = libloading::Library::new(&binary)
+            .map_err(|e| format!("cannot load {}: {e}", binary.display()))?;
+        let get_version = library.get::<GetVersion>(b"fmi3GetVersion").map_err(|e| {
+            format!(
+                "{name} of {} does not export fmi3GetVersion: {e}",
+                archive.display()
+            )
+        })?;
+        let text = get_version();
+        if text.is_null() {
+            return Err("fmi3GetVersion returned null".into());
+        }
+        std::ffi::CStr::from_ptr(text)
+            .to_string_lossy()
+            .into_owned()
+    };
+    if version != "3.0" {
+        return Err(format!(
+            "fmi3GetVersion of {name} returned \"{version}\"; an FMI 3.0 binary returns \"3.0\""
+        ));
+    }
+    println!(
+        "\n{}: {name} reports FMI version {version}",
+        archive.display()
+    );
+    Ok(())
+}

@@ -37,6 +37,7 @@ mod platforms;
 mod process;
 mod python_env;
 mod system_packages;
+mod terminals;
 mod test_suite;
 mod workspace;
 
@@ -120,8 +121,9 @@ fn main() -> ExitCode {
 
 fn run_fmu(selection: package::Selection) -> ExitCode {
     let packaged = Workspace::locate().and_then(|workspace| {
-        let archive = package::package_fmu(&workspace, selection)?;
-        demo::drive_default_experiment(&archive, &workspace.unpacked_binaries())
+        let archives = package::package_fmu(&workspace, selection)?;
+        demo::drive_default_experiment(&archives.fmi2, &workspace.unpacked_binaries())?;
+        demo::show_fmi3_version(&archives.fmi3, &workspace.unpacked_binaries())
     });
     match packaged {
         Ok(()) => ExitCode::SUCCESS,

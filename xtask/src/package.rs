@@ -1,20 +1,26 @@
-//! `cargo xtask fmu`: builds the FMU crate in release mode and packs the FMU
-//! archive, which holds exactly the model description (byte for byte), the
-//! shared library, the generated documentation and the icon `model.png`.
+//! `cargo xtask fmu`: builds the FMU crate in release mode and packs the two
+//! FMU archives from the same binaries. The FMI 2.0 one holds exactly the
+//! model description (byte for byte), the shared libraries, the generated
+//! documentation and the icon `model.png`; the FMI 3.0 one the FMI 3.0 model
+//! description translated from it, the same libraries in FMI 3.0's platform
+//! folders, the same documentation, and `terminalsAndIcons/` with the
+//! terminals and the icon.
 
 use std::fs::{self, File};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
+use object::read::macho::{FatArch, MachOFatFile32};
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, DateTime, ZipArchive, ZipWriter};
 
 use crate::binaries;
 use crate::cross_build;
 use crate::docs;
-use crate::model_description::ModelDescription;
-use crate::platforms::{self, Platform};
+use crate::model_description::{ModelDescription, fmi3_model_description};
+use crate::platforms::{self, Format, Platform};
 use crate::process;
+use crate::terminals;
 use crate::workspace::Workspace;
 
 /// Where [`package_fmu`] writes the archive, named after the model identifier
@@ -52,10 +58,27 @@ impl Selection {
     }
 }
 
+/// The two archives `cargo xtask fmu` writes.
+#[derive(Clone, Debug)]
+pub struct Archives {
+    /// The FMI 2.0 FMU, `target/fmu/SingleTrack.fmu`.
+    pub fmi2: PathBuf,
+    /// The FMI 3.0 FMU, `target/fmu/SingleTrack-fmi3.fmu`.
+    pub fmi3: PathBuf,
+}
+
+/// Where [`package_fmu`] writes the FMI 3.0 archive.
+pub fn fmi3_archive_path(workspace: &Workspace) -> Result<PathBuf, String> {
+    let xml_path = workspace.model_description();
+    let description = parse_model_description(&xml_path, &read(&xml_path)?)?;
+    Ok(workspace.fmu3_archive(model_identifier(&description)?))
+}
+
 /// Builds the library for every platform of `selection`, checks each binary,
-/// writes the archive (and, beside it, the binaries FMI 2.0 has no folder
-/// for), prints what it holds, and returns the archive's path.
-pub fn package_fmu(workspace: &Workspace, selection: Selection) -> Result<PathBuf, String> {
+/// writes both archives from the same binaries (and, beside the FMI 2.0 one,
+/// the binaries FMI 2.0 has no folder for), prints what they hold, and
+/// returns their paths.
+pub fn package_fmu(workspace: &Workspace, selection: Selection) -> Result<Archives, String> {
     let platforms = selection.platforms()?;
     cross_build::install_tools(workspace, &platforms)?;
     let libraries = cross_build::build(workspace, &platforms)?;
@@ -80,11 +103,12 @@ pub fn package_fmu(workspace: &Workspace, selection: Selection) -> Result<PathBu
             xml
         }
     };
-    let mut entries = vec![Entry {
-        name: "modelDescription.xml".to_string(),
-        bytes: xml,
-        mode: 0o644,
-    }];
+    // Translated from the stamped source, so that both carry the same date.
+    let fmi3_xml = fmi3_model_description(&parse_model_description(&xml_path, &xml)?)
+        .map_err(|error| format!("the FMI 3.0 model description cannot be written: {error}"))?;
+    let documentation = docs::render(&description).into_bytes();
+    let mut fmi2 = vec![Entry::file("modelDescription.xml", xml)];
+    let mut fmi3 = vec![Entry::file("modelDescription.xml", fmi3_xml.into_bytes())];
     let mut packed = Vec::new();
     for (platform, library) in platforms.iter().zip(&libraries) {
         let bytes = read(library)?;
@@ -95,47 +119,121 @@ pub fn package_fmu(workspace: &Workspace, selection: Selection) -> Result<PathBu
                 faults.join("\n  - ")
             )
         })?;
-        let place = match platform.fmi2_folder {
+        let mut places = Vec::new();
+        for (folder, binary) in fmi3_binaries(platform, &bytes)? {
+            let name = format!("binaries/{folder}/{}", platform.library_name());
+            fmi3.push(Entry::binary(&name, binary));
+            places.push(format!("{name} (FMI 3.0)"));
+        }
+        match platform.fmi2_folder {
             Some(folder) => {
                 let name = format!("binaries/{folder}/{}", platform.library_name());
-                entries.push(Entry {
-                    name: name.clone(),
-                    bytes,
-                    mode: 0o755,
-                });
-                name
+                fmi2.push(Entry::binary(&name, bytes));
+                places.insert(0, format!("{name} (FMI 2.0)"));
             }
             None => {
                 let path = workspace
                     .side_binaries(platform.tuple)
                     .join(platform.library_name());
                 write_file(&path, &bytes)?;
-                format!("{} (FMI 2.0 has no folder for it)", path.display())
+                places.push(format!("{} (FMI 2.0 has no folder for it)", path.display()));
             }
-        };
-        packed.push((platform, place, facts));
+        }
+        packed.push((platform, places, facts));
     }
-    entries.push(Entry {
-        name: "documentation/index.html".to_string(),
-        bytes: docs::render(&description).into_bytes(),
-        mode: 0o644,
-    });
-    entries.push(Entry {
-        name: "model.png".to_string(),
-        bytes: docs::MODEL_ICON.to_vec(),
-        mode: 0o644,
-    });
-    let archive = workspace.fmu_archive(model_identifier);
-    write_archive(&archive, &entries)?;
-    print_contents(&archive)?;
+    for entries in [&mut fmi2, &mut fmi3] {
+        entries.push(Entry::file(
+            "documentation/index.html",
+            documentation.clone(),
+        ));
+    }
+    fmi2.push(Entry::file("model.png", docs::MODEL_ICON.to_vec()));
+    fmi3.push(Entry::file(
+        terminals::XML_PATH,
+        terminals::terminals_and_icons(&description)?.into_bytes(),
+    ));
+    fmi3.push(Entry::file(terminals::ICON_PATH, docs::MODEL_ICON.to_vec()));
+    let archives = Archives {
+        fmi2: workspace.fmu_archive(model_identifier),
+        fmi3: workspace.fmu3_archive(model_identifier),
+    };
+    write_archive(&archives.fmi2, &fmi2)?;
+    write_archive(&archives.fmi3, &fmi3)?;
+    print_contents(&archives.fmi2)?;
+    print_contents(&archives.fmi3)?;
     println!("platforms ({}):", packed.len());
-    for (platform, place, facts) in &packed {
-        println!("  {}: {place}", platform.summary);
+    for (platform, places, facts) in &packed {
+        println!("  {}: {}", platform.summary, places.join(", "));
         for fact in facts {
             println!("    - {fact}");
         }
     }
-    Ok(archive)
+    Ok(archives)
+}
+
+impl Entry {
+    fn file(name: &str, bytes: Vec<u8>) -> Entry {
+        Entry {
+            name: name.to_string(),
+            bytes,
+            mode: 0o644,
+        }
+    }
+
+    fn binary(name: &str, bytes: Vec<u8>) -> Entry {
+        Entry {
+            name: name.to_string(),
+            bytes,
+            mode: 0o755,
+        }
+    }
+}
+
+/// The binaries of the FMI 3.0 archive from the platform's checked binary
+/// `bytes`, by folder: the binary itself, or, for the universal macOS
+/// binary, each of its slices, whose export tries and signatures
+/// [`cross_build`] already made what they must be. Each slice is checked
+/// again as the thin binary it now is.
+pub fn fmi3_binaries(
+    platform: &Platform,
+    bytes: &[u8],
+) -> Result<Vec<(&'static str, Vec<u8>)>, String> {
+    let Format::MachOUniversal { .. } = platform.format else {
+        return Ok(vec![(platform.tuple, bytes.to_vec())]);
+    };
+    let fat = MachOFatFile32::parse(bytes).map_err(|error| {
+        format!(
+            "the binary for {} is no universal Mach-O: {error}",
+            platform.summary
+        )
+    })?;
+    let mut binaries = Vec::new();
+    for arch in fat.arches() {
+        let architecture = arch.architecture();
+        let folder = platforms::darwin_tuple(architecture).ok_or_else(|| {
+            format!(
+                "the macOS binary has a slice for {architecture:?}, which FMI 3.0 has no folder for"
+            )
+        })?;
+        let slice = arch
+            .data(bytes)
+            .map_err(|error| format!("the {architecture:?} slice is out of the file: {error}"))?;
+        binaries::inspect_thin_macho(platform, architecture, slice).map_err(|faults| {
+            format!(
+                "the {architecture:?} slice for binaries/{folder} is not fit to ship:\n  - {}",
+                faults.join("\n  - ")
+            )
+        })?;
+        binaries.push((folder, slice.to_vec()));
+    }
+    let expected = platform.fmi3_folders();
+    let found: Vec<&str> = binaries.iter().map(|(folder, _)| *folder).collect();
+    if found != expected {
+        return Err(format!(
+            "the macOS binary's slices go to {found:?}; FMI 3.0 needs {expected:?}"
+        ));
+    }
+    Ok(binaries)
 }
 
 /// Writes `bytes` to `path`, creating its folder first.

@@ -49,6 +49,8 @@ pub type DoStep = unsafe extern "C" fn(fmi2Component, f64, f64, fmi2Boolean) -> 
 /// The variable through which the test suites and `cargo xtask memcheck`
 /// find the packaged FMU.
 pub const FMU_VARIABLE: &str = "SINGLETRACK_FMU";
+/// The variable through which the test suites find the packaged FMI 3.0 FMU.
+pub const FMU3_VARIABLE: &str = "SINGLETRACK_FMU3";
 
 /// A packaged FMU whose binary is loaded.
 pub struct PackagedFmu {
@@ -175,7 +177,7 @@ pub fn check(status: fmi2Status, what: &str) -> Result<(), String> {
 
 /// Writes `bytes` next to `path` and renames the file into place, so that a
 /// process that still has the previous binary loaded keeps its own copy.
-fn replace_file(path: &Path, bytes: &[u8]) -> Result<(), String> {
+pub fn replace_file(path: &Path, bytes: &[u8]) -> Result<(), String> {
     let folder = path.parent().unwrap_or(Path::new("."));
     fs::create_dir_all(folder).map_err(|e| format!("{}: {e}", folder.display()))?;
     let mut partial = PathBuf::from(path);

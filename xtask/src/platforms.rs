@@ -9,8 +9,10 @@
 //! | Linux aarch64, glibc 2.17 and later | none in FMI 2.0 | cargo-zigbuild | under qemu-user |
 //!
 //! FMI 2.0 names one folder per operating system and word size, so Linux on
-//! aarch64 has none (`linux64` is x86_64's): its binary is built and tested
-//! beside the archive, for the FMI 3.0 archive's `aarch64-linux` folder.
+//! aarch64 has none (`linux64` is x86_64's): its binary goes into the FMI 3.0
+//! archive's `aarch64-linux` folder, and beside the FMI 2.0 archive. FMI 3.0
+//! names one folder per architecture and operating system, so the universal
+//! macOS binary's two slices go into `x86_64-darwin` and `aarch64-darwin`.
 
 use object::Architecture;
 
@@ -119,7 +121,28 @@ impl Build {
     }
 }
 
+/// The FMI 3.0 platform tuple of a macOS slice of `architecture`.
+pub fn darwin_tuple(architecture: Architecture) -> Option<&'static str> {
+    match architecture {
+        Architecture::X86_64 => Some("x86_64-darwin"),
+        Architecture::Aarch64 => Some("aarch64-darwin"),
+        _ => None,
+    }
+}
+
 impl Platform {
+    /// The folders of `binaries/` in the FMI 3.0 archive that hold this
+    /// platform's binary: its tuple, or one per slice of a universal binary.
+    pub fn fmi3_folders(&self) -> Vec<&'static str> {
+        match self.format {
+            Format::MachOUniversal { slices } => slices
+                .iter()
+                .filter_map(|(architecture, _)| darwin_tuple(*architecture))
+                .collect(),
+            _ => vec![self.tuple],
+        }
+    }
+
     /// The binary's name in the archive, `SingleTrack.so` for example.
     pub fn library_name(&self) -> String {
         format!("{MODEL_IDENTIFIER}.{}", self.extension)
@@ -263,6 +286,23 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn every_fmi3_folder_is_a_platform_tuple_of_the_standard() {
+        let folders: Vec<&str> = ALL.iter().flat_map(Platform::fmi3_folders).collect();
+        // FMI 3.0, 2.5.1.1: <architecture>-<operating system>.
+        assert_eq!(
+            folders,
+            [
+                "x86_64-linux",
+                "x86_64-windows",
+                "x86_64-darwin",
+                "aarch64-darwin",
+                "aarch64-linux"
+            ]
+        );
+        assert_eq!(HOST_LINUX_X86_64.fmi3_folders(), ["x86_64-linux"]);
     }
 
     #[test]

@@ -15,7 +15,8 @@ use std::time::{Duration, Instant};
 use crate::fuzz;
 use crate::memcheck;
 use crate::package;
-use crate::packaged_fmu::FMU_VARIABLE;
+use crate::package::Archives;
+use crate::packaged_fmu::{FMU_VARIABLE, FMU3_VARIABLE};
 use crate::platform_check;
 use crate::process;
 use crate::python_env;
@@ -37,7 +38,7 @@ pub fn run_every_test(workspace: &Workspace) -> bool {
     thread::scope(|scope| {
         // The Python lane, beside the Rust steps: the venv while cargo builds
         // the FMU, then pytest while cargo builds and runs the Rust tests.
-        let (fmu_ready, packaged) = mpsc::channel::<Option<PathBuf>>();
+        let (fmu_ready, packaged) = mpsc::channel::<Option<Archives>>();
         let python_lane = scope.spawn(move || {
             let started = Instant::now();
             let venv = python_env::prepare(workspace);
@@ -56,7 +57,7 @@ pub fn run_every_test(workspace: &Workspace) -> bool {
         let fmu = report.run(
             "package the FMU",
             || package_and_locate(workspace),
-            |fmu| fmu.display().to_string(),
+            |fmu| format!("{} and {}", fmu.fmi2.display(), fmu.fmi3.display()),
         );
         // The lane only waits for this; it has nothing to do if it is gone.
         let _ = fmu_ready.send(fmu.clone());
@@ -67,7 +68,7 @@ pub fn run_every_test(workspace: &Workspace) -> bool {
             (Some(fmu), true) => {
                 report.run(
                     "memcheck",
-                    || memcheck::run(workspace, fmu, memcheck::TEST_SUITE_CYCLES),
+                    || memcheck::run(workspace, &fmu.fmi2, memcheck::TEST_SUITE_CYCLES),
                     Clone::clone,
                 );
             }
@@ -82,7 +83,7 @@ pub fn run_every_test(workspace: &Workspace) -> bool {
             Some(fmu) => {
                 report.run(
                     "platforms",
-                    || platform_check::run(workspace, fmu),
+                    || platform_check::run(workspace, &fmu.fmi2),
                     Clone::clone,
                 );
             }
@@ -133,24 +134,31 @@ pub fn run_every_test(workspace: &Workspace) -> bool {
     report.all_succeeded()
 }
 
-/// Packages the FMU and returns its absolute path, which the tests get
+/// Packages both FMUs and returns their absolute paths, which the tests get
 /// whatever their working directory.
-fn package_and_locate(workspace: &Workspace) -> Result<PathBuf, String> {
-    let archive = package::package_fmu(workspace, package::Selection::All)?;
-    fs::canonicalize(&archive)
-        .map_err(|error| format!("could not resolve {}: {error}", archive.display()))
+fn package_and_locate(workspace: &Workspace) -> Result<Archives, String> {
+    let archives = package::package_fmu(workspace, package::Selection::All)?;
+    let absolute = |archive: &PathBuf| {
+        fs::canonicalize(archive)
+            .map_err(|error| format!("could not resolve {}: {error}", archive.display()))
+    };
+    Ok(Archives {
+        fmi2: absolute(&archives.fmi2)?,
+        fmi3: absolute(&archives.fmi3)?,
+    })
 }
 
 /// Each package's tests in its own cargo invocation: built together, the FMU
 /// crate's dev-dependencies (the fmi crate's zip with every codec) would
 /// change the xtask's features, and `cargo xtask` would then rebuild it.
 /// `model-description` is the reader of modelDescription.xml they share.
-fn cargo_test(workspace: &Workspace, fmu: &Path) -> Result<(), String> {
+fn cargo_test(workspace: &Workspace, fmu: &Archives) -> Result<(), String> {
     for package in [FMU_PACKAGE, "model-description", "xtask", "fmu-test-kit"] {
         let mut cargo = workspace.cargo();
         cargo
             .args(["test", "--package", package, "--all-targets"])
-            .env(FMU_VARIABLE, fmu);
+            .env(FMU_VARIABLE, &fmu.fmi2)
+            .env(FMU3_VARIABLE, &fmu.fmi3);
         process::run(&mut cargo)?;
     }
     Ok(())
@@ -161,7 +169,7 @@ fn cargo_test(workspace: &Workspace, fmu: &Path) -> Result<(), String> {
 /// steps print theirs. It fails on any skipped test and when fewer tests pass
 /// than `tests/python/expected_test_count` says (conftest.py counts them), as
 /// pytest itself exits 0 on both.
-fn pytest(workspace: &Workspace, python: &Path, fmu: &Path) -> Result<(), String> {
+fn pytest(workspace: &Workspace, python: &Path, fmu: &Archives) -> Result<(), String> {
     let log_path = workspace.pytest_log();
     let expected_count = workspace.python_tests().join("expected_test_count");
     let mut pytest = Command::new(python);
@@ -180,7 +188,8 @@ fn pytest(workspace: &Workspace, python: &Path, fmu: &Path) -> Result<(), String
         .arg("--expected-test-count")
         .arg(&expected_count)
         .current_dir(workspace.root())
-        .env(FMU_VARIABLE, fmu);
+        .env(FMU_VARIABLE, &fmu.fmi2)
+        .env(FMU3_VARIABLE, &fmu.fmi3);
     let status = process::run_into_log(&mut pytest, &log_path)?;
     match status.code() {
         Some(0) => Ok(()),

@@ -78,6 +78,14 @@ impl Workspace {
             .join(format!("{model_identifier}.fmu"))
     }
 
+    /// Where the packaged FMI 3.0 FMU goes: `<model identifier>-fmi3.fmu`
+    /// beside the FMI 2.0 one.
+    pub fn fmu3_archive(&self, model_identifier: &str) -> PathBuf {
+        self.target_dir
+            .join("fmu")
+            .join(format!("{model_identifier}-fmi3.fmu"))
+    }
+
     /// The folder beside the archive that holds a platform's binary when FMI
     /// 2.0 has no folder for it: `target/fmu/binaries/<tuple>/`.
     pub fn side_binaries(&self, tuple: &str) -> PathBuf {
