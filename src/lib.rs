@@ -13,6 +13,7 @@
 //! [`interface`] is generated from the model description and binds the
 //! variables of the XML to the fields of the model's structs.
 
+pub mod boundary;
 pub mod core;
 pub mod fmi2;
 pub mod interface;

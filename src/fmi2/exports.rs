@@ -1,21 +1,22 @@
 //! The exported FMI 2.0 functions of both interfaces: a thin C shim.
 //!
 //! The functions on an instance are generated from one table
-//! ([`instance_functions!`]): each row gives the C signature, the standard's
-//! [`Call`] for the state machine, and the one call into [`crate::core`] it
-//! makes. The safety contract is written once, in [`with_instance`]: the
-//! component is looked up among the live instances before it is read, the
-//! state machine is checked, panics are caught, and the core's
-//! [`Success`] or [`Refusal`] becomes an `fmi2Status`, a refusal logged.
+//! (`instance_functions!` (in [`crate::boundary::guard`])): each row gives the C
+//! signature, the standard's [`Call`] for the state machine, and the one call
+//! into [`crate::core`] it makes. The safety contract is written once, in
+//! [`crate::boundary::with_instance`], for both FMI versions.
 
 #![allow(non_snake_case)]
 
-use std::ffi::{CStr, c_char};
-use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::ffi::c_char;
+use std::panic::catch_unwind;
 
-use crate::core::{Handle, Instance, InterfaceKind, Log, Outcome, Refusal, Severity, Success};
-use crate::fmi2::live_instances;
-use crate::fmi2::logger::{Category, Logger};
+use crate::boundary::Returned;
+use crate::boundary::pointers::{
+    check_pointer, free_handle, slice, slice_mut, text, texts, update_handle, write_out,
+};
+use crate::core::{Instance, InterfaceKind, Log, Outcome, Refusal, Success};
+use crate::fmi2::logger::Logger;
 use crate::fmi2::state_machine::Call;
 use crate::fmi2::types::*;
 use crate::interface::Kind;
@@ -27,141 +28,14 @@ type Component = Instance<Logger>;
 
 const OK: Outcome = Ok(Success::Ok);
 
-/// Runs `body` on the instance at `c` if `c` is a live instance and its
-/// state allows `call`. A call the state forbids for which `changes_nothing`
-/// holds is accepted as a no-op instead of refused.
-///
-/// # Safety
-/// No other call on the same instance runs at the same time (FMI 2.0, 2.1.4:
-/// an importer calls one instance from one thread at a time).
-unsafe fn with_instance(
-    c: fmi2Component,
-    call: Call,
-    changes_nothing: impl FnOnce(&Component) -> bool,
-    body: impl FnOnce(&mut Component) -> Outcome,
-) -> fmi2Status {
-    // Not found: nothing to log to, since the logger belongs to the instance.
-    if !live_instances::contains(c) {
-        return fmi2Error;
-    }
-    // SAFETY: `c` is the address of a live Box<Component> from fmi2Instantiate
-    // (found above), and the caller guarantees that nothing else uses it now.
-    let instance = unsafe { &mut *c.cast::<Component>() };
-    if let Err(message) = call.check(instance.interface(), instance.phase()) {
-        let exempt = catch_unwind(AssertUnwindSafe(|| changes_nothing(instance)));
-        if matches!(exempt, Ok(true)) {
-            return fmi2OK;
+impl From<Returned> for fmi2Status {
+    fn from(returned: Returned) -> Self {
+        match returned {
+            Returned::Ok => fmi2OK,
+            Returned::Warning => fmi2Warning,
+            Returned::Discard => fmi2Discard,
+            Returned::Error => fmi2Error,
         }
-        instance.logger().error(&message);
-        return fmi2Error;
-    }
-    match catch_unwind(AssertUnwindSafe(|| body(&mut *instance))) {
-        Ok(Ok(Success::Ok)) => fmi2OK,
-        Ok(Ok(Success::Warning)) => fmi2Warning,
-        Ok(Err(refusal)) => report(instance.logger(), call, &refusal),
-        Err(_) => {
-            instance.enter_error_phase();
-            instance.logger().error(&format!(
-                "{}: internal error (a bug in the FMU, please report it); the instance is now in the error state",
-                call.name()
-            ));
-            fmi2Error
-        }
-    }
-}
-
-/// Logs a refusal under the function's name and gives its status.
-fn report(logger: &Logger, call: Call, refusal: &Refusal) -> fmi2Status {
-    let message = format!("{}: {}", call.name(), refusal.message());
-    match refusal.severity() {
-        Severity::Error => {
-            logger.log_status(fmi2Error, Category::StatusError, &message);
-            fmi2Error
-        }
-        Severity::Discard => {
-            logger.log_status(fmi2Discard, Category::StatusWarning, &message);
-            fmi2Discard
-        }
-    }
-}
-
-/// A slice of `n` elements at `pointer`, which may be null only when `n` is 0.
-///
-/// # Safety
-/// A non-null `pointer` points to `n` initialised elements that live as long as `'a`.
-unsafe fn slice<'a, T>(pointer: *const T, n: usize, name: &str) -> Result<&'a [T], String> {
-    if n == 0 {
-        return Ok(&[]);
-    }
-    check_pointer(pointer, name, n)?;
-    // SAFETY: non-null and aligned (checked), and the caller guarantees `n` elements.
-    Ok(unsafe { std::slice::from_raw_parts(pointer, n) })
-}
-
-/// A mutable slice of `n` elements at `pointer`, which may be null only when `n` is 0.
-///
-/// # Safety
-/// A non-null `pointer` points to `n` writable elements that live as long as `'a`.
-unsafe fn slice_mut<'a, T>(pointer: *mut T, n: usize, name: &str) -> Result<&'a mut [T], String> {
-    if n == 0 {
-        return Ok(&mut []);
-    }
-    check_pointer(pointer, name, n)?;
-    // SAFETY: non-null and aligned (checked), and the caller guarantees `n` elements.
-    Ok(unsafe { std::slice::from_raw_parts_mut(pointer, n) })
-}
-
-fn check_pointer<T>(pointer: *const T, name: &str, n: usize) -> Result<(), String> {
-    if pointer.is_null() {
-        Err(format!(
-            "the array {name} is null, but {n} elements were announced"
-        ))
-    } else if !pointer.is_aligned() {
-        Err(format!(
-            "the array {name} is not aligned for its element type"
-        ))
-    } else {
-        Ok(())
-    }
-}
-
-/// Writes `value` to the importer's `pointer`.
-///
-/// # Safety
-/// A non-null `pointer` points to writable memory for one `T`.
-unsafe fn write_out<T>(pointer: *mut T, value: T, name: &str) -> Result<(), String> {
-    check_pointer(pointer, name, 1)?;
-    // SAFETY: non-null and aligned (checked); writable by the caller's guarantee.
-    unsafe { pointer.write(value) };
-    Ok(())
-}
-
-/// Replaces the FMU state handle at `target` by what `update` makes of it.
-///
-/// # Safety
-/// A non-null `target` points to a readable and writable `fmi2FMUstate`.
-unsafe fn update_handle(
-    target: *mut fmi2FMUstate,
-    update: impl FnOnce(Handle) -> Outcome<Handle>,
-) -> Outcome {
-    check_pointer(target, "FMUstate", 1)?;
-    // SAFETY: non-null and aligned (checked), readable by the caller's guarantee.
-    let handle = update(unsafe { target.read() })?;
-    // SAFETY: as above, writable by the caller's guarantee.
-    unsafe { target.write(handle) };
-    OK
-}
-
-/// The text of a C string, or `None` for null.
-///
-/// # Safety
-/// A non-null `s` points to a NUL-terminated string.
-unsafe fn text<'a>(s: fmi2String) -> Option<std::borrow::Cow<'a, str>> {
-    if s.is_null() {
-        None
-    } else {
-        // SAFETY: non-null, and NUL-terminated by the caller's guarantee.
-        Some(unsafe { CStr::from_ptr(s) }.to_string_lossy())
     }
 }
 
@@ -242,11 +116,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
             }
         };
         match Component::instantiate(interface, &guid, logger) {
-            Ok(instance) => {
-                let component: fmi2Component = Box::into_raw(Box::new(instance)).cast();
-                live_instances::insert(component);
-                component
-            }
+            Ok(instance) => crate::boundary::adopt(instance),
             Err((logger, refusal)) => {
                 logger.error(&format!("fmi2Instantiate: {refusal}"));
                 std::ptr::null_mut()
@@ -263,76 +133,20 @@ pub unsafe extern "C" fn fmi2Instantiate(
 /// `c` is any pointer; no other call on the same instance runs at the same time.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-    if !live_instances::remove(c) {
-        return;
-    }
-    // SAFETY: `c` was a live instance, a Box<Component> leaked by
-    // fmi2Instantiate, and is one no more: it is freed once.
-    let instance = unsafe { Box::from_raw(c.cast::<Component>()) };
-    instance.logger().event("freed");
+    // SAFETY: as this function's contract says.
+    unsafe { crate::boundary::free::<Logger>(c) }
 }
 
-/// The exported functions on an instance, one row each:
-///
-/// ```text
-/// /// doc
-/// fn fmi2Name(arguments after the component) = Call [unless |instance| no-op test] => |instance| body;
-/// ```
-///
-/// The body converts the C arguments with the checked helpers above and
-/// makes one call into the core; it returns an [`Outcome`].
-macro_rules! instance_functions {
-    // The test for a call that changes nothing: none unless the row has one.
-    (@changes_nothing) => { |_: &Component| false };
-    (@changes_nothing |$instance:ident| $exempt:expr) => {
-        |$instance: &Component| {
-            // SAFETY: the pointers are as this function's contract says;
-            // the helpers check null and alignment before they read.
-            unsafe { $exempt }
-        }
-    };
-    ($(
-        $(#[doc = $doc:literal])*
-        fn $name:ident($($argument:ident: $type:ty),* $(,)?) = $call:ident
-            $(unless |$exempt_instance:ident| $exempt:expr)?
-            => |$instance:ident| $body:expr;
-    )*) => {$(
-        $(#[doc = $doc])*
-        ///
-        /// # Safety
-        /// `c` is any pointer: it is looked up among the live instances before
-        /// it is read. Every other pointer is null or points to what FMI 2.0
-        /// says this function reads or writes, arrays of the length passed.
-        /// No other call on the same instance runs at the same time.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn $name(c: fmi2Component, $($argument: $type),*) -> fmi2Status {
-            let changes_nothing =
-                instance_functions!(@changes_nothing $(|$exempt_instance| $exempt)?);
-            #[allow(unused_unsafe)]
-            let body = |$instance: &mut Component| -> Outcome {
-                // SAFETY: the pointers are as this function's contract says;
-                // the helpers check null and alignment before they read or write.
-                unsafe { $body }
-            };
-            // SAFETY: the importer calls one instance from one thread at a
-            // time, as this function's contract says.
-            unsafe { with_instance(c, Call::$call, changes_nothing, body) }
-        }
-    )*};
-}
+crate::boundary::instance_functions! {
+    instance: fmi2Component, status: fmi2Status, logger: Logger, call: Call;
 
-instance_functions! {
     /// `fmi2SetDebugLogging`: `categories` holds `nCategories` C strings.
     fn fmi2SetDebugLogging(
         loggingOn: fmi2Boolean,
         nCategories: usize,
         categories: *const fmi2String,
     ) = SetDebugLogging => |instance| {
-        let pointers = slice(categories, nCategories, "categories")?;
-        let mut names = Vec::with_capacity(pointers.len());
-        for &pointer in pointers {
-            names.push(text(pointer).ok_or("a category name is null")?);
-        }
+        let names = texts(categories, nCategories, "categories")?;
         let names: Vec<&str> = names.iter().map(|n| n.as_ref()).collect();
         instance.logger_mut().set_debug_logging(boolean(loggingOn), &names)?;
         OK
@@ -432,16 +246,8 @@ instance_functions! {
         => |instance| instance.set_fmu_state(FMUstate);
 
     /// `fmi2FreeFMUstate`: frees `*FMUstate` and sets it to null.
-    fn fmi2FreeFMUstate(FMUstate: *mut fmi2FMUstate) = FreeFMUstate => |instance| {
-        // Null and misaligned pointers are refused before the read and the write.
-        check_pointer(FMUstate, "FMUstate", 1)?;
-        let handle = FMUstate.read();
-        if !handle.is_null() {
-            instance.free_fmu_state(handle)?;
-            FMUstate.write(std::ptr::null_mut());
-        }
-        OK
-    };
+    fn fmi2FreeFMUstate(FMUstate: *mut fmi2FMUstate) = FreeFMUstate
+        => |instance| free_handle(FMUstate, |handle| instance.free_fmu_state(handle));
 
     /// `fmi2SerializedFMUstateSize`.
     fn fmi2SerializedFMUstateSize(FMUstate: fmi2FMUstate, size: *mut usize)

@@ -7,54 +7,13 @@
 
 use std::ffi::{CString, c_int};
 
+use crate::boundary::logging::{Category, Filter, Level, to_c_string};
+use crate::boundary::{Face, Version};
+
 use super::state_machine::MachineState;
 use super::types::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
 use crate::core::{Function, Log, LogKind, Phase};
 use crate::interface::Kind;
-
-/// The `<LogCategories>` of the model description.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Category {
-    /// Lifecycle of the instance.
-    Events,
-    /// Calls that returned `fmi2Warning`.
-    StatusWarning,
-    /// Calls that returned `fmi2Error`.
-    StatusError,
-    /// Everything else, such as solver statistics.
-    All,
-}
-
-impl Category {
-    const ALL: [Category; 4] = [
-        Category::Events,
-        Category::StatusWarning,
-        Category::StatusError,
-        Category::All,
-    ];
-
-    fn name(self) -> &'static str {
-        match self {
-            Category::Events => "logEvents",
-            Category::StatusWarning => "logStatusWarning",
-            Category::StatusError => "logStatusError",
-            Category::All => "logAll",
-        }
-    }
-
-    fn c_name(self) -> &'static std::ffi::CStr {
-        match self {
-            Category::Events => c"logEvents",
-            Category::StatusWarning => c"logStatusWarning",
-            Category::StatusError => c"logStatusError",
-            Category::All => c"logAll",
-        }
-    }
-
-    fn from_name(name: &str) -> Option<Category> {
-        Self::ALL.into_iter().find(|c| c.name() == name)
-    }
-}
 
 /// The importer's logger and what it wants to hear.
 #[derive(Debug)]
@@ -62,8 +21,7 @@ pub struct Logger {
     callback: Option<fmi2CallbackLogger>,
     environment: fmi2ComponentEnvironment,
     instance_name: CString,
-    debug_logging: bool,
-    enabled: [bool; 4],
+    filter: Filter,
 }
 
 impl Logger {
@@ -78,8 +36,7 @@ impl Logger {
             callback,
             environment,
             instance_name: to_c_string(instance_name),
-            debug_logging,
-            enabled: [true; 4],
+            filter: Filter::new(debug_logging),
         }
     }
 
@@ -90,36 +47,18 @@ impl Logger {
 
     /// `fmi2SetDebugLogging`: `categories` empty means all of them.
     pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String> {
-        let mut enabled = [categories.is_empty(); 4];
-        for name in categories {
-            let category = Category::from_name(name).ok_or_else(|| {
-                format!(
-                    "unknown log category \"{name}\"; the categories are logEvents, \
-                     logStatusWarning, logStatusError and logAll"
-                )
-            })?;
-            enabled[category as usize] = true;
-        }
-        self.debug_logging = on;
-        self.enabled = enabled;
-        Ok(())
+        self.filter.set(on, categories)
     }
+}
 
-    /// Whether the importer wants messages of this status and category: the
-    /// stepping path asks before it formats one, so that it allocates nothing
-    /// while debug logging is off.
-    pub fn wants_status(&self, status: fmi2Status, category: Category) -> bool {
-        self.callback.is_some()
-            && (status >= fmi2Status::fmi2Warning
-                || (self.debug_logging && self.enabled[category as usize]))
-    }
+impl Face for Logger {
+    const VERSION: Version = Version::Fmi2;
 
-    /// Passes `message` to the importer if it wants messages of this status and category.
-    pub fn log_status(&self, status: fmi2Status, category: Category, message: &str) {
+    fn send(&self, level: Level, category: Category, message: &str) {
         let Some(callback) = self.callback else {
             return;
         };
-        if !self.wants_status(status, category) {
+        if !self.filter.passes(level, category) {
             return;
         }
         let message = to_c_string(message);
@@ -130,7 +69,7 @@ impl Logger {
             callback(
                 self.environment,
                 self.instance_name.as_ptr(),
-                status as c_int,
+                status(level) as c_int,
                 category.c_name().as_ptr(),
                 c"%s".as_ptr(),
                 message.as_ptr(),
@@ -142,13 +81,13 @@ impl Logger {
 /// The core's messages, in the categories of the model description.
 impl Log for Logger {
     fn wants(&self, kind: LogKind) -> bool {
-        let (status, category) = status_and_category(kind);
-        self.wants_status(status, category)
+        let (level, category) = Level::of(kind);
+        self.callback.is_some() && self.filter.passes(level, category)
     }
 
     fn log(&self, kind: LogKind, message: &str) {
-        let (status, category) = status_and_category(kind);
-        self.log_status(status, category, message);
+        let (level, category) = Level::of(kind);
+        self.send(level, category, message);
     }
 
     fn phase_name(&self, phase: Phase) -> &'static str {
@@ -176,16 +115,12 @@ impl Log for Logger {
     }
 }
 
-fn status_and_category(kind: LogKind) -> (fmi2Status, Category) {
-    match kind {
-        LogKind::Event => (fmi2Status::fmi2OK, Category::Events),
-        LogKind::Detail => (fmi2Status::fmi2OK, Category::All),
-        LogKind::Warning => (fmi2Status::fmi2Warning, Category::StatusWarning),
-        LogKind::Error => (fmi2Status::fmi2Error, Category::StatusError),
+/// The status a message of `level` is logged with.
+fn status(level: Level) -> fmi2Status {
+    match level {
+        Level::Ok => fmi2Status::fmi2OK,
+        Level::Warning => fmi2Status::fmi2Warning,
+        Level::Discard => fmi2Status::fmi2Discard,
+        Level::Error => fmi2Status::fmi2Error,
     }
-}
-
-/// A C string of `text`, with any interior NUL replaced so nothing is lost silently.
-fn to_c_string(text: &str) -> CString {
-    CString::new(text.replace('\0', "\\0")).unwrap_or_default()
 }

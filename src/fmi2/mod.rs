@@ -3,12 +3,11 @@
 //! in one binary.
 //!
 //! A call from an importer enters [`exports`], which finds the instance among
-//! the [`live_instances`], checks the [`state_machine`] of its interface, and
-//! makes one call on the [`crate::core`] instance. Messages reach the importer
-//! through its [`logger`].
+//! the live instances of [`crate::boundary`], checks the [`state_machine`] of
+//! its interface, and makes one call on the [`crate::core`] instance.
+//! Messages reach the importer through its [`logger`].
 
 pub mod exports;
-pub mod live_instances;
 pub mod logger;
 pub mod state_machine;
 pub mod types;

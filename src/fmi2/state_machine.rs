@@ -4,6 +4,7 @@
 
 use std::fmt;
 
+use crate::boundary::MachineCall;
 use crate::core::{InterfaceKind, Phase};
 
 /// The states an instance of `interface` can be in.
@@ -309,15 +310,17 @@ impl Call {
             _ => None,
         }
     }
+}
 
+impl MachineCall for Call {
     /// The exported function's name.
-    pub fn name(self) -> String {
+    fn name(self) -> String {
         format!("fmi2{self:?}")
     }
 
     /// `Ok` if an instance of `interface` may make the call in `phase`, else
     /// the message that says why not.
-    pub fn check(self, interface: InterfaceKind, phase: Phase) -> Result<(), String> {
+    fn check(self, interface: InterfaceKind, phase: Phase) -> Result<(), String> {
         let state = MachineState::of(phase);
         if let Some(own) = self.interface()
             && own != interface

@@ -1,0 +1,185 @@
+//! The safety contract of a call on an instance, written once for every
+//! face: the instance pointer is looked up among the live instances of the
+//! face before it is read, the face's state machine is checked, panics are
+//! caught, and the core's [`Success`] or [`Refusal`] becomes a [`Returned`]
+//! that the face names in its status type, a refusal logged.
+
+use std::ffi::c_void;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+use crate::boundary::live_instances::{self, Version};
+use crate::boundary::logging::{Category, Level};
+use crate::core::{Instance, InterfaceKind, Log, Outcome, Phase, Refusal, Success};
+
+/// A face's logger: the core's [`Log`], and the one callback of its standard.
+pub trait Face: Log + Sized {
+    /// The face whose instances have this logger.
+    const VERSION: Version;
+
+    /// Passes `message` to the importer's callback if it wants messages of
+    /// this level and category.
+    fn send(&self, level: Level, category: Category, message: &str);
+}
+
+/// An exported function on an instance, as its face's state machine knows it.
+pub trait MachineCall: Copy {
+    /// The exported function's name, for messages.
+    fn name(self) -> String;
+
+    /// `Ok` if an instance of `interface` may make the call in `phase`, else
+    /// the message that says why not.
+    fn check(self, interface: InterfaceKind, phase: Phase) -> Result<(), String>;
+}
+
+/// What a call came to, before the face names it in its status type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Returned {
+    Ok,
+    Warning,
+    Discard,
+    Error,
+}
+
+/// Runs `body` on the instance at `c` if `c` is a live instance of the face
+/// of `L` and its state allows `call`. A call the state forbids for which
+/// `changes_nothing` holds is accepted as a no-op instead of refused.
+///
+/// # Safety
+/// No other call on the same instance runs at the same time (an importer
+/// calls one instance from one thread at a time: FMI 2.0, 2.1.4; FMI 3.0,
+/// 2.2.3).
+pub unsafe fn with_instance<L: Face, C: MachineCall>(
+    c: *mut c_void,
+    call: C,
+    changes_nothing: impl FnOnce(&Instance<L>) -> bool,
+    body: impl FnOnce(&mut Instance<L>) -> Outcome,
+) -> Returned {
+    // Not found: nothing to log to, since the logger belongs to the instance.
+    if !live_instances::contains(c, L::VERSION) {
+        return Returned::Error;
+    }
+    // SAFETY: `c` is the address of a live Box<Instance<L>> (found above
+    // among the instances of L's face), and the caller guarantees that
+    // nothing else uses it now.
+    let instance = unsafe { &mut *c.cast::<Instance<L>>() };
+    if let Err(message) = call.check(instance.interface(), instance.phase()) {
+        let exempt = catch_unwind(AssertUnwindSafe(|| changes_nothing(instance)));
+        if matches!(exempt, Ok(true)) {
+            return Returned::Ok;
+        }
+        instance.logger().error(&message);
+        return Returned::Error;
+    }
+    match catch_unwind(AssertUnwindSafe(|| body(&mut *instance))) {
+        Ok(Ok(Success::Ok)) => Returned::Ok,
+        Ok(Ok(Success::Warning)) => Returned::Warning,
+        Ok(Err(refusal)) => report(instance.logger(), call, &refusal),
+        Err(_) => {
+            instance.enter_error_phase();
+            instance.logger().error(&format!(
+                "{}: internal error (a bug in the FMU, please report it); the instance is now in the error state",
+                call.name()
+            ));
+            Returned::Error
+        }
+    }
+}
+
+/// Logs a refusal under the function's name and gives what it came to.
+fn report<L: Face>(logger: &L, call: impl MachineCall, refusal: &Refusal) -> Returned {
+    let (level, category) = Level::of_refusal(refusal.severity());
+    logger.send(
+        level,
+        category,
+        &format!("{}: {}", call.name(), refusal.message()),
+    );
+    match level {
+        Level::Discard => Returned::Discard,
+        _ => Returned::Error,
+    }
+}
+
+/// Hands a new instance to the importer: its address, recorded among the
+/// live instances of its face.
+pub fn adopt<L: Face>(instance: Instance<L>) -> *mut c_void {
+    let address: *mut c_void = Box::into_raw(Box::new(instance)).cast();
+    live_instances::insert(address, L::VERSION);
+    address
+}
+
+/// Frees the instance at `c`, with the FMU states the importer did not. A
+/// pointer that is no live instance of the face of `L` is left alone.
+///
+/// # Safety
+/// No other call on the same instance runs at the same time.
+pub unsafe fn free<L: Face>(c: *mut c_void) {
+    if !live_instances::remove(c, L::VERSION) {
+        return;
+    }
+    // SAFETY: `c` was a live instance of L's face, a Box<Instance<L>> leaked
+    // by `adopt`, and is one no more: it is freed once.
+    let instance = unsafe { Box::from_raw(c.cast::<Instance<L>>()) };
+    // A panicking logger must not unwind into the importer.
+    let _ = catch_unwind(AssertUnwindSafe(|| instance.logger().event("freed")));
+}
+
+/// The exported functions on an instance of a face, one row each:
+///
+/// ```text
+/// /// doc
+/// fn fmiXName(arguments after the instance) = Call [unless |instance| no-op test] => |instance| body;
+/// ```
+///
+/// after a header that names the face's instance pointer, status, logger
+/// and call types. The body converts the C arguments with the checked
+/// helpers of [`crate::boundary::pointers`] and makes one call into the core;
+/// it returns an [`Outcome`].
+macro_rules! instance_functions {
+    // The test for a call that changes nothing: none unless the row has one.
+    (@changes_nothing $logger:ty) => { |_: &$crate::core::Instance<$logger>| false };
+    (@changes_nothing $logger:ty, |$instance:ident| $exempt:expr) => {
+        |$instance: &$crate::core::Instance<$logger>| {
+            // SAFETY: the pointers are as this function's contract says;
+            // the helpers check null and alignment before they read.
+            unsafe { $exempt }
+        }
+    };
+    (
+        instance: $pointer:ty, status: $status:ty, logger: $logger:ty, call: $call:ident;
+        $(
+            $(#[doc = $doc:literal])*
+            fn $name:ident($($argument:ident: $type:ty),* $(,)?) = $variant:ident
+                $(unless |$exempt_instance:ident| $exempt:expr)?
+                => |$instance:ident| $body:expr;
+        )*
+    ) => {$(
+        $(#[doc = $doc])*
+        ///
+        /// # Safety
+        /// The instance is any pointer: it is looked up among the live
+        /// instances before it is read. Every other pointer is null or points
+        /// to what the standard says this function reads or writes, arrays of
+        /// the length passed. No other call on the same instance runs at the
+        /// same time.
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $name(instance: $pointer, $($argument: $type),*) -> $status {
+            let changes_nothing = $crate::boundary::instance_functions!(
+                @changes_nothing $logger $(, |$exempt_instance| $exempt)?
+            );
+            #[allow(unused_unsafe)]
+            let body = |$instance: &mut $crate::core::Instance<$logger>| -> $crate::core::Outcome {
+                // SAFETY: the pointers are as this function's contract says;
+                // the helpers check null and alignment before they read or write.
+                unsafe { $body }
+            };
+            // SAFETY: the importer calls one instance from one thread at a
+            // time, as this function's contract says.
+            let returned = unsafe {
+                $crate::boundary::with_instance(instance, $call::$variant, changes_nothing, body)
+            };
+            <$status>::from(returned)
+        }
+    )*};
+}
+
+pub(crate) use instance_functions;
