@@ -16,6 +16,7 @@
 pub mod boundary;
 pub mod core;
 pub mod fmi2;
+pub mod fmi3;
 pub mod interface;
 pub mod model;
 pub mod simulation;

@@ -127,7 +127,7 @@ pub unsafe fn free<L: Face>(c: *mut c_void) {
 ///
 /// ```text
 /// /// doc
-/// fn fmiXName(arguments after the instance) = Call [unless |instance| no-op test] => |instance| body;
+/// fn fmiXName(arguments after the instance) = Call[(its arguments)] [unless |instance| no-op test] => |instance| body;
 /// ```
 ///
 /// after a header that names the face's instance pointer, status, logger
@@ -147,13 +147,13 @@ macro_rules! instance_functions {
     (
         instance: $pointer:ty, status: $status:ty, logger: $logger:ty, call: $call:ident;
         $(
-            $(#[doc = $doc:literal])*
-            fn $name:ident($($argument:ident: $type:ty),* $(,)?) = $variant:ident
+            $(#[$attribute:meta])*
+            fn $name:ident($($argument:ident: $type:ty),* $(,)?) = $variant:ident $(($($call_argument:tt)*))?
                 $(unless |$exempt_instance:ident| $exempt:expr)?
                 => |$instance:ident| $body:expr;
         )*
     ) => {$(
-        $(#[doc = $doc])*
+        $(#[$attribute])*
         ///
         /// # Safety
         /// The instance is any pointer: it is looked up among the live
@@ -175,7 +175,12 @@ macro_rules! instance_functions {
             // SAFETY: the importer calls one instance from one thread at a
             // time, as this function's contract says.
             let returned = unsafe {
-                $crate::boundary::with_instance(instance, $call::$variant, changes_nothing, body)
+                $crate::boundary::with_instance(
+                    instance,
+                    $call::$variant $(($($call_argument)*))?,
+                    changes_nothing,
+                    body,
+                )
             };
             <$status>::from(returned)
         }

@@ -121,11 +121,11 @@ pub unsafe fn texts<'a>(
 ) -> Result<Vec<Cow<'a, str>>, String> {
     // SAFETY: as this function's contract says.
     let pointers = unsafe { slice(strings, n, name) }?;
-    pointers
-        .iter()
+    let mut texts = Vec::with_capacity(pointers.len());
+    for &pointer in pointers {
         // SAFETY: each is null or NUL-terminated, as this function's contract says.
-        .map(|&pointer| {
-            unsafe { text(pointer) }.ok_or_else(|| format!("a string of {name} is null"))
-        })
-        .collect()
+        let text = unsafe { text(pointer) }.ok_or_else(|| format!("a string of {name} is null"))?;
+        texts.push(text);
+    }
+    Ok(texts)
 }

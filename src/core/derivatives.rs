@@ -80,6 +80,41 @@ impl<L: Log> Instance<L> {
         OK
     }
 
+    /// The adjoint derivative `sensitivity = Jᵀ * seed`, with `seed` over the
+    /// unknowns and `sensitivity` over the knowns (FMI 3.0,
+    /// `fmi3GetAdjointDerivative`). It is built from the same forward-mode
+    /// derivatives as [`Instance::get_directional_derivative`], one column of
+    /// `J` per known, so that `vᵀ(J u) = (Jᵀ v)ᵀ u` holds to rounding. Nothing
+    /// is written unless every value reference and seed is admissible.
+    pub fn get_adjoint_derivative(
+        &self,
+        unknowns: &[ValueReference],
+        knowns: &[ValueReference],
+        seed: &[f64],
+        sensitivity: &mut [f64],
+    ) -> Outcome {
+        for (&vr, &w) in unknowns.iter().zip(seed) {
+            let variable = unknown(vr)?;
+            if !w.is_finite() {
+                return refuse(format!(
+                    "the seed for {} is {w}; a seed must be a finite number",
+                    variable.name
+                ));
+            }
+        }
+        let mut unit = vec![0.0; knowns.len()];
+        let mut column = vec![0.0; unknowns.len()];
+        let mut result = vec![0.0; knowns.len()];
+        for (j, total) in result.iter_mut().enumerate() {
+            unit[j] = 1.0;
+            self.get_directional_derivative(unknowns, knowns, &unit, &mut column)?;
+            unit[j] = 0.0;
+            *total = column.iter().zip(seed).map(|(d, w)| d * w).sum();
+        }
+        sensitivity.copy_from_slice(&result);
+        OK
+    }
+
     /// The variable behind a known's value reference, if this interface
     /// differentiates with respect to it.
     fn known(&self, vr: ValueReference) -> Outcome<&'static Variable> {
@@ -135,4 +170,54 @@ fn zero_direction() -> Variables {
         ..direction.inputs
     };
     direction
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::core::phase::InterfaceKind;
+    use crate::core::test_logger::test_instance;
+    use crate::interface::vr;
+
+    #[test]
+    fn the_adjoint_is_the_transpose_of_the_directional_derivative() {
+        let mut instance = test_instance(InterfaceKind::ModelExchange);
+        instance
+            .set_real(&[vr::delta, vr::phi], &[0.05, 0.4])
+            .unwrap();
+        instance.enter_initialization_mode().unwrap();
+        instance.exit_initialization_mode().unwrap();
+        let knowns = [vr::v, vr::beta, vr::w_z, vr::delta, vr::phi];
+        let unknowns = [vr::der_v, vr::der_beta, vr::der_w_z, vr::a_y];
+        let u = [0.3, -1.2, 0.7, 2.0, -0.5];
+        let w = [1.5, 0.25, -2.0, 0.125];
+        let mut ju = [0.0; 4];
+        instance
+            .get_directional_derivative(&unknowns, &knowns, &u, &mut ju)
+            .unwrap();
+        let mut jtw = [0.0; 5];
+        instance
+            .get_adjoint_derivative(&unknowns, &knowns, &w, &mut jtw)
+            .unwrap();
+        let left: f64 = w.iter().zip(&ju).map(|(a, b)| a * b).sum();
+        let right: f64 = jtw.iter().zip(&u).map(|(a, b)| a * b).sum();
+        assert!(left.abs() > 1e-3, "a degenerate check: {left}");
+        assert!(
+            (left - right).abs() <= 1e-12 * left.abs(),
+            "wᵀ(Ju) = {left}, (Jᵀw)ᵀu = {right}"
+        );
+    }
+
+    #[test]
+    fn an_adjoint_seed_that_is_not_finite_is_refused_and_nothing_written() {
+        let instance = test_instance(InterfaceKind::CoSimulation);
+        let mut sensitivity = [7.0];
+        let refusal = instance
+            .get_adjoint_derivative(&[vr::a_y], &[vr::delta], &[f64::NAN], &mut sensitivity)
+            .unwrap_err();
+        assert!(
+            refusal.message().contains("the seed for a_y is NaN"),
+            "{refusal}"
+        );
+        assert_eq!(sensitivity, [7.0]);
+    }
 }

@@ -13,8 +13,8 @@ use crate::core::phase::{InterfaceKind, Phase};
 use crate::core::snapshot::FmuStates;
 use crate::core::status::{Outcome, Refusal, Success};
 use crate::interface::{
-    Causality, DEFAULT_EXPERIMENT, GUID, Kind, Role, STATE_DERIVATIVES, VARIABLES, ValueReference,
-    Variability, Variable,
+    Causality, DEFAULT_EXPERIMENT, EVENT_INDICATOR_VARIABLES, GUID, Kind, Role, STATE_DERIVATIVES,
+    VARIABLES, ValueReference, Variability, Variable,
 };
 use crate::model::{Evaluation, Motion};
 use crate::simulation::Simulation;
@@ -258,6 +258,10 @@ impl<L: Log> Instance<L> {
             // The model is evaluated once per call, and only if a computed value is asked for.
             let found = match simulation.variables.real(vr) {
                 Some(stored) => Some(stored),
+                None if EVENT_INDICATOR_VARIABLES.contains(&vr) => EVENT_INDICATOR_VARIABLES
+                    .iter()
+                    .position(|&indicator| indicator == vr)
+                    .map(|i| simulation.event_indicators()[i]),
                 None => {
                     let e = evaluation.get_or_insert_with(|| simulation.evaluation());
                     if STATE_DERIVATIVES.contains(&vr) {
@@ -366,6 +370,28 @@ impl<L: Log> Instance<L> {
             self.variable_of_kind(vr, kind)?;
         }
         OK
+    }
+
+    /// Reads or sets values of a type the face has and the model description
+    /// gives no variable of (FMI 3.0's `Float32`, `Binary`, `Clock`, ...):
+    /// only an empty request succeeds.
+    pub fn refuse_type(&self, vrs: &[ValueReference], type_name: &str) -> Outcome {
+        match vrs.first() {
+            None => OK,
+            Some(&vr) => {
+                let variable = Variable::find(vr)
+                    .ok_or_else(|| format!("value reference {vr} is not a variable of this FMU"))?;
+                refuse(format!(
+                    "{} (value reference {vr}) is {}, not {}; this FMU has no {type_name} variables; \
+                     use {}/{}",
+                    variable.name,
+                    with_article(self.logger.type_name(variable.kind)),
+                    with_article(type_name),
+                    self.logger.function_name(Function::Get(variable.kind)),
+                    self.logger.function_name(Function::Set(variable.kind))
+                ))
+            }
+        }
     }
 
     /// A Co-Simulation step: integrates from the FMU's time to
@@ -649,6 +675,27 @@ mod tests {
                 .any(|e| e.contains("terminated at t = 2.25 s")),
             "{events:?}"
         );
+    }
+
+    #[test]
+    fn the_event_indicator_variables_read_the_event_indicators() {
+        use crate::interface::vr;
+        let mut instance = initialized(InterfaceKind::ModelExchange);
+        instance.enter_continuous_time_mode().unwrap();
+        let beta = 0.3;
+        let mut x = [0.0; 6];
+        instance.get_continuous_states(&mut x).unwrap();
+        x[3] = beta;
+        instance.set_continuous_states(&x).unwrap();
+        let mut read = [0.0; 2];
+        instance
+            .get_real(&[vr::z_motion, vr::z_heading], &mut read)
+            .unwrap();
+        let mut indicators = [0.0; 2];
+        instance.get_event_indicators(&mut indicators).unwrap();
+        assert_eq!(read, indicators);
+        // The heading indicator of docs/fmu.md: cos(beta).
+        assert_eq!(read[1], libm::cos(beta));
     }
 
     #[test]

@@ -250,7 +250,9 @@ mod tests {
     #[test]
     fn stepping_is_only_allowed_in_step_mode() {
         assert!(Call::DoStep.check(CoSimulation, Phase::StepMode).is_ok());
-        let message = Call::DoStep.check(CoSimulation, Phase::Instantiated).unwrap_err();
+        let message = Call::DoStep
+            .check(CoSimulation, Phase::Instantiated)
+            .unwrap_err();
         assert_eq!(
             message,
             "fmi3DoStep must not be called in the state Instantiated; it is allowed in: Step Mode"
@@ -259,8 +261,13 @@ mod tests {
 
     #[test]
     fn each_interface_refuses_the_functions_of_the_other() {
-        let message = Call::DoStep.check(ModelExchange, Phase::EventMode).unwrap_err();
-        assert!(message.contains("fmi3DoStep is a Co-Simulation function"), "{message}");
+        let message = Call::DoStep
+            .check(ModelExchange, Phase::EventMode)
+            .unwrap_err();
+        assert!(
+            message.contains("fmi3DoStep is a Co-Simulation function"),
+            "{message}"
+        );
         let message = Call::UpdateDiscreteStates
             .check(CoSimulation, Phase::StepMode)
             .unwrap_err();
@@ -294,7 +301,10 @@ mod tests {
         let message = Call::Clock("SetShiftFraction")
             .check(ModelExchange, Phase::EventMode)
             .unwrap_err();
-        assert!(message.starts_with("fmi3SetShiftFraction must not"), "{message}");
+        assert!(
+            message.starts_with("fmi3SetShiftFraction must not"),
+            "{message}"
+        );
         assert!(message.ends_with("no state of this FMU"), "{message}");
     }
 }

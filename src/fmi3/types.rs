@@ -1,7 +1,7 @@
 //! The C types of FMI 3.0 (`fmi3PlatformTypes.h`, `fmi3FunctionTypes.h`),
 //! as far as this FMU's exported functions use them.
 
-#![allow(non_camel_case_types, non_upper_case_globals)]
+#![allow(non_camel_case_types, non_snake_case, non_upper_case_globals)]
 
 use std::ffi::{c_char, c_void};
 
@@ -68,6 +68,7 @@ pub type fmi3IntermediateUpdateCallback = unsafe extern "C" fn(
     earlyReturnTime: *mut fmi3Float64,
 );
 
-pub type fmi3ClockUpdateCallback = unsafe extern "C" fn(instanceEnvironment: fmi3InstanceEnvironment);
+pub type fmi3ClockUpdateCallback =
+    unsafe extern "C" fn(instanceEnvironment: fmi3InstanceEnvironment);
 pub type fmi3LockPreemptionCallback = unsafe extern "C" fn();
 pub type fmi3UnlockPreemptionCallback = unsafe extern "C" fn();
