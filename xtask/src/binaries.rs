@@ -281,7 +281,7 @@ fn check_exports(exported: &BTreeSet<String>, what: &str, account: &mut Account)
              also exports {} symbol(s){}",
             FMI2_FUNCTIONS.len(),
             FMI3_FUNCTIONS.len(),
-            listing(&missing),
+            shortened(&missing, 10),
             extra.len(),
             if extra.is_empty() {
                 String::new()
@@ -304,6 +304,16 @@ fn export_names<'data>(file: &impl Object<'data>, account: &mut Account) -> BTre
             account.fault(format!("has an unreadable table of exports: {error}"));
             BTreeSet::new()
         }
+    }
+}
+
+/// The first `count` of `items` as [`listing`] gives them, and `…` for the rest.
+fn shortened<T: AsRef<str>>(items: &[T], count: usize) -> String {
+    let text = listing(&items[..items.len().min(count)]);
+    if items.len() > count {
+        format!("{text}, … ({} in all)", items.len())
+    } else {
+        text
     }
 }
 
@@ -763,18 +773,22 @@ mod tests {
 
     #[test]
     fn exports_other_than_the_fmi_functions_are_named() {
-        let mut exported: BTreeSet<String> =
-            FMI2_FUNCTIONS.iter().map(|name| name.to_string()).collect();
+        let mut exported = fmi_functions();
+        assert_eq!(exported.len(), 44 + 75, "no function is in both lists");
         let mut account = Account::default();
         check_exports(&exported, "", &mut account);
         assert!(account.faults.is_empty(), "{:?}", account.faults);
 
         exported.remove("fmi2DoStep");
+        exported.remove("fmi3GetAdjointDerivative");
         exported.insert("rust_begin_unwind".to_string());
         let mut account = Account::default();
         check_exports(&exported, "x86_64 ", &mut account);
         let fault = account.into_result().expect_err("refused");
-        assert!(fault[0].contains("lacks fmi2DoStep"), "{fault:?}");
+        assert!(
+            fault[0].contains("lacks fmi2DoStep, fmi3GetAdjointDerivative"),
+            "{fault:?}"
+        );
         assert!(fault[0].contains("rust_begin_unwind"), "{fault:?}");
     }
 
@@ -815,14 +829,93 @@ mod tests {
             let facts =
                 inspect(platform, &bytes).unwrap_or_else(|faults| panic!("{name}: {faults:#?}"));
             assert!(
-                facts
-                    .iter()
-                    .any(|fact| fact.contains("exports exactly the 44")),
+                facts.iter().any(|fact| fact.contains(EXPORTS_FACT)),
                 "{facts:?}"
             );
             packed += 1;
         }
         assert_eq!(packed, 3, "linux64, win64 and darwin64");
+    }
+
+    /// The FMI 3.0 archive the tests check: `$SINGLETRACK_FMU3`, or what
+    /// `cargo xtask fmu` wrote.
+    fn packaged_fmi3_archive() -> std::path::PathBuf {
+        match std::env::var_os(crate::packaged_fmu::FMU3_VARIABLE) {
+            Some(path) => path.into(),
+            None => {
+                let workspace = crate::workspace::Workspace::locate().expect("the workspace");
+                crate::package::fmi3_archive_path(&workspace).expect("the archive's path")
+            }
+        }
+    }
+
+    #[test]
+    fn the_fmi3_archive_holds_the_same_binaries_in_fmi3s_folders() {
+        let fmi2 = packaged_archive();
+        let fmi3 = packaged_fmi3_archive();
+        let names: Vec<String> = crate::package::list_archive(&fmi3)
+            .unwrap_or_else(|e| panic!("{e} (run `cargo xtask fmu` first)"))
+            .into_iter()
+            .map(|(name, ..)| name)
+            .filter(|name| name.starts_with("binaries/"))
+            .collect();
+        assert!(
+            names
+                .iter()
+                .any(|name| name.starts_with("binaries/x86_64-windows/")),
+            "{} holds no Windows binary: it is a host-only build; run `cargo xtask fmu`",
+            fmi3.display()
+        );
+        let mut expected = Vec::new();
+        for platform in crate::platforms::ALL.iter() {
+            let fmi2_binary = platform.fmi2_folder.map(|folder| {
+                let name = format!("binaries/{folder}/{}", platform.library_name());
+                crate::package::read_entry(&fmi2, &name).expect("the FMI 2.0 binary")
+            });
+            for folder in platform.fmi3_folders() {
+                let name = format!("binaries/{folder}/{}", platform.library_name());
+                let bytes = crate::package::read_entry(&fmi3, &name)
+                    .unwrap_or_else(|e| panic!("{e} (run `cargo xtask fmu` first)"));
+                let facts = match platform.format {
+                    Format::MachOUniversal { .. } => {
+                        let architecture = match folder {
+                            "x86_64-darwin" => Architecture::X86_64,
+                            _ => Architecture::Aarch64,
+                        };
+                        // The slice of the FMI 2.0 archive's universal binary, byte for byte.
+                        let universal = fmi2_binary.as_deref().expect("darwin64");
+                        let fat = MachOFatFile32::parse(universal).expect("universal");
+                        let slice = fat
+                            .arches()
+                            .iter()
+                            .find(|arch| arch.architecture() == architecture)
+                            .and_then(|arch| arch.data(universal).ok())
+                            .expect("the slice");
+                        assert!(slice == bytes.as_slice(), "{name} is the darwin64 slice");
+                        inspect_thin_macho(platform, architecture, &bytes)
+                    }
+                    _ => {
+                        if let Some(fmi2_binary) = &fmi2_binary {
+                            assert!(*fmi2_binary == bytes, "{name} is the FMI 2.0 binary");
+                        }
+                        inspect(platform, &bytes)
+                    }
+                };
+                let facts = facts.unwrap_or_else(|faults| panic!("{name}: {faults:#?}"));
+                assert!(
+                    facts.iter().any(|fact| fact.contains(EXPORTS_FACT)),
+                    "{name}: {facts:?}"
+                );
+                expected.push(name);
+            }
+        }
+        expected.sort();
+        let mut names = names;
+        names.sort();
+        assert_eq!(
+            names, expected,
+            "exactly one binary per FMI 3.0 platform folder"
+        );
     }
 
     #[test]

@@ -67,7 +67,9 @@ pub struct Archives {
     pub fmi3: PathBuf,
 }
 
-/// Where [`package_fmu`] writes the FMI 3.0 archive.
+/// Where [`package_fmu`] writes the FMI 3.0 archive, for the tests that
+/// read it.
+#[cfg(test)]
 pub fn fmi3_archive_path(workspace: &Workspace) -> Result<PathBuf, String> {
     let xml_path = workspace.model_description();
     let description = parse_model_description(&xml_path, &read(&xml_path)?)?;
@@ -507,6 +509,76 @@ mod tests {
         write_archive(&second, &sample_entries()).expect("written");
         assert_eq!(read(&first), read(&second));
         let _ = fs::remove_dir_all(folder);
+    }
+
+    /// The archives the tests check: `$SINGLETRACK_FMU` and
+    /// `$SINGLETRACK_FMU3`, or what `cargo xtask fmu` wrote.
+    fn packaged_archives() -> Archives {
+        let workspace = Workspace::locate().expect("the workspace");
+        let path = |variable: &str, default: Result<PathBuf, String>| {
+            std::env::var_os(variable)
+                .map(PathBuf::from)
+                .unwrap_or_else(|| default.expect("the archive's path"))
+        };
+        Archives {
+            fmi2: path(crate::packaged_fmu::FMU_VARIABLE, archive_path(&workspace)),
+            fmi3: path(
+                crate::packaged_fmu::FMU3_VARIABLE,
+                fmi3_archive_path(&workspace),
+            ),
+        }
+    }
+
+    #[test]
+    fn the_fmi3_archive_describes_what_the_fmi2_archive_does() {
+        let archives = packaged_archives();
+        let entry = |archive: &Path, name: &str| {
+            read_entry(archive, name)
+                .unwrap_or_else(|e| panic!("{e} (run `cargo xtask fmu` first)"))
+        };
+        let fmi2_xml = entry(&archives.fmi2, "modelDescription.xml");
+        let fmi2 = ModelDescription::parse(std::str::from_utf8(&fmi2_xml).expect("UTF-8"))
+            .expect("the FMI 2.0 model description parses");
+        let fmi3_xml = entry(&archives.fmi3, "modelDescription.xml");
+        assert!(
+            fmi3_xml
+                == fmi3_model_description(&fmi2)
+                    .expect("translates")
+                    .into_bytes(),
+            "the FMI 3.0 model description is the translation of the FMI 2.0 archive's, byte for byte"
+        );
+        assert!(
+            String::from_utf8_lossy(&fmi3_xml).contains("generationDateAndTime=")
+                == fmi2.generation_date_and_time.is_some(),
+            "both carry the generation date, or neither"
+        );
+        assert_eq!(
+            entry(&archives.fmi3, terminals::XML_PATH),
+            terminals::terminals_and_icons(&fmi2)
+                .expect("the terminals' members exist")
+                .into_bytes()
+        );
+        assert!(entry(&archives.fmi3, terminals::ICON_PATH) == docs::MODEL_ICON);
+        assert!(
+            entry(&archives.fmi3, "documentation/index.html")
+                == entry(&archives.fmi2, "documentation/index.html")
+        );
+        let names: Vec<String> = list_archive(&archives.fmi3)
+            .expect("readable")
+            .into_iter()
+            .map(|(name, ..)| name)
+            .filter(|name| !name.starts_with("binaries/"))
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "modelDescription.xml",
+                "documentation/index.html",
+                terminals::XML_PATH,
+                terminals::ICON_PATH
+            ],
+            "and nothing else but binaries (model.png is FMI 2.0's icon)"
+        );
     }
 
     #[test]
