@@ -54,11 +54,16 @@ Tasks:
   fmu [--host]
           Build the FMU crate in release mode for every platform (Linux x86_64, Windows
           x86_64, macOS x86_64 + arm64, Linux aarch64), check each binary, and write
-          target/fmu/SingleTrack.fmu (modelDescription.xml, binaries/linux64, win64 and
-          darwin64, documentation/index.html; the aarch64 binary, which has no FMI 2.0
-          folder, goes to target/fmu/binaries/aarch64-linux), then run its default
-          experiment. Installs what is missing: rustup targets, MinGW-w64 (apt-get, as
-          root), zig and cargo-zigbuild (pip, into target/build-tools).
+          target/fmu/SingleTrack.fmu (FMI 2.0: modelDescription.xml, binaries/linux64,
+          win64 and darwin64, documentation/index.html; the aarch64 binary, which has no
+          FMI 2.0 folder, goes to target/fmu/binaries/aarch64-linux) and
+          target/fmu/SingleTrack-fmi3.fmu (FMI 3.0: the model description translated
+          from the same source, the same binaries in x86_64-linux, x86_64-windows,
+          x86_64-darwin, aarch64-darwin and aarch64-linux, the same documentation,
+          terminalsAndIcons/), then run the default experiment of the first and check
+          that the second's binary reports FMI 3.0. Installs what is missing: rustup
+          targets, MinGW-w64 (apt-get, as root), zig and cargo-zigbuild (pip, into
+          target/build-tools).
           --host builds Linux x86_64 alone with plain cargo, for a quick edit-build-test loop
   platforms
           Run the platform driver against the packaged binary of each platform that runs
@@ -68,7 +73,8 @@ Tasks:
           the FMU for every platform, run memcheck and the platform checks (installing
           Wine, qemu-user and Debian's aarch64 glibc), prepare .venv (beside those), then
           run `cargo test --all-targets` for each package and pytest on tests/python with
-          SINGLETRACK_FMU set to the packaged FMU; the summary gives each step's time
+          SINGLETRACK_FMU and SINGLETRACK_FMU3 set to the packaged FMUs; the summary gives
+          each step's time
   bench [--runs N]
           Run the criterion benchmarks (cargo bench), the packaged FMU natively,
           through fmpy, and the same model in NumPy + scipy on a 60 s sine steer
