@@ -59,8 +59,8 @@ Tasks:
           FMI 2.0 folder, goes to target/fmu/binaries/aarch64-linux) and
           target/fmu/SingleTrack-fmi3.fmu (FMI 3.0: the model description translated
           from the same source, the same binaries in x86_64-linux, x86_64-windows,
-          x86_64-darwin, aarch64-darwin and aarch64-linux, the same documentation,
-          terminalsAndIcons/), then run the default experiment of the first and check
+          x86_64-darwin, aarch64-darwin and aarch64-linux, the documentation under FMI
+          3.0's title, terminalsAndIcons/), then run the default experiment of the first and check
           that the second's binary reports FMI 3.0. Installs what is missing: rustup
           targets, MinGW-w64 (apt-get, as root), zig and cargo-zigbuild (pip, into
           target/build-tools).

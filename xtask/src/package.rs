@@ -3,8 +3,8 @@
 //! model description (byte for byte), the shared libraries, the generated
 //! documentation and the icon `model.png`; the FMI 3.0 one the FMI 3.0 model
 //! description translated from it, the same libraries in FMI 3.0's platform
-//! folders, the same documentation, and `terminalsAndIcons/` with the
-//! terminals and the icon.
+//! folders, the documentation under FMI 3.0's title, and `terminalsAndIcons/`
+//! with the terminals and the icon.
 
 use std::fs::{self, File};
 use std::io::{Read, Write};
@@ -109,6 +109,7 @@ pub fn package_fmu(workspace: &Workspace, selection: Selection) -> Result<Archiv
     let fmi3_xml = fmi3_model_description(&parse_model_description(&xml_path, &xml)?)
         .map_err(|error| format!("the FMI 3.0 model description cannot be written: {error}"))?;
     let documentation = docs::render(&description).into_bytes();
+    let fmi3_documentation = docs::render_fmi3(&description).into_bytes();
     let mut fmi2 = vec![Entry::file("modelDescription.xml", xml)];
     let mut fmi3 = vec![Entry::file("modelDescription.xml", fmi3_xml.into_bytes())];
     let mut packed = Vec::new();
@@ -143,12 +144,8 @@ pub fn package_fmu(workspace: &Workspace, selection: Selection) -> Result<Archiv
         }
         packed.push((platform, places, facts));
     }
-    for entries in [&mut fmi2, &mut fmi3] {
-        entries.push(Entry::file(
-            "documentation/index.html",
-            documentation.clone(),
-        ));
-    }
+    fmi2.push(Entry::file("documentation/index.html", documentation));
+    fmi3.push(Entry::file("documentation/index.html", fmi3_documentation));
     fmi2.push(Entry::file("model.png", docs::MODEL_ICON.to_vec()));
     fmi3.push(Entry::file(
         terminals::XML_PATH,
@@ -561,7 +558,8 @@ mod tests {
         assert!(entry(&archives.fmi3, terminals::ICON_PATH) == docs::MODEL_ICON);
         assert!(
             entry(&archives.fmi3, "documentation/index.html")
-                == entry(&archives.fmi2, "documentation/index.html")
+                == docs::render_fmi3(&fmi2).into_bytes(),
+            "the FMI 3.0 archive's page is that of its source"
         );
         let names: Vec<String> = list_archive(&archives.fmi3)
             .expect("readable")

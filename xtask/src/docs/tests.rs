@@ -1,7 +1,7 @@
 //! The documentation page is complete, correct about units, and safe against
 //! markup in the model description.
 
-use super::render;
+use super::{render, render_fmi3};
 use crate::model_description::ModelDescription;
 use quick_xml::Reader;
 use quick_xml::events::Event;
@@ -882,4 +882,24 @@ fn the_counts_docs_fmu_md_writes_out_are_the_model_descriptions() {
         fmu.contains(&format!("{indicators} event indicators")),
         "{indicators}"
     );
+}
+
+#[test]
+fn the_fmi3_page_differs_only_in_its_title_identity_and_footer() {
+    let (_, description) = project_model_description();
+    let fmi2 = render(&description);
+    let fmi3 = render_fmi3(&description);
+    let title = "SingleTrack: FMI 3.0 Model Exchange and Co-Simulation FMU";
+    assert!(fmi3.contains(&format!("<title>{title}</title>")), "{title}");
+    assert!(fmi3.contains(&format!("<h1>{title}</h1>")));
+    assert!(fmi3.contains("<dt>Instantiation token</dt>"));
+    assert!(!fmi3.contains("<dt>GUID</dt>"));
+    assert!(fmi3.contains("translated from"));
+    // Whatever lies between the header and the footer is the FMI 2.0 page's.
+    let body = |page: &str| {
+        let start = page.find("</header>").expect("a header");
+        let end = page.find("<footer>").expect("a footer");
+        page[start..end].to_string()
+    };
+    assert_eq!(body(&fmi2), body(&fmi3));
 }
