@@ -4,21 +4,55 @@
 //! caught, and the core's [`Success`] or [`Refusal`] becomes a [`Returned`]
 //! that the face names in its status type, a refusal logged.
 
-use std::ffi::c_void;
+use std::ffi::{c_char, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use crate::boundary::live_instances::{self, Version};
-use crate::boundary::logging::{Category, Level};
+use crate::boundary::logging::{Callback, Category, Level, Logger};
+use crate::boundary::pointers::texts;
 use crate::core::{Instance, InterfaceKind, Log, Outcome, Phase, Refusal, Success};
 
-/// A face's logger: the core's [`Log`], and the one callback of its standard.
+/// A face's logger: the core's [`Log`] over its standard's callback.
 pub trait Face: Log + Sized {
     /// The face whose instances have this logger.
     const VERSION: Version;
 
-    /// Passes `message` to the importer's callback if it wants messages of
-    /// this level and category.
+    /// Passes `message` to the importer if it wants messages of this level
+    /// and category.
     fn send(&self, level: Level, category: Category, message: &str);
+
+    /// `SetDebugLogging`: `categories` empty means all of them.
+    fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String>;
+}
+
+impl<C: Callback> Face for Logger<C> {
+    const VERSION: Version = C::VERSION;
+
+    fn send(&self, level: Level, category: Category, message: &str) {
+        Logger::send(self, level, category, message);
+    }
+
+    fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String> {
+        Logger::set_debug_logging(self, on, categories)
+    }
+}
+
+/// `SetDebugLogging` of either version: `categories` holds `n` C strings,
+/// and none means all categories.
+///
+/// # Safety
+/// A non-null `categories` points to `n` pointers, each null or NUL-terminated.
+pub unsafe fn set_debug_logging<L: Face>(
+    instance: &mut Instance<L>,
+    on: bool,
+    n: usize,
+    categories: *const *const c_char,
+) -> Outcome {
+    // SAFETY: as this function's contract says.
+    let names = unsafe { texts(categories, n, "categories") }?;
+    let names: Vec<&str> = names.iter().map(|n| n.as_ref()).collect();
+    Face::set_debug_logging(instance.logger_mut(), on, &names)?;
+    Ok(Success::Ok)
 }
 
 /// An exported function on an instance, as its face's state machine knows it.
@@ -26,9 +60,40 @@ pub trait MachineCall: Copy {
     /// The exported function's name, for messages.
     fn name(self) -> String;
 
+    /// The interface this function belongs to, `None` for the common ones.
+    fn interface(self) -> Option<InterfaceKind>;
+
+    /// Whether the standard allows the call in `phase` of an instance of `interface`.
+    fn allows(self, interface: InterfaceKind, phase: Phase) -> bool;
+
+    /// The standard's name of the state of an instance in `phase`.
+    fn state_name(phase: Phase) -> &'static str;
+
+    /// The states of `interface` in which the call is allowed, for messages.
+    fn allowed_states(self, interface: InterfaceKind) -> String;
+
     /// `Ok` if an instance of `interface` may make the call in `phase`, else
     /// the message that says why not.
-    fn check(self, interface: InterfaceKind, phase: Phase) -> Result<(), String>;
+    fn check(self, interface: InterfaceKind, phase: Phase) -> Result<(), String> {
+        if let Some(own) = self.interface()
+            && own != interface
+        {
+            return Err(format!(
+                "{} is a {own} function, and this instance was instantiated for {interface}",
+                self.name()
+            ));
+        }
+        if self.allows(interface, phase) {
+            Ok(())
+        } else {
+            Err(format!(
+                "{} must not be called in the state {}; it is allowed in: {}",
+                self.name(),
+                Self::state_name(phase),
+                self.allowed_states(interface)
+            ))
+        }
+    }
 }
 
 /// What a call came to, before the face names it in its status type.

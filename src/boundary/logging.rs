@@ -1,10 +1,14 @@
-//! What the importer asked to hear: the `<LogCategories>` of the model
-//! description, which both versions share, and the filter that
-//! `SetDebugLogging` sets. Each face calls its own standard's callback.
+//! Messages to the importer: the `<LogCategories>` of the model description,
+//! which both versions share, the filter that `SetDebugLogging` sets, and the
+//! [`Logger`] of an instance, generic over its standard's [`Callback`].
+//! Warnings and errors always reach the callback; other messages only while
+//! debug logging is on for their category.
 
-use std::ffi::{CStr, CString};
+use std::ffi::{CStr, CString, c_void};
 
-use crate::core::{LogKind, Severity};
+use crate::boundary::live_instances::Version;
+use crate::core::{Log, LogKind, Phase, Severity};
+use crate::interface::Kind;
 
 /// The `<LogCategories>` of the model description.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -119,4 +123,95 @@ impl Filter {
 /// A C string of `text`, with any interior NUL replaced so nothing is lost silently.
 pub fn to_c_string(text: &str) -> CString {
     CString::new(text.replace('\0', "\\0")).unwrap_or_default()
+}
+
+/// The importer's pointer for its callback, which the FMU passes back and
+/// never reads.
+#[derive(Clone, Copy, Debug)]
+pub struct Environment(pub *mut c_void);
+
+/// The importer's logger callback of one FMI version, and the names its
+/// standard gives what the messages speak of.
+pub trait Callback {
+    /// The face whose instances log through this callback.
+    const VERSION: Version;
+    /// The prefix of the standard's function names (`fmi2`, `fmi3`).
+    const PREFIX: &'static str;
+    /// The standard's function, without the prefix, that sets the tolerance,
+    /// start and stop time.
+    const SETUP_FUNCTION: &'static str;
+
+    /// Calls the importer with a message that passed the filter.
+    fn call(&self, environment: Environment, level: Level, category: Category, message: &CStr);
+
+    /// The standard's name of the state of an instance in `phase`.
+    fn phase_name(phase: Phase) -> &'static str;
+
+    /// The standard's name of a variable type.
+    fn type_name(kind: Kind) -> &'static str;
+}
+
+/// An instance's logger: the importer's callback, its environment pointer,
+/// and what it asked to hear.
+#[derive(Debug)]
+pub struct Logger<C> {
+    callback: Option<C>,
+    environment: Environment,
+    filter: Filter,
+}
+
+impl<C: Callback> Logger<C> {
+    /// A logger calling `callback` (if any) with `environment`.
+    pub fn new(callback: Option<C>, environment: Environment, debug_logging: bool) -> Self {
+        Self {
+            callback,
+            environment,
+            filter: Filter::new(debug_logging),
+        }
+    }
+
+    /// `SetDebugLogging`: `categories` empty means all of them.
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String> {
+        self.filter.set(on, categories)
+    }
+
+    /// Passes `message` to the importer's callback if it wants messages of
+    /// this level and category.
+    pub fn send(&self, level: Level, category: Category, message: &str) {
+        if let Some(callback) = &self.callback
+            && self.filter.passes(level, category)
+        {
+            callback.call(self.environment, level, category, &to_c_string(message));
+        }
+    }
+}
+
+/// The core's messages, in the categories of the model description, with
+/// the names of the callback's standard.
+impl<C: Callback> Log for Logger<C> {
+    fn wants(&self, kind: LogKind) -> bool {
+        let (level, category) = Level::of(kind);
+        self.callback.is_some() && self.filter.passes(level, category)
+    }
+
+    fn log(&self, kind: LogKind, message: &str) {
+        let (level, category) = Level::of(kind);
+        self.send(level, category, message);
+    }
+
+    fn phase_name(&self, phase: Phase) -> &'static str {
+        C::phase_name(phase)
+    }
+
+    fn prefix(&self) -> &'static str {
+        C::PREFIX
+    }
+
+    fn setup_function(&self) -> &'static str {
+        C::SETUP_FUNCTION
+    }
+
+    fn type_name(&self, kind: Kind) -> &'static str {
+        C::type_name(kind)
+    }
 }

@@ -8,6 +8,7 @@
 //!   without being dereferenced;
 //! - [`logging`]: the log categories of the model description and what the
 //!   importer asked to hear;
+//! - [`fmu_states`]: the FMU-state functions, whose C signatures agree;
 //! - [`guard`]: the safety contract of a call on an instance, written once:
 //!   look-up, state-machine check, caught panics, refusals logged, and the
 //!   `instance_functions!` table that generates
@@ -17,11 +18,12 @@
 //! C types, its state-machine table, how its logger callback is called, and
 //! its rows of exported functions.
 
+pub mod fmu_states;
 pub mod guard;
 pub mod live_instances;
 pub mod logging;
 pub mod pointers;
 
 pub(crate) use guard::instance_functions;
-pub use guard::{Face, MachineCall, Returned, adopt, free, with_instance};
+pub use guard::{Face, MachineCall, Returned, adopt, free, set_debug_logging, with_instance};
 pub use live_instances::Version;

@@ -44,8 +44,25 @@ pub trait Log {
     /// 2.0 is "Step Mode" in FMI 3.0).
     fn phase_name(&self, phase: Phase) -> &'static str;
 
+    /// The prefix of the standard's function names (`fmi2`, `fmi3`).
+    fn prefix(&self) -> &'static str;
+
+    /// The standard's name, without the prefix, of the function that sets the
+    /// tolerance, start and stop time (`SetupExperiment`, `EnterInitializationMode`).
+    fn setup_function(&self) -> &'static str;
+
     /// The standard's name of `function`, for messages (`fmi2SetReal`, `fmi3SetFloat64`).
-    fn function_name(&self, function: Function) -> String;
+    fn function_name(&self, function: Function) -> String {
+        let prefix = self.prefix();
+        match function {
+            Function::SetupExperiment => format!("{prefix}{}", self.setup_function()),
+            Function::ExitInitializationMode => format!("{prefix}ExitInitializationMode"),
+            Function::EnterEventMode => format!("{prefix}EnterEventMode"),
+            Function::SetContinuousStates => format!("{prefix}SetContinuousStates"),
+            Function::Get(kind) => format!("{prefix}Get{}", self.type_name(kind)),
+            Function::Set(kind) => format!("{prefix}Set{}", self.type_name(kind)),
+        }
+    }
 
     /// The standard's name of a variable type, for messages (`Real`, `Float64`).
     fn type_name(&self, kind: Kind) -> &'static str;

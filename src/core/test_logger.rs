@@ -34,6 +34,14 @@ impl Log for RecordingLogger {
         self.messages.borrow_mut().push((kind, message.to_owned()));
     }
 
+    fn prefix(&self) -> &'static str {
+        ""
+    }
+
+    fn setup_function(&self) -> &'static str {
+        "setup"
+    }
+
     fn function_name(&self, function: Function) -> String {
         match function {
             Function::SetContinuousStates => "set-continuous-states".to_owned(),

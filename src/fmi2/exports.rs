@@ -11,12 +11,11 @@
 use std::ffi::c_char;
 use std::panic::catch_unwind;
 
-use crate::boundary::Returned;
-use crate::boundary::pointers::{
-    check_pointer, free_handle, slice, slice_mut, text, texts, update_handle, write_out,
-};
+use crate::boundary::logging::Environment;
+use crate::boundary::pointers::{check_pointer, slice, slice_mut, text, write_out};
+use crate::boundary::{Returned, fmu_states, set_debug_logging};
 use crate::core::{Instance, InterfaceKind, Log, Outcome, Refusal, Success};
-use crate::fmi2::logger::Logger;
+use crate::fmi2::logger::{Callback, Logger};
 use crate::fmi2::state_machine::Call;
 use crate::fmi2::types::*;
 use crate::interface::Kind;
@@ -91,10 +90,12 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let functions = unsafe { *functions };
         // SAFETY: the strings are null or NUL-terminated.
         let (name, guid) = unsafe { (text(instanceName), text(fmuGUID)) };
+        let callback = functions
+            .logger
+            .map(|function| Callback::new(function, name.as_deref().unwrap_or("")));
         let logger = Logger::new(
-            functions.logger,
-            functions.componentEnvironment,
-            name.as_deref().unwrap_or(""),
+            callback,
+            Environment(functions.componentEnvironment),
             boolean(loggingOn),
         );
         let (Some(name), Some(guid)) = (name, guid) else {
@@ -145,12 +146,8 @@ crate::boundary::instance_functions! {
         loggingOn: fmi2Boolean,
         nCategories: usize,
         categories: *const fmi2String,
-    ) = SetDebugLogging => |instance| {
-        let names = texts(categories, nCategories, "categories")?;
-        let names: Vec<&str> = names.iter().map(|n| n.as_ref()).collect();
-        instance.logger_mut().set_debug_logging(boolean(loggingOn), &names)?;
-        OK
-    };
+    ) = SetDebugLogging
+        => |instance| set_debug_logging(instance, boolean(loggingOn), nCategories, categories);
 
     // Initialisation, termination, reset
 
@@ -239,39 +236,31 @@ crate::boundary::instance_functions! {
     /// `fmi2GetFMUstate`: copies the instance into `*FMUstate`, reusing the
     /// state already there.
     fn fmi2GetFMUstate(FMUstate: *mut fmi2FMUstate) = GetFMUstate
-        => |instance| update_handle(FMUstate, |handle| instance.get_fmu_state(handle));
+        => |instance| fmu_states::get(instance, FMUstate);
 
     /// `fmi2SetFMUstate`: restores time, state, inputs, parameters and phase.
-    fn fmi2SetFMUstate(FMUstate: fmi2FMUstate) = SetFMUstate
-        => |instance| instance.set_fmu_state(FMUstate);
+    fn fmi2SetFMUstate(FMUstate: fmi2FMUstate) = SetFMUstate => |instance| instance.set_fmu_state(FMUstate);
 
     /// `fmi2FreeFMUstate`: frees `*FMUstate` and sets it to null.
     fn fmi2FreeFMUstate(FMUstate: *mut fmi2FMUstate) = FreeFMUstate
-        => |instance| free_handle(FMUstate, |handle| instance.free_fmu_state(handle));
+        => |instance| fmu_states::free(instance, FMUstate);
 
     /// `fmi2SerializedFMUstateSize`.
-    fn fmi2SerializedFMUstateSize(FMUstate: fmi2FMUstate, size: *mut usize)
-        = SerializedFMUstateSize => |instance| {
-        write_out(size, instance.serialized_fmu_state_size(FMUstate)?, "size")?;
-        OK
-    };
+    fn fmi2SerializedFMUstateSize(FMUstate: fmi2FMUstate, size: *mut usize) = SerializedFMUstateSize
+        => |instance| fmu_states::serialized_size(instance, FMUstate, size);
 
     /// `fmi2SerializeFMUstate`.
     fn fmi2SerializeFMUstate(FMUstate: fmi2FMUstate, serializedState: *mut fmi2Byte, size: usize)
-        = SerializeFMUstate => |instance| {
-        let out = slice_mut(serializedState.cast::<u8>(), size, "serializedState")?;
-        instance.serialize_fmu_state(FMUstate, out)
-    };
+        = SerializeFMUstate
+        => |instance| fmu_states::serialize(instance, FMUstate, serializedState.cast(), size);
 
     /// `fmi2DeSerializeFMUstate`: into the state at `*FMUstate`, or a new one.
     fn fmi2DeSerializeFMUstate(
         serializedState: *const fmi2Byte,
         size: usize,
         FMUstate: *mut fmi2FMUstate,
-    ) = DeSerializeFMUstate => |instance| {
-        let bytes = slice(serializedState.cast::<u8>(), size, "serializedState")?;
-        update_handle(FMUstate, |handle| instance.deserialize_fmu_state(bytes, handle))
-    };
+    ) = DeSerializeFMUstate
+        => |instance| fmu_states::deserialize(instance, serializedState.cast(), size, FMUstate);
 
     // Derivatives
 

@@ -283,9 +283,16 @@ impl Call {
             GetNominalsOfContinuousStates => NOMINALS_READABLE,
         }
     }
+}
+
+impl MachineCall for Call {
+    /// The exported function's name.
+    fn name(self) -> String {
+        format!("fmi2{self:?}")
+    }
 
     /// The interface this function belongs to, `None` for the common ones.
-    pub fn interface(self) -> Option<InterfaceKind> {
+    fn interface(self) -> Option<InterfaceKind> {
         use Call::*;
         match self {
             SetRealInputDerivatives
@@ -310,36 +317,19 @@ impl Call {
             _ => None,
         }
     }
-}
 
-impl MachineCall for Call {
-    /// The exported function's name.
-    fn name(self) -> String {
-        format!("fmi2{self:?}")
+    fn allows(self, interface: InterfaceKind, phase: Phase) -> bool {
+        self.allowed()
+            .intersection(states_of(interface))
+            .contains(MachineState::of(phase))
     }
 
-    /// `Ok` if an instance of `interface` may make the call in `phase`, else
-    /// the message that says why not.
-    fn check(self, interface: InterfaceKind, phase: Phase) -> Result<(), String> {
-        let state = MachineState::of(phase);
-        if let Some(own) = self.interface()
-            && own != interface
-        {
-            return Err(format!(
-                "{} is a {own} function, and this instance was instantiated for {interface}",
-                self.name()
-            ));
-        }
-        let allowed = self.allowed().intersection(states_of(interface));
-        if allowed.contains(state) {
-            Ok(())
-        } else {
-            Err(format!(
-                "{} must not be called in the state {state}; it is allowed in: {}",
-                self.name(),
-                allowed.describe()
-            ))
-        }
+    fn state_name(phase: Phase) -> &'static str {
+        MachineState::of(phase).name()
+    }
+
+    fn allowed_states(self, interface: InterfaceKind) -> String {
+        self.allowed().intersection(states_of(interface)).describe()
     }
 }
 

@@ -12,12 +12,11 @@
 use std::ffi::c_char;
 use std::panic::catch_unwind;
 
-use crate::boundary::Returned;
-use crate::boundary::pointers::{
-    check_pointer, free_handle, slice, slice_mut, text, texts, update_handle, write_out,
-};
+use crate::boundary::logging::Environment;
+use crate::boundary::pointers::{check_pointer, slice, slice_mut, text, write_out};
+use crate::boundary::{Returned, fmu_states, set_debug_logging};
 use crate::core::{Instance, InterfaceKind, Log, Outcome, Refusal, Success};
-use crate::fmi3::logger::Logger;
+use crate::fmi3::logger::{Callback, Logger};
 use crate::fmi3::state_machine::Call;
 use crate::fmi3::types::*;
 use crate::interface::{
@@ -146,7 +145,11 @@ unsafe fn instantiate(
     log_message: Option<fmi3LogMessageCallback>,
 ) -> fmi3Instance {
     let instantiate = || {
-        let logger = Logger::new(log_message, environment, boolean(logging_on));
+        let logger = Logger::new(
+            log_message.map(Callback),
+            Environment(environment),
+            boolean(logging_on),
+        );
         // SAFETY: the strings are null or NUL-terminated, as this function's contract says.
         let (name, token) = unsafe { (text(instance_name), text(instantiation_token)) };
         let (Some(name), Some(token)) = (name, token) else {
@@ -399,12 +402,8 @@ crate::boundary::instance_functions! {
         loggingOn: fmi3Boolean,
         nCategories: usize,
         categories: *const fmi3String,
-    ) = SetDebugLogging => |instance| {
-        let names = texts(categories, nCategories, "categories")?;
-        let names: Vec<&str> = names.iter().map(|n| n.as_ref()).collect();
-        instance.logger_mut().set_debug_logging(boolean(loggingOn), &names)?;
-        OK
-    };
+    ) = SetDebugLogging
+        => |instance| set_debug_logging(instance, boolean(loggingOn), nCategories, categories);
 
     // Initialisation, termination, reset
 
@@ -604,38 +603,31 @@ crate::boundary::instance_functions! {
     /// `fmi3GetFMUState`: copies the instance into `*FMUState`, reusing the
     /// state already there.
     fn fmi3GetFMUState(FMUState: *mut fmi3FMUState) = GetFMUState
-        => |instance| update_handle(FMUState, |handle| instance.get_fmu_state(handle));
+        => |instance| fmu_states::get(instance, FMUState);
 
     /// `fmi3SetFMUState`: restores time, state, inputs, parameters and phase.
-    fn fmi3SetFMUState(FMUState: fmi3FMUState) = SetFMUState
-        => |instance| instance.set_fmu_state(FMUState);
+    fn fmi3SetFMUState(FMUState: fmi3FMUState) = SetFMUState => |instance| instance.set_fmu_state(FMUState);
 
     /// `fmi3FreeFMUState`: frees `*FMUState` and sets it to null.
     fn fmi3FreeFMUState(FMUState: *mut fmi3FMUState) = FreeFMUState
-        => |instance| free_handle(FMUState, |handle| instance.free_fmu_state(handle));
+        => |instance| fmu_states::free(instance, FMUState);
 
     /// `fmi3SerializedFMUStateSize`.
-    fn fmi3SerializedFMUStateSize(FMUState: fmi3FMUState, size: *mut usize)
-        = SerializedFMUStateSize => |instance| {
-        write_out(size, instance.serialized_fmu_state_size(FMUState)?, "size")?;
-        OK
-    };
+    fn fmi3SerializedFMUStateSize(FMUState: fmi3FMUState, size: *mut usize) = SerializedFMUStateSize
+        => |instance| fmu_states::serialized_size(instance, FMUState, size);
 
     /// `fmi3SerializeFMUState`.
     fn fmi3SerializeFMUState(FMUState: fmi3FMUState, serializedState: *mut fmi3Byte, size: usize)
-        = SerializeFMUState => |instance| {
-        instance.serialize_fmu_state(FMUState, slice_mut(serializedState, size, "serializedState")?)
-    };
+        = SerializeFMUState
+        => |instance| fmu_states::serialize(instance, FMUState, serializedState.cast(), size);
 
     /// `fmi3DeserializeFMUState`: into the state at `*FMUState`, or a new one.
     fn fmi3DeserializeFMUState(
         serializedState: *const fmi3Byte,
         size: usize,
         FMUState: *mut fmi3FMUState,
-    ) = DeserializeFMUState => |instance| {
-        let bytes = slice(serializedState, size, "serializedState")?;
-        update_handle(FMUState, |handle| instance.deserialize_fmu_state(bytes, handle))
-    };
+    ) = DeserializeFMUState
+        => |instance| fmu_states::deserialize(instance, serializedState.cast(), size, FMUState);
 
     // Derivatives, exact by automatic differentiation
 

@@ -1,103 +1,51 @@
 //! Messages to the importer through its `fmi3LogMessageCallback`, which
-//! takes the message as it is (FMI 3.0 has no format string). Warnings and
-//! errors always reach the callback; other messages only while debug logging
-//! is on for their category.
+//! takes the message as it is (FMI 3.0 has no format string).
 
-use std::ffi::CString;
+use std::ffi::CStr;
 
 use super::state_machine::state_name;
-use super::types::{fmi3InstanceEnvironment, fmi3LogMessageCallback, fmi3Status};
-use crate::boundary::logging::{Category, Filter, Level, to_c_string};
-use crate::boundary::{Face, Version};
-use crate::core::{Function, Log, LogKind, Phase};
+use super::types::{fmi3LogMessageCallback, fmi3Status};
+use crate::boundary::Version;
+use crate::boundary::logging::{self, Category, Environment, Level};
+use crate::core::Phase;
 use crate::interface::Kind;
 
-/// The importer's callback and what it wants to hear.
+/// An FMI 3.0 instance's logger.
+pub type Logger = logging::Logger<Callback>;
+
+/// The importer's `fmi3LogMessageCallback`.
 #[derive(Debug)]
-pub struct Logger {
-    callback: Option<fmi3LogMessageCallback>,
-    environment: fmi3InstanceEnvironment,
-    filter: Filter,
-}
+pub struct Callback(pub fmi3LogMessageCallback);
 
-impl Logger {
-    /// A logger calling `callback` (if any) with `environment`.
-    pub fn new(
-        callback: Option<fmi3LogMessageCallback>,
-        environment: fmi3InstanceEnvironment,
-        debug_logging: bool,
-    ) -> Self {
-        Self {
-            callback,
-            environment,
-            filter: Filter::new(debug_logging),
-        }
-    }
-
-    /// `fmi3SetDebugLogging`: `categories` empty means all of them.
-    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String> {
-        self.filter.set(on, categories)
-    }
-}
-
-impl Face for Logger {
+impl logging::Callback for Callback {
     const VERSION: Version = Version::Fmi3;
+    const PREFIX: &'static str = "fmi3";
+    const SETUP_FUNCTION: &'static str = "EnterInitializationMode";
 
-    fn send(&self, level: Level, category: Category, message: &str) {
-        let Some(callback) = self.callback else {
-            return;
-        };
-        if !self.filter.passes(level, category) {
-            return;
-        }
-        let message: CString = to_c_string(message);
-        // SAFETY: the importer gave this callback at instantiation for this
-        // instance; both strings are NUL-terminated and live until it returns.
-        unsafe {
-            callback(
-                self.environment,
-                status(level),
-                category.c_name().as_ptr(),
-                message.as_ptr(),
-            );
-        }
-    }
-}
-
-/// The core's messages, in the categories of the model description.
-impl Log for Logger {
-    fn wants(&self, kind: LogKind) -> bool {
-        let (level, category) = Level::of(kind);
-        self.callback.is_some() && self.filter.passes(level, category)
-    }
-
-    fn log(&self, kind: LogKind, message: &str) {
-        let (level, category) = Level::of(kind);
-        self.send(level, category, message);
-    }
-
-    fn phase_name(&self, phase: Phase) -> &'static str {
+    fn phase_name(phase: Phase) -> &'static str {
         state_name(phase)
     }
 
-    fn function_name(&self, function: Function) -> String {
-        match function {
-            Function::SetupExperiment => "fmi3EnterInitializationMode".to_owned(),
-            Function::ExitInitializationMode => "fmi3ExitInitializationMode".to_owned(),
-            Function::EnterEventMode => "fmi3EnterEventMode".to_owned(),
-            Function::SetContinuousStates => "fmi3SetContinuousStates".to_owned(),
-            Function::Get(kind) => format!("fmi3Get{}", self.type_name(kind)),
-            Function::Set(kind) => format!("fmi3Set{}", self.type_name(kind)),
-        }
-    }
-
-    fn type_name(&self, kind: Kind) -> &'static str {
+    fn type_name(kind: Kind) -> &'static str {
         match kind {
             Kind::Real => "Float64",
             Kind::Integer => "Int32",
             Kind::Boolean => "Boolean",
             Kind::String => "String",
         }
+    }
+
+    fn call(&self, environment: Environment, level: Level, category: Category, message: &CStr) {
+        // SAFETY: the importer gave this callback at instantiation for this
+        // instance; both strings are NUL-terminated and live until it returns.
+        unsafe {
+            (self.0)(
+                environment.0,
+                status(level),
+                category.c_name().as_ptr(),
+                message.as_ptr(),
+            )
+        };
     }
 }
 

@@ -185,9 +185,21 @@ impl Call {
             ActivateModelPartition => NEVER,
         }
     }
+}
+
+impl MachineCall for Call {
+    fn name(self) -> String {
+        match self {
+            Call::Get(type_name) => format!("fmi3Get{type_name}"),
+            Call::SetFloat64 => "fmi3SetFloat64".to_owned(),
+            Call::SetDiscrete(type_name) => format!("fmi3Set{type_name}"),
+            Call::Clock(name) => format!("fmi3{name}"),
+            other => format!("fmi3{other:?}"),
+        }
+    }
 
     /// The interface this function belongs to, `None` for the common ones.
-    pub fn interface(self) -> Option<InterfaceKind> {
+    fn interface(self) -> Option<InterfaceKind> {
         use Call::*;
         match self {
             EnterStepMode | GetOutputDerivatives | DoStep => Some(InterfaceKind::CoSimulation),
@@ -207,38 +219,17 @@ impl Call {
             _ => None,
         }
     }
-}
 
-impl MachineCall for Call {
-    fn name(self) -> String {
-        match self {
-            Call::Get(type_name) => format!("fmi3Get{type_name}"),
-            Call::SetFloat64 => "fmi3SetFloat64".to_owned(),
-            Call::SetDiscrete(type_name) => format!("fmi3Set{type_name}"),
-            Call::Clock(name) => format!("fmi3{name}"),
-            other => format!("fmi3{other:?}"),
-        }
+    fn allows(self, _interface: InterfaceKind, phase: Phase) -> bool {
+        self.allowed().contains(phase)
     }
 
-    fn check(self, interface: InterfaceKind, phase: Phase) -> Result<(), String> {
-        if let Some(own) = self.interface()
-            && own != interface
-        {
-            return Err(format!(
-                "{} is a {own} function, and this instance was instantiated for {interface}",
-                self.name()
-            ));
-        }
-        if self.allowed().contains(phase) {
-            Ok(())
-        } else {
-            Err(format!(
-                "{} must not be called in the state {}; it is allowed in: {}",
-                self.name(),
-                state_name(phase),
-                self.allowed().describe(interface)
-            ))
-        }
+    fn state_name(phase: Phase) -> &'static str {
+        state_name(phase)
+    }
+
+    fn allowed_states(self, interface: InterfaceKind) -> String {
+        self.allowed().describe(interface)
     }
 }
 
