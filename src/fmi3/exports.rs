@@ -20,7 +20,7 @@ use crate::fmi3::logger::{Callback, Logger};
 use crate::fmi3::state_machine::Call;
 use crate::fmi3::types::*;
 use crate::interface::{
-    CONTINUOUS_STATES, ENUMERATION_VARIABLES, NUMBER_OF_EVENT_INDICATORS, ValueReference,
+    CONTINUOUS_STATES, ENUMERATION_VARIABLES, NUMBER_OF_EVENT_INDICATORS, ValueReference, Variable,
 };
 
 use fmi3Status::{fmi3Discard, fmi3Error, fmi3OK, fmi3Warning};
@@ -46,8 +46,18 @@ fn flag(b: bool) -> fmi3Boolean {
     if b { fmi3True } else { fmi3False }
 }
 
-/// The value references of a get or set call, checked against `nValues`:
-/// every variable of this FMU is a scalar, so there is one value each.
+/// Which variables a get or set function reads or writes: FMI 3.0 reads
+/// and writes Enumerations with the Int64 functions only, and this FMU has
+/// no other Int64 variables.
+#[derive(Clone, Copy, PartialEq)]
+enum Of {
+    Enumerations,
+    Others,
+}
+
+/// The value references of a get or set call, checked against `nValues`
+/// (every variable of this FMU is a scalar, so there is one value each) and
+/// against what the function reads or writes.
 ///
 /// # Safety
 /// A non-null `vrs` points to `nvr` value references.
@@ -55,39 +65,45 @@ unsafe fn scalars<'a>(
     vrs: *const fmi3ValueReference,
     nvr: usize,
     n_values: usize,
-) -> Result<&'a [ValueReference], String> {
+    of: Of,
+) -> Outcome<&'a [ValueReference]> {
     if n_values != nvr {
-        return Err(format!(
+        return Err(Refusal::error(format!(
             "nValues = {n_values} for {nvr} value references; every variable of this FMU \
              is a scalar, so nValues must be {nvr}"
-        ));
+        )));
     }
     // SAFETY: as this function's contract says.
-    unsafe { slice(vrs, nvr, "valueReferences") }
-}
-
-/// Refuses an Int32 call on an Enumeration and an Int64 call on anything
-/// else: FMI 3.0 reads and writes Enumerations as Int64, and this FMU's
-/// integers as Int32.
-fn check_integer_type(vrs: &[ValueReference], enumerations: bool) -> Outcome<()> {
+    let vrs = unsafe { slice(vrs, nvr, "valueReferences") }?;
     for &vr in vrs {
         let is_enumeration = ENUMERATION_VARIABLES.contains(&vr);
-        if is_enumeration != enumerations {
-            let name = crate::interface::Variable::find(vr).map_or("?", |v| v.name);
-            return Err(Refusal::error(if is_enumeration {
-                format!(
-                    "{name} (value reference {vr}) is an Enumeration; FMI 3.0 reads and writes \
-                     it with fmi3GetInt64/fmi3SetInt64"
-                )
-            } else {
-                format!(
-                    "{name} (value reference {vr}) is no Enumeration; this FMU has no Int64 \
-                     variables (gear is an Int32: use fmi3GetInt32/fmi3SetInt32)"
-                )
-            }));
+        if is_enumeration == (of == Of::Enumerations) {
+            continue;
         }
+        let name = Variable::find(vr).map_or("?", |v| v.name);
+        return Err(Refusal::error(if is_enumeration {
+            format!(
+                "{name} (value reference {vr}) is an Enumeration, which FMI 3.0 reads and \
+                 writes with fmi3GetInt64/fmi3SetInt64 only"
+            )
+        } else {
+            format!(
+                "{name} (value reference {vr}) is no Enumeration; fmi3GetInt64/fmi3SetInt64 \
+                 read and write this FMU's Enumerations only ({})",
+                enumeration_names()
+            )
+        }));
     }
-    Ok(())
+    Ok(vrs)
+}
+
+/// The names of the Enumeration variables, for messages.
+fn enumeration_names() -> String {
+    let names: Vec<&str> = ENUMERATION_VARIABLES
+        .iter()
+        .filter_map(|&vr| Variable::find(vr).map(|v| v.name))
+        .collect();
+    names.join(", ")
 }
 
 /// The Int64 values of Enumerations, as the core's integers.
@@ -96,7 +112,7 @@ fn enumeration_codes(vrs: &[ValueReference], values: &[i64]) -> Outcome<Vec<i32>
         .zip(values)
         .map(|(&vr, &value)| {
             i32::try_from(value).map_err(|_| {
-                let name = crate::interface::Variable::find(vr).map_or("?", |v| v.name);
+                let name = Variable::find(vr).map_or("?", |v| v.name);
                 Refusal::error(format!(
                     "{name} = {value} is no code of its Enumeration type (see its items in the \
                      model description)"
@@ -326,7 +342,7 @@ macro_rules! no_variables_of {
                     nValues: usize,
                 ) = Get($name) => |instance| {
                     slice_mut(values, nValues, "values")?;
-                    instance.refuse_type(scalars(valueReferences, nValueReferences, nValues)?, $name)
+                    instance.refuse_type(scalars(valueReferences, nValueReferences, nValues, Of::Others)?, $name)
                 };
 
                 #[doc = concat!("`fmi3Set", $name, "`: this FMU has no ", $name, " variables.")]
@@ -337,7 +353,7 @@ macro_rules! no_variables_of {
                     nValues: usize,
                 ) = SetDiscrete($name) => |instance| {
                     slice(values, nValues, "values")?;
-                    instance.refuse_type(scalars(valueReferences, nValueReferences, nValues)?, $name)
+                    instance.refuse_type(scalars(valueReferences, nValueReferences, nValues, Of::Others)?, $name)
                 };
             )*
         }
@@ -447,7 +463,7 @@ crate::boundary::instance_functions! {
         values: *mut fmi3Float64,
         nValues: usize,
     ) = Get("Float64") => |instance| instance.get_real(
-        scalars(valueReferences, nValueReferences, nValues)?,
+        scalars(valueReferences, nValueReferences, nValues, Of::Others)?,
         slice_mut(values, nValues, "values")?,
     );
 
@@ -458,7 +474,7 @@ crate::boundary::instance_functions! {
         values: *const fmi3Float64,
         nValues: usize,
     ) = SetFloat64 => |instance| instance.set_real(
-        scalars(valueReferences, nValueReferences, nValues)?,
+        scalars(valueReferences, nValueReferences, nValues, Of::Others)?,
         slice(values, nValues, "values")?,
     );
 
@@ -469,8 +485,7 @@ crate::boundary::instance_functions! {
         values: *mut fmi3Int32,
         nValues: usize,
     ) = Get("Int32") => |instance| {
-        let vrs = scalars(valueReferences, nValueReferences, nValues)?;
-        check_integer_type(vrs, false)?;
+        let vrs = scalars(valueReferences, nValueReferences, nValues, Of::Others)?;
         instance.get_integer(vrs, slice_mut(values, nValues, "values")?)
     };
 
@@ -483,15 +498,14 @@ crate::boundary::instance_functions! {
         nValues: usize,
     ) = SetDiscrete("Int32")
         unless |instance| match (
-            scalars(valueReferences, nValueReferences, nValues),
+            scalars(valueReferences, nValueReferences, nValues, Of::Others),
             slice(values, nValues, "values"),
         ) {
             (Ok(vrs), Ok(values)) => instance.holds_integer_inputs(vrs, values),
             _ => false,
         }
         => |instance| {
-        let vrs = scalars(valueReferences, nValueReferences, nValues)?;
-        check_integer_type(vrs, false)?;
+        let vrs = scalars(valueReferences, nValueReferences, nValues, Of::Others)?;
         instance.set_integer(vrs, slice(values, nValues, "values")?)
     };
 
@@ -502,8 +516,7 @@ crate::boundary::instance_functions! {
         values: *mut fmi3Int64,
         nValues: usize,
     ) = Get("Int64") => |instance| {
-        let vrs = scalars(valueReferences, nValueReferences, nValues)?;
-        check_integer_type(vrs, true)?;
+        let vrs = scalars(valueReferences, nValueReferences, nValues, Of::Enumerations)?;
         let out = slice_mut(values, nValues, "values")?;
         let mut codes = vec![0; vrs.len()];
         let status = instance.get_integer(vrs, &mut codes)?;
@@ -520,8 +533,7 @@ crate::boundary::instance_functions! {
         values: *const fmi3Int64,
         nValues: usize,
     ) = SetDiscrete("Int64") => |instance| {
-        let vrs = scalars(valueReferences, nValueReferences, nValues)?;
-        check_integer_type(vrs, true)?;
+        let vrs = scalars(valueReferences, nValueReferences, nValues, Of::Enumerations)?;
         let codes = enumeration_codes(vrs, slice(values, nValues, "values")?)?;
         instance.set_integer(vrs, &codes)
     };
@@ -536,7 +548,7 @@ crate::boundary::instance_functions! {
     ) = Get("Binary") => |instance| {
         slice_mut(valueSizes, nValues, "valueSizes")?;
         slice_mut(values, nValues, "values")?;
-        instance.refuse_type(scalars(valueReferences, nValueReferences, nValues)?, "Binary")
+        instance.refuse_type(scalars(valueReferences, nValueReferences, nValues, Of::Others)?, "Binary")
     };
 
     /// `fmi3SetBinary`: this FMU has no Binary variables.
@@ -549,7 +561,7 @@ crate::boundary::instance_functions! {
     ) = SetDiscrete("Binary") => |instance| {
         slice(valueSizes, nValues, "valueSizes")?;
         slice(values, nValues, "values")?;
-        instance.refuse_type(scalars(valueReferences, nValueReferences, nValues)?, "Binary")
+        instance.refuse_type(scalars(valueReferences, nValueReferences, nValues, Of::Others)?, "Binary")
     };
 
     /// `fmi3GetClock`: this FMU has no clocks.
