@@ -874,3 +874,104 @@ fn check_lengths(n: usize, name: &str, expected: usize, expected_name: &str) -> 
         )))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmi2::exports as fmi2;
+
+    fn instantiate_co_simulation() -> fmi3Instance {
+        let token = std::ffi::CString::new(crate::interface::GUID).unwrap();
+        // SAFETY: valid strings; no callbacks.
+        unsafe {
+            fmi3InstantiateCoSimulation(
+                c"test".as_ptr(),
+                token.as_ptr(),
+                std::ptr::null(),
+                fmi3False,
+                fmi3False,
+                fmi3False,
+                fmi3False,
+                std::ptr::null(),
+                0,
+                std::ptr::null_mut(),
+                None,
+                None,
+            )
+        }
+    }
+
+    #[test]
+    fn an_instance_of_the_other_version_is_refused_without_being_read() {
+        let fmi3_instance = instantiate_co_simulation();
+        assert!(!fmi3_instance.is_null());
+        let functions = crate::fmi2::types::fmi2CallbackFunctions {
+            logger: None,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        };
+        let guid = std::ffi::CString::new(crate::interface::GUID).unwrap();
+        // SAFETY: valid strings and callbacks; every instance pointer is
+        // looked up before it is read.
+        unsafe {
+            let fmi2_instance = fmi2::fmi2Instantiate(
+                c"test".as_ptr(),
+                crate::fmi2::types::fmi2CoSimulation,
+                guid.as_ptr(),
+                std::ptr::null(),
+                &functions,
+                0,
+                0,
+            );
+            assert!(!fmi2_instance.is_null());
+            assert_eq!(fmi3Terminate(fmi2_instance), fmi3Error);
+            assert_eq!(
+                fmi2::fmi2Terminate(fmi3_instance),
+                crate::fmi2::types::fmi2Status::fmi2Error
+            );
+            // Freeing through the wrong face leaves both alive.
+            fmi3FreeInstance(fmi2_instance);
+            fmi2::fmi2FreeInstance(fmi3_instance);
+            assert_eq!(
+                fmi3EnterInitializationMode(fmi3_instance, fmi3False, 0.0, 0.0, fmi3False, 0.0),
+                fmi3OK
+            );
+            assert_eq!(
+                fmi2::fmi2EnterInitializationMode(fmi2_instance),
+                crate::fmi2::types::fmi2Status::fmi2OK
+            );
+            fmi3FreeInstance(fmi3_instance);
+            fmi2::fmi2FreeInstance(fmi2_instance);
+            assert_eq!(fmi3Terminate(fmi3_instance), fmi3Error);
+        }
+    }
+
+    #[test]
+    fn a_step_reports_where_it_ended_and_that_it_needs_nothing_else() {
+        let instance = instantiate_co_simulation();
+        let (mut event, mut terminate, mut early, mut time) = (2u8, 2u8, 2u8, f64::NAN);
+        // SAFETY: `instance` is live; the out-parameters are writable.
+        unsafe {
+            assert_eq!(
+                fmi3EnterInitializationMode(instance, fmi3False, 0.0, 0.0, fmi3False, 0.0),
+                fmi3OK
+            );
+            assert_eq!(fmi3ExitInitializationMode(instance), fmi3OK);
+            let status = fmi3DoStep(
+                instance,
+                0.0,
+                0.125,
+                fmi3False,
+                &mut event,
+                &mut terminate,
+                &mut early,
+                &mut time,
+            );
+            assert_eq!(status, fmi3OK);
+            assert_eq!((event, terminate, early, time), (0, 0, 0, 0.125));
+            fmi3FreeInstance(instance);
+        }
+    }
+}
