@@ -77,7 +77,7 @@ const RENAMED_CAPABILITIES: [(&str, Option<&str>); 11] = [
 /// automatic differentiation as the directional ones; there is no
 /// `fmi3EvaluateDiscreteStates`, and per-element dependencies concern arrays,
 /// which the FMU has none of.
-fn model_exchange(fmi2: &Interface) -> Result<String, String> {
+fn model_exchange(fmi2: &Interface) -> Result<Interface, String> {
     let needs_completed_step = match flag(fmi2, "completedIntegratorStepNotNeeded") {
         Some("true") => "false",
         _ => "true",
@@ -94,7 +94,7 @@ fn model_exchange(fmi2: &Interface) -> Result<String, String> {
 /// its integrator handles inside a step, and a gear change takes effect at a
 /// communication point; so `fmi3DoStep` never returns early and gives no
 /// intermediate updates.
-fn co_simulation(fmi2: &Interface) -> Result<String, String> {
+fn co_simulation(fmi2: &Interface) -> Result<Interface, String> {
     let own = [
         ("hasEventMode", "false"),
         ("mightReturnEarlyFromDoStep", "false"),
@@ -112,15 +112,30 @@ fn flag<'a>(interface: &'a Interface, name: &str) -> Option<&'a str> {
         .map(|(_, value)| value.as_str())
 }
 
-/// The attributes of `<ModelExchange>` or `<CoSimulation>`: the model
-/// identifier, FMI 2.0's flags renamed, adjoint derivatives where the
-/// directional ones are, per-element dependencies never, and `own`.
+/// The FMI 3.0 `<ModelExchange>` and `<CoSimulation>` of the FMI 2.0 ones,
+/// with FMI 3.0's capability flags, as [`fmi3_model_description`] writes
+/// them.
+pub fn fmi3_interfaces(
+    fmi2: &ModelDescription,
+) -> Result<(Option<Interface>, Option<Interface>), String> {
+    Ok((
+        fmi2.model_exchange
+            .as_ref()
+            .map(model_exchange)
+            .transpose()?,
+        fmi2.co_simulation.as_ref().map(co_simulation).transpose()?,
+    ))
+}
+
+/// The capability flags of `<ModelExchange>` or `<CoSimulation>`: FMI
+/// 2.0's renamed, adjoint derivatives where the directional ones are,
+/// per-element dependencies never, and `own`.
 fn interface_attributes(
     fmi2: &Interface,
     element: &str,
     own: &[(&str, &str)],
-) -> Result<String, String> {
-    let mut attributes = vec![("modelIdentifier".to_string(), fmi2.model_identifier.clone())];
+) -> Result<Interface, String> {
+    let mut attributes = Vec::new();
     for (key, value) in &fmi2.capabilities {
         let Some((_, renamed)) = RENAMED_CAPABILITIES.iter().find(|(name, _)| name == key) else {
             return Err(format!(
@@ -139,12 +154,23 @@ fn interface_attributes(
     for (key, value) in own {
         attributes.push((key.to_string(), value.to_string()));
     }
-    let mut out = format!("  <{element}");
-    for (key, value) in &attributes {
+    Ok(Interface {
+        model_identifier: fmi2.model_identifier.clone(),
+        capabilities: attributes,
+    })
+}
+
+/// `<ModelExchange>` or `<CoSimulation>` with its attributes, one a line.
+fn interface_element(element: &str, interface: &Interface) -> String {
+    let mut out = format!(
+        "  <{element}\n    modelIdentifier=\"{}\"",
+        escape(&interface.model_identifier)
+    );
+    for (key, value) in &interface.capabilities {
         write!(out, "\n    {key}=\"{}\"", escape(value)).unwrap();
     }
     out.push_str("/>\n\n");
-    Ok(out)
+    out
 }
 
 /// The FMI 3.0 model description of the FMI 2.0 one `fmi2`.
@@ -158,11 +184,12 @@ pub fn fmi3_model_description(fmi2: &ModelDescription) -> Result<String, String>
     check_time_is_free(fmi2)?;
     let mut out = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     out.push_str(&header(fmi2));
-    if let Some(interface) = &fmi2.model_exchange {
-        out.push_str(&model_exchange(interface)?);
+    let (model_exchange, co_simulation) = fmi3_interfaces(fmi2)?;
+    if let Some(interface) = &model_exchange {
+        out.push_str(&interface_element("ModelExchange", interface));
     }
-    if let Some(interface) = &fmi2.co_simulation {
-        out.push_str(&co_simulation(interface)?);
+    if let Some(interface) = &co_simulation {
+        out.push_str(&interface_element("CoSimulation", interface));
     }
     out.push_str(&unit_definitions(fmi2));
     out.push_str(&type_definitions(fmi2)?);

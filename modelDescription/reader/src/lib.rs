@@ -836,7 +836,7 @@ fn line_of(text: &str, offset: u64) -> usize {
         + 1
 }
 
-pub use fmi3::fmi3_model_description;
+pub use fmi3::{fmi3_interfaces, fmi3_model_description};
 
 #[cfg(test)]
 mod tests {

@@ -292,7 +292,29 @@ pub fn default_experiment(description: &ModelDescription) -> Option<String> {
 /// The attributes of `<ModelExchange>` and `<CoSimulation>` side by side, one
 /// row per attribute name in the order the elements give them.
 pub fn capabilities(description: &ModelDescription) -> Option<String> {
-    let interfaces = [&description.model_exchange, &description.co_simulation];
+    capability_table(
+        "capabilities",
+        [&description.model_exchange, &description.co_simulation],
+    )
+}
+
+/// The attributes of FMI 3.0's `ModelExchange` and `CoSimulation`, as the
+/// FMI 3.0 model description translated from this one declares them.
+pub fn fmi3_capabilities(description: &ModelDescription) -> Option<String> {
+    match crate::model_description::fmi3_interfaces(description) {
+        Ok((model_exchange, co_simulation)) => {
+            capability_table("fmi3-capabilities", [&model_exchange, &co_simulation])
+        }
+        Err(error) => Some(format!(
+            "<p>The FMI 3.0 model description cannot be written: {}</p>\n",
+            escape(&error)
+        )),
+    }
+}
+
+/// The attributes of the interfaces `[model exchange, co-simulation]`, side
+/// by side, in a table of the class `class`.
+fn capability_table(class: &'static str, interfaces: [&Option<Interface>; 2]) -> Option<String> {
     if interfaces.iter().all(|interface| interface.is_none()) {
         return Some(
             "<p>The model description has neither a <code>ModelExchange</code> nor a \
@@ -319,10 +341,7 @@ pub fn capabilities(description: &ModelDescription) -> Option<String> {
             }
         }
     }
-    let mut table = Table::new(
-        "capabilities",
-        &["Attribute", "Model Exchange", "Co-Simulation"],
-    );
+    let mut table = Table::new(class, &["Attribute", "Model Exchange", "Co-Simulation"]);
     for name in &names {
         let mut cells = vec![code(name)];
         for interface in interfaces {

@@ -31,7 +31,7 @@ const IMAGES: [Image; 1] = [Image {
 
 /// Every block of the page, by the name of its marker
 /// `<!-- generated: NAME -->` in docs/*.md.
-const BLOCKS: [Block; 14] = [
+const BLOCKS: [Block; 15] = [
     Block {
         name: "default-experiment",
         render: interface::default_experiment,
@@ -87,6 +87,10 @@ const BLOCKS: [Block; 14] = [
     Block {
         name: "log-categories",
         render: interface::log_categories,
+    },
+    Block {
+        name: "fmi3-capabilities",
+        render: interface::fmi3_capabilities,
     },
 ];
 

@@ -903,3 +903,38 @@ fn the_fmi3_page_differs_only_in_its_title_identity_and_footer() {
     };
     assert_eq!(body(&fmi2), body(&fmi3));
 }
+
+#[test]
+fn the_fmi3_capabilities_are_those_of_the_translation() {
+    let (_, description) = project_model_description();
+    let page = render(&description);
+    let start = page
+        .find("<table class=\"fmi3-capabilities\">")
+        .expect("the FMI 3.0 capabilities' table");
+    let end = start + page[start..].find("</table>").expect("the table ends");
+    let table = &page[start..end];
+    for (attribute, model_exchange, co_simulation) in [
+        ("providesAdjointDerivatives", "true", "true"),
+        ("canGetAndSetFMUState", "true", "true"),
+        ("needsCompletedIntegratorStep", "false", ""),
+        ("hasEventMode", "", "false"),
+    ] {
+        let cell = |value: &str| {
+            if value.is_empty() {
+                "<td></td>".to_string()
+            } else {
+                format!("<td><code>{value}</code></td>")
+            }
+        };
+        let row = format!(
+            "<tr><td><code>{attribute}</code></td>{}{}</tr>",
+            cell(model_exchange),
+            cell(co_simulation)
+        );
+        assert!(table.contains(&row), "{row} in {table}");
+    }
+    assert!(
+        !table.contains("canGetAndSetFMUstate"),
+        "FMI 2.0's spelling"
+    );
+}
