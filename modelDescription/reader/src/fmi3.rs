@@ -7,8 +7,7 @@
 //!
 //! - `guid` becomes `instantiationToken`; the capability flags are renamed
 //!   (`canGetAndSetFMUstate` is `canGetAndSetFMUState`) and FMI 3.0's own are
-//!   set from what the FMU does (see [`model_exchange`] and
-//!   [`co_simulation`]).
+//!   set from what the FMU does ([`fmi3_interfaces`]).
 //! - `<SimpleType><Real>` becomes `<Float64Type>`, `<SimpleType><Enumeration>`
 //!   `<EnumerationType>`; a `<ScalarVariable><Real>` becomes `<Float64>`, an
 //!   `<Integer>` `<Int32>`, and an Integer the project's annotation marks as

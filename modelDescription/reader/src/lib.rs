@@ -11,6 +11,12 @@
 //! variable, numbers that are numbers, declared types and derivatives that
 //! exist); it is not a validator of the whole standard: fmpy's
 //! `validate_fmu` checks the rest.
+//!
+//! The project's annotation of a variable (`<Tool name="SingleTrack">`, see
+//! [`ANNOTATION_TOOL`]) says what FMI 2.0 has no words for: which variables
+//! are the event indicators, and which Integers hold an Enumeration's codes.
+//! With it, [`fmi3::fmi3_model_description`] writes the FMI 3.0 model
+//! description from this FMI 2.0 one.
 
 pub mod fmi3;
 
