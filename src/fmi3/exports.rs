@@ -20,7 +20,8 @@ use crate::fmi3::logger::{Callback, Logger};
 use crate::fmi3::state_machine::Call;
 use crate::fmi3::types::*;
 use crate::interface::{
-    CONTINUOUS_STATES, ENUMERATION_VARIABLES, NUMBER_OF_EVENT_INDICATORS, ValueReference, Variable,
+    CONTINUOUS_STATES, ENUMERATION_VARIABLES, FMI3_TIME, NUMBER_OF_EVENT_INDICATORS,
+    ValueReference, Variable,
 };
 
 use fmi3Status::{fmi3Discard, fmi3Error, fmi3OK, fmi3Warning};
@@ -104,6 +105,23 @@ fn enumeration_names() -> String {
         .filter_map(|&vr| Variable::find(vr).map(|v| v.name))
         .collect();
     names.join(", ")
+}
+
+/// `fmi3GetFloat64`: the core's Reals, and FMI 3.0's independent variable,
+/// the time, which the FMI 2.0 source does not declare.
+fn get_float64(instance: &Instance<Logger>, vrs: &[ValueReference], values: &mut [f64]) -> Outcome {
+    if !vrs.contains(&FMI3_TIME) {
+        // The stepping path: one call, one evaluation of the model.
+        return instance.get_real(vrs, values);
+    }
+    for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
+        if vr == FMI3_TIME {
+            *value = instance.simulation().time;
+        } else {
+            instance.get_real(&[vr], std::slice::from_mut(value))?;
+        }
+    }
+    OK
 }
 
 /// The Int64 values of Enumerations, as the core's integers.
@@ -462,7 +480,8 @@ crate::boundary::instance_functions! {
         nValueReferences: usize,
         values: *mut fmi3Float64,
         nValues: usize,
-    ) = Get("Float64") => |instance| instance.get_real(
+    ) = Get("Float64") => |instance| get_float64(
+        instance,
         scalars(valueReferences, nValueReferences, nValues, Of::Others)?,
         slice_mut(values, nValues, "values")?,
     );
@@ -473,10 +492,16 @@ crate::boundary::instance_functions! {
         nValueReferences: usize,
         values: *const fmi3Float64,
         nValues: usize,
-    ) = SetFloat64 => |instance| instance.set_real(
-        scalars(valueReferences, nValueReferences, nValues, Of::Others)?,
-        slice(values, nValues, "values")?,
-    );
+    ) = SetFloat64 => |instance| {
+        let vrs = scalars(valueReferences, nValueReferences, nValues, Of::Others)?;
+        if vrs.contains(&FMI3_TIME) {
+            return Err(Refusal::error(format!(
+                "value reference {FMI3_TIME} is the independent variable, the time: Model \
+                 Exchange sets it with fmi3SetTime, and fmi3DoStep advances it in Co-Simulation"
+            )));
+        }
+        instance.set_real(vrs, slice(values, nValues, "values")?)
+    };
 
     /// `fmi3GetInt32`: the Integers but the Enumerations.
     fn fmi3GetInt32(
@@ -971,6 +996,16 @@ mod tests {
             );
             assert_eq!(status, fmi3OK);
             assert_eq!((event, terminate, early, time), (0, 0, 0, 0.125));
+            // The independent variable reads the time, and cannot be set.
+            let mut read = [f64::NAN; 2];
+            let vrs = [crate::interface::vr::v, FMI3_TIME];
+            assert_eq!(
+                fmi3GetFloat64(instance, vrs.as_ptr(), 2, read.as_mut_ptr(), 2),
+                fmi3OK
+            );
+            assert_eq!(read[1], 0.125);
+            assert!(read[0] > 0.0);
+            assert_eq!(fmi3SetFloat64(instance, &FMI3_TIME, 1, &1.0, 1), fmi3Error);
             fmi3FreeInstance(instance);
         }
     }
