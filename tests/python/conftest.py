@@ -1,16 +1,22 @@
-"""Fixtures shared by the Python test suite: where the FMU is, its parameter
-defaults (so that hand computations use the FMU's own start values), a
-simulation helper with piecewise-constant inputs, helpers that open one
-Co-Simulation or Model Exchange instance through fmpy's low-level API, and a
-capture of the FMU's log.
+"""Fixtures shared by the Python test suite: where the two archives are (FMI
+2.0 and FMI 3.0), their parameter defaults (so that hand computations use the
+FMU's own start values), a simulation helper with piecewise-constant inputs,
+helpers that open one Co-Simulation or Model Exchange instance through fmpy's
+low-level API, and a capture of the FMU's log.
 
-The FMU is built by `cargo xtask fmu` into `target/fmu/SingleTrack.fmu`;
-`SINGLETRACK_FMU` points the suite at another file.
+`cargo xtask fmu` writes `target/fmu/SingleTrack.fmu` (FMI 2.0) and
+`target/fmu/SingleTrack-fmi3.fmu` (FMI 3.0); `SINGLETRACK_FMU` points the
+suite at another FMI 2.0 archive and `SINGLETRACK_FMU3` at another FMI 3.0
+one (by default the FMI 3.0 archive beside the FMI 2.0 one).
+
+A test that is the same for both versions takes the fixture `archive`, which
+runs it once per archive (ids `fmi2` and `fmi3`); the fixtures without a
+version in their name (`fmu_path`, `model_description`, `simulate`,
+`open_instance`, ...) are those of the FMI 2.0 archive.
 """
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import pathlib
@@ -19,13 +25,14 @@ import shutil
 import pytest
 
 import fmpy
-from fmpy.fmi2 import FMU2Model, FMU2Slave
 
 import reference_model as ref
-from fmu_helpers import FIGURES, LOG, input_signals, result_as_dict, set_values
+from fmu_helpers import (FIGURES, LOG, Archive, instance_opener, model_opener, simulation)
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 DEFAULT_FMU = REPO / "target" / "fmu" / "SingleTrack.fmu"
+#: The FMI 3.0 archive's file name, beside the FMI 2.0 one.
+FMU3_NAME = "SingleTrack-fmi3.fmu"
 
 
 # --- The FMU's log (captured in fmu_helpers.LOG) -------------------------------
@@ -38,42 +45,77 @@ def fmu_log():
     LOG.clear()
 
 
-# --- The FMU ------------------------------------------------------------------
+# --- The two archives ------------------------------------------------------------
 
-@pytest.fixture(scope="session")
-def fmu_path() -> str:
-    path = pathlib.Path(os.environ.get("SINGLETRACK_FMU", DEFAULT_FMU))
+def archive_file(version: str) -> pathlib.Path:
+    """Where the archive of FMI `version` ("2.0" or "3.0") is."""
+    fmu2 = pathlib.Path(os.environ.get("SINGLETRACK_FMU", DEFAULT_FMU))
+    if version == "2.0":
+        return fmu2
+    return pathlib.Path(os.environ.get("SINGLETRACK_FMU3", fmu2.parent / FMU3_NAME))
+
+
+def open_archive(version: str, tmp_path_factory) -> Archive:
+    """The archive of FMI `version`, its model description read and the
+    archive extracted once (fmpy simulates a directory too)."""
+    path = archive_file(version)
+    variable = "SINGLETRACK_FMU" if version == "2.0" else "SINGLETRACK_FMU3"
     if not path.is_file():
         pytest.fail(
-            f"FMU not found at {path}: build it with `cargo xtask fmu` "
-            "(or point SINGLETRACK_FMU at an existing SingleTrack.fmu)",
+            f"FMI {version} FMU not found at {path}: build it with `cargo xtask fmu` "
+            f"(or point {variable} at an existing one)",
             pytrace=False,
         )
-    return str(path)
+    target = tmp_path_factory.mktemp(f"SingleTrack_fmi{version[0]}")
+    fmpy.extract(str(path), unzipdir=str(target))
+    return Archive(version, str(path), fmpy.read_model_description(str(path)), str(target))
 
 
 @pytest.fixture(scope="session")
-def model_description(fmu_path):
-    return fmpy.read_model_description(fmu_path)
+def fmi2_archive(tmp_path_factory):
+    archive = open_archive("2.0", tmp_path_factory)
+    yield archive
+    shutil.rmtree(archive.unzipdir, ignore_errors=True)
 
 
 @pytest.fixture(scope="session")
-def unzipdir(fmu_path, tmp_path_factory):
-    """The FMU extracted once per session (fmpy simulates a directory too)."""
-    target = tmp_path_factory.mktemp("SingleTrack_fmu")
-    fmpy.extract(fmu_path, unzipdir=str(target))
-    yield str(target)
-    shutil.rmtree(target, ignore_errors=True)
+def fmi3_archive(tmp_path_factory):
+    archive = open_archive("3.0", tmp_path_factory)
+    yield archive
+    shutil.rmtree(archive.unzipdir, ignore_errors=True)
+
+
+@pytest.fixture(scope="session", params=["fmi2", "fmi3"])
+def archive(request) -> Archive:
+    """Each archive in turn: a test that takes it runs once per FMI version."""
+    return request.getfixturevalue(f"{request.param}_archive")
 
 
 @pytest.fixture(scope="session")
-def variables(model_description):
+def fmu_path(fmi2_archive) -> str:
+    return fmi2_archive.path
+
+
+@pytest.fixture(scope="session")
+def model_description(fmi2_archive):
+    return fmi2_archive.model_description
+
+
+@pytest.fixture(scope="session")
+def unzipdir(fmi2_archive):
+    """The FMI 2.0 FMU extracted once per session."""
+    return fmi2_archive.unzipdir
+
+
+@pytest.fixture(scope="session")
+def variables(fmi2_archive):
     """name -> ScalarVariable of the model description."""
-    return {v.name: v for v in model_description.modelVariables}
+    return fmi2_archive.variables
 
 
-def _start_value(variable):
-    if variable.type == "Integer":
+def start_value(variable):
+    """A variable's start value as the Python number it stands for."""
+    if variable.type in ("Integer", "Int32", "Int64", "Enumeration"):
         return int(variable.start)
     if variable.type == "Boolean":
         return variable.start in ("true", "1", True)
@@ -83,131 +125,53 @@ def _start_value(variable):
 @pytest.fixture(scope="session")
 def params(model_description) -> dict:
     """Every parameter's default (start value), named like docs/model.md."""
-    return {v.name: _start_value(v) for v in model_description.modelVariables
+    return {v.name: start_value(v) for v in model_description.modelVariables
             if v.causality == "parameter"}
 
 
 @pytest.fixture(scope="session")
 def default_state(model_description) -> dict:
     """The states' start values (the DefaultExperiment's initial condition)."""
-    return {v.name: _start_value(v) for v in model_description.modelVariables
+    return {v.name: start_value(v) for v in model_description.modelVariables
             if v.name in ref.STATE_NAMES}
 
 
 # --- Simulating with piecewise-constant inputs ----------------------------------
 
 @pytest.fixture(scope="session")
-def simulate(unzipdir, model_description):
+def simulate(fmi2_archive):
     """simulate(start_values, schedule, stop_time, step, rtol, output) -> {name: array}
 
-    Runs fmpy.simulate_fmu on the Co-Simulation FMU with communication step
-    `step`, the FMU's relative tolerance `rtol` (None: fmpy passes the
-    DefaultExperiment's), states and parameters from `start_values` and the
-    inputs of a piecewise-constant `schedule` (see input_signals; without one
-    the inputs keep their start values)."""
+    fmu_helpers.simulation of the FMI 2.0 archive: fmpy.simulate_fmu on the
+    Co-Simulation FMU with piecewise-constant inputs."""
+    return simulation(fmi2_archive)
 
-    def run(start_values=None, schedule=(), stop_time=10.0, step=0.01,
-            rtol=None, output=None):
-        kwargs = {}
-        if schedule:
-            kwargs["input"] = input_signals(schedule, stop_time)
-        result = fmpy.simulate_fmu(
-            unzipdir,
-            model_description=model_description,
-            start_time=0.0,
-            stop_time=stop_time,
-            output_interval=step,
-            relative_tolerance=rtol,
-            start_values=dict(start_values or {}),
-            output=output,
-            **kwargs,
-        )
-        return result_as_dict(result)
 
-    return run
+@pytest.fixture(scope="session")
+def simulate_archive(archive):
+    """The same as `simulate`, once per archive."""
+    return simulation(archive)
 
 
 # --- One instance through fmpy's low-level API -------------------------------------
 
 @pytest.fixture(scope="session")
-def open_instance(unzipdir, model_description, variables):
+def open_instance(fmi2_archive):
     """open_instance(start_values, initialise=True, rtol=None, guid=None)
 
     A context manager yielding an fmpy FMU2Slave, instantiated with logging
     on, start values set before initialisation, and (by default) in step
-    mode at t = 0. The instance is freed on exit."""
-
-    @contextlib.contextmanager
-    def open_(start_values=None, initialise=True, rtol=None, guid=None):
-        fmu = FMU2Slave(
-            guid=guid or model_description.guid,
-            unzipDirectory=unzipdir,
-            modelIdentifier=model_description.coSimulation.modelIdentifier,
-            instanceName="pytest",
-        )
-        try:
-            fmu.instantiate(loggingOn=True)
-        except Exception:
-            fmu.freeLibrary()
-            raise
-        try:
-            fmu.setDebugLogging(True, [])  # nCategories = 0: all categories
-            if initialise:
-                fmu.setupExperiment(tolerance=rtol, startTime=0.0)
-                set_values(fmu, variables, start_values or {})
-                fmu.enterInitializationMode()
-                fmu.exitInitializationMode()
-            yield fmu
-        finally:
-            fmu.freeInstance()
-
-    return open_
+    mode at t = 0 (fmu_helpers.instance_opener). The instance is freed on exit."""
+    return instance_opener(fmi2_archive)
 
 
 @pytest.fixture(scope="session")
-def open_model(unzipdir, model_description, variables):
+def open_model(fmi2_archive):
     """open_model(start_values, until="continuous-time mode", rtol=None)
 
-    A context manager yielding an fmpy FMU2Model (Model Exchange),
-    instantiated with logging on and start values set before
-    initialisation, in the phase `until`: "instantiated", "initialization
-    mode", or (the default) "continuous-time mode" at t = 0, after the event
-    iteration that settles the discrete state. The instance is freed on exit."""
-
-    phases = ("instantiated", "initialization mode", "continuous-time mode")
-
-    @contextlib.contextmanager
-    def open_(start_values=None, until="continuous-time mode", rtol=None):
-        if until not in phases:
-            raise ValueError(f"until = {until!r}: one of {phases}")
-        fmu = FMU2Model(
-            guid=model_description.guid,
-            unzipDirectory=unzipdir,
-            modelIdentifier=model_description.modelExchange.modelIdentifier,
-            instanceName="pytest",
-        )
-        try:
-            fmu.instantiate(loggingOn=True)
-        except Exception:
-            fmu.freeLibrary()
-            raise
-        try:
-            fmu.setDebugLogging(True, [])  # nCategories = 0: all categories
-            if until != "instantiated":
-                fmu.setupExperiment(tolerance=rtol, startTime=0.0)
-                set_values(fmu, variables, start_values or {})
-                fmu.enterInitializationMode()
-            if until == "continuous-time mode":
-                fmu.exitInitializationMode()
-                new_discrete_states_needed = True
-                while new_discrete_states_needed:
-                    new_discrete_states_needed = fmu.newDiscreteStates()[0]
-                fmu.enterContinuousTimeMode()
-            yield fmu
-        finally:
-            fmu.freeInstance()
-
-    return open_
+    A context manager yielding an fmpy FMU2Model (Model Exchange) in the
+    phase `until` (fmu_helpers.model_opener). The instance is freed on exit."""
+    return model_opener(fmi2_archive)
 
 
 # --- Tables of worst errors, printed in pytest's terminal summary ---------------------

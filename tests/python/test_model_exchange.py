@@ -39,6 +39,13 @@ Two things of fmpy's (0.3) ME loop shape the runs:
 Expected values come from reference_model.py (DOP853 at 1e-12), from the
 Co-Simulation run of the same inputs (the FMU's own integrator, at rtol
 1e-9), and from docs/model.md's straight-line formulas by hand (test_low_speed).
+
+The maneuvers and stop and go also run through the FMI 3.0 archive, whose
+CVode trajectories must be the FMI 2.0 ones bit for bit: fmpy's FMI 3.0 loop
+makes the same calls in the same order (fmi3GetContinuousStateDerivatives
+for fmi2GetDerivatives, fmi3UpdateDiscreteStates for fmi2NewDiscreteStates,
+the same nominals for CVode's absolute tolerances), and both faces hand them
+to the same core, so CVode sees the same numbers and takes the same steps.
 """
 
 from __future__ import annotations
@@ -58,7 +65,8 @@ import fmpy.sundials
 import reference_model as ref
 import test_low_speed as low_speed
 from fmu_helpers import LOG, input_signals, report, result_as_dict
-from test_reference_comparison import FMU_BOUND, FMU_RTOL, MANEUVERS, SCALE, Runs, scaled_errors
+from test_reference_comparison import (FMU_BOUND, FMU_RTOL, MANEUVERS, SCALE, Runs,
+                                       assert_same_bits, scaled_errors)
 
 STATES = ref.STATE_NAMES
 #: Output grid [s] of every CVode run, the communication step of the
@@ -98,24 +106,23 @@ class RealInputsCVodeSolver(fmpy.sundials.CVodeSolver):
         super().__init__(*args, input=_RealInputsOnly(input), **kwargs)
 
 
-@pytest.fixture(scope="module")
-def simulate_me(unzipdir, model_description):
+def me_simulation(archive):
     """simulate_me(start_values, signal, stop_time, solver, step, ...) -> {name: array}
 
-    fmpy.simulate_fmu on the FMU as Model Exchange: `solver` "CVode" (at
-    relative tolerance `rtol`, output every `step` s) or "Euler" (fixed step
-    `step`, which fmpy's Euler also takes as its output interval); `signal`
-    is fmpy's input array (None: the inputs keep their start values).
-    With `debug_logging` the FMU's event messages reach fmu_helpers.LOG;
-    `fmi_call_logger` hears every FMI call."""
+    fmpy.simulate_fmu on the archive's FMU as Model Exchange: `solver`
+    "CVode" (at relative tolerance `rtol`, output every `step` s) or "Euler"
+    (fixed step `step`, which fmpy's Euler also takes as its output
+    interval); `signal` is fmpy's input array (None: the inputs keep their
+    start values). With `debug_logging` the FMU's event messages reach
+    fmu_helpers.LOG; `fmi_call_logger` hears every FMI call."""
 
     def run(start_values, signal=None, stop_time=10.0, solver="CVode", step=STEP,
             rtol=ME_RTOL, record_events=True, debug_logging=False, fmi_call_logger=None,
             output=STATES):
         with mock.patch.object(fmpy.sundials, "CVodeSolver", RealInputsCVodeSolver):
             result = fmpy.simulate_fmu(
-                unzipdir,
-                model_description=model_description,
+                archive.unzipdir,
+                model_description=archive.model_description,
                 fmi_type="ModelExchange",
                 solver=solver,
                 start_time=0.0,
@@ -129,10 +136,17 @@ def simulate_me(unzipdir, model_description):
                 record_events=record_events,
                 debug_logging=debug_logging,
                 fmi_call_logger=fmi_call_logger,
+                **archive.logger,
             )
         return result_as_dict(result)
 
     return run
+
+
+@pytest.fixture(scope="module")
+def simulate_me(fmi2_archive):
+    """me_simulation of the FMI 2.0 archive."""
+    return me_simulation(fmi2_archive)
 
 
 def event_indices(t: np.ndarray) -> np.ndarray:
@@ -152,39 +166,40 @@ def without_pre_event_points(result: dict) -> dict:
 
 class ModelExchangeRuns:
     """Each maneuver of test_reference_comparison run once through fmpy's
-    CVode, recording events; the wall time of each run is kept."""
+    CVode per archive, recording events; the wall time of each run is kept."""
 
-    def __init__(self, simulate_me):
-        self.simulate_me = simulate_me
-        self._results: dict[str, dict] = {}
-        self.seconds: dict[str, float] = {}
+    def __init__(self, archives):
+        self.simulate_me = {archive.version: me_simulation(archive) for archive in archives}
+        self._results: dict[tuple[str, str], dict] = {}
+        self.seconds: dict[tuple[str, str], float] = {}
 
-    def __call__(self, name: str) -> dict:
-        if name not in self._results:
+    def __call__(self, name: str, version: str = "2.0") -> dict:
+        if (name, version) not in self._results:
             m = MANEUVERS[name]
             signal = input_signals(m.schedule, m.stop_time) if m.schedule else None
             start = time.perf_counter()
-            self._results[name] = self.simulate_me(
+            self._results[name, version] = self.simulate_me[version](
                 {**m.start, "tyreModel": m.tyre}, signal, stop_time=m.stop_time)
-            self.seconds[name] = time.perf_counter() - start
-        return self._results[name]
+            self.seconds[name, version] = time.perf_counter() - start
+        return self._results[name, version]
 
 
 @pytest.fixture(scope="module")
-def model_exchange(simulate_me):
-    runs = ModelExchangeRuns(simulate_me)
+def model_exchange(fmi2_archive, fmi3_archive):
+    runs = ModelExchangeRuns([fmi2_archive, fmi3_archive])
     yield runs
     if runs.seconds:
-        report(f"Model Exchange, fmpy CVode at rtol {ME_RTOL:g}: {len(runs.seconds)} maneuvers in "
-               f"{sum(runs.seconds.values()):.2f} s (slowest {max(runs.seconds, key=runs.seconds.get)}, "
-               f"{max(runs.seconds.values()):.2f} s)")
+        slowest = max(runs.seconds, key=runs.seconds.get)
+        report(f"Model Exchange, fmpy CVode at rtol {ME_RTOL:g}: {len(runs.seconds)} runs of the "
+               f"maneuvers (both archives) in {sum(runs.seconds.values()):.2f} s (slowest "
+               f"{slowest[0]}, FMI {slowest[1]}, {runs.seconds[slowest]:.2f} s)")
 
 
 @pytest.fixture(scope="module")
-def co_simulation_and_reference(simulate, params):
-    """The Co-Simulation runs (rtol FMU_RTOL) and the DOP853 references of
-    test_reference_comparison's maneuvers, on the same grid."""
-    return Runs(simulate, params)
+def co_simulation_and_reference(fmi2_archive, fmi3_archive, params):
+    """The Co-Simulation runs (rtol FMU_RTOL) through both archives and the
+    DOP853 references of test_reference_comparison's maneuvers, on the same grid."""
+    return Runs([fmi2_archive, fmi3_archive], params)
 
 
 @pytest.fixture(scope="module")
@@ -199,7 +214,8 @@ def me_table(error_table):
             "scales: x, y 1 m; v 1 m/s;",
             "beta, psi 0.01 rad; w_z 0.01 rad/s (test_reference_comparison's);",
             "ME-ref relative: |ME - ref| / max(|ref|, scale), reported only;",
-            "reference: DOP853 at rtol = atol = 1e-12; '!' = above bound",
+            "reference: DOP853 at rtol = atol = 1e-12; each cell the worse of the FMI 2.0 and 3.0"
+            " archives; '!' = above bound",
         ])
 
 
@@ -216,9 +232,9 @@ def worst(errors: dict) -> tuple[str, float]:
 
 @pytest.mark.parametrize("name", MANEUVERS)
 def test_model_exchange_matches_co_simulation_and_reference_to_1e_6_of_scale(
-        model_exchange, co_simulation_and_reference, me_table, name):
+        model_exchange, co_simulation_and_reference, me_table, archive, name):
     m = MANEUVERS[name]
-    recorded = model_exchange(name)
+    recorded = model_exchange(name, archive.version)
     # Every maneuver stays above 2 m/s (test_reference_comparison): its only
     # events are its input changes, no state event.
     events = recorded["time"][event_indices(recorded["time"])]
@@ -228,7 +244,7 @@ def test_model_exchange_matches_co_simulation_and_reference_to_1e_6_of_scale(
     np.testing.assert_allclose(events, expected_events, rtol=0, atol=1e-12)
 
     me = without_pre_event_points(recorded)
-    cs = co_simulation_and_reference.fmu(name)
+    cs = co_simulation_and_reference.fmu(name, version=archive.version)
     reference = co_simulation_and_reference.reference(name, "DOP853")
     np.testing.assert_allclose(me["time"], reference["time"], rtol=0, atol=1e-12)
     np.testing.assert_allclose(cs["time"], reference["time"], rtol=0, atol=1e-12)
@@ -249,6 +265,12 @@ def test_model_exchange_matches_co_simulation_and_reference_to_1e_6_of_scale(
                  for against, errors in [("CS", against_cs), ("reference", against_reference)]
                  for s, e in errors.items() if not e < ME_BOUND}
     assert not too_large, f"|ME - CS or reference| / scale above {ME_BOUND:g}: {too_large}"
+
+
+@pytest.mark.parametrize("name", MANEUVERS)
+def test_fmi3_model_exchange_gives_the_fmi2_trajectory_bit_for_bit(model_exchange, name):
+    # Events included: fmpy records the points before and after each event.
+    assert_same_bits(model_exchange(name, "3.0"), model_exchange(name, "2.0"), name)
 
 
 # --- 2. fmpy's Euler: first order in its step ----------------------------------------
@@ -399,26 +421,39 @@ class StopAndGoRun:
         self.pull_aways = [t for kind, t in self.changes if kind == "pulled away"]
 
 
-@pytest.fixture(scope="module")
-def stop_and_go(simulate_me, unzipdir, model_description, params):
-    """The stop-and-go inputs run as Model Exchange (CVode, and Euler at
-    1e-3 s) and as Co-Simulation, each with the FMU's log of its run."""
+#: fmpy's Euler step [s] for the stop-and-go run.
+EULER_STEP = 1e-3
+
+
+def run_stop_and_go(archive, kind: str) -> StopAndGoRun:
+    """The stop-and-go inputs run through the archive as Model Exchange
+    (`kind` "cvode", or "euler" at 1e-3 s) or as Co-Simulation ("cs"), with
+    the FMU's log of the run."""
     signal = stop_and_go_signal()
     start = {**AT_REST, **PARKED}
+    if kind == "cs":
+        run = lambda: result_as_dict(fmpy.simulate_fmu(  # noqa: E731
+            archive.unzipdir, model_description=archive.model_description,
+            fmi_type="CoSimulation", start_time=0.0, stop_time=STOP_AND_GO_END,
+            output_interval=STEP, relative_tolerance=FMU_RTOL, start_values=start, input=signal,
+            output=list(STATES), debug_logging=True, **archive.logger))
+    else:
+        solver = {"cvode": ("CVode", STEP), "euler": ("Euler", EULER_STEP)}[kind]
+        run = lambda: me_simulation(archive)(  # noqa: E731
+            start, signal, stop_time=STOP_AND_GO_END, solver=solver[0], step=solver[1],
+            debug_logging=True)
+    return StopAndGoRun(*logged(run))
+
+
+@pytest.fixture(scope="module")
+def stop_and_go(fmi2_archive, params):
+    """The stop-and-go inputs run through the FMI 2.0 archive as Model
+    Exchange (CVode, and Euler at 1e-3 s) and as Co-Simulation, each with the
+    FMU's log of its run."""
     runs, seconds = {}, {}
-    for key, run in [
-        ("cvode", lambda: simulate_me(start, signal, stop_time=STOP_AND_GO_END,
-                                      debug_logging=True)),
-        ("euler", lambda: simulate_me(start, signal, stop_time=STOP_AND_GO_END, solver="Euler",
-                                      step=1e-3, debug_logging=True)),
-        ("cs", lambda: result_as_dict(fmpy.simulate_fmu(
-            unzipdir, model_description=model_description, fmi_type="CoSimulation",
-            start_time=0.0, stop_time=STOP_AND_GO_END, output_interval=STEP,
-            relative_tolerance=FMU_RTOL, start_values=start, input=signal,
-            output=list(STATES), debug_logging=True))),
-    ]:
+    for key in ("cvode", "euler", "cs"):
         begin = time.perf_counter()
-        runs[key] = StopAndGoRun(*logged(run))
+        runs[key] = run_stop_and_go(fmi2_archive, key)
         seconds[key] = time.perf_counter() - begin
     runs["expected"] = StopAndGoExpectation(params)
     report("stop-and-go run times: " + ", ".join(f"{k} {s:.2f} s" for k, s in seconds.items()))
@@ -507,8 +542,16 @@ def test_stop_and_go_stop_times_agree_with_co_simulation_and_hand_computation(st
            f" CS {cs.pull_aways[CYCLES]:.2f}")
 
 
-#: fmpy's Euler step [s] for the stop-and-go run.
-EULER_STEP = 1e-3
+@pytest.mark.parametrize("kind", ["cvode", "cs"])
+def test_stop_and_go_through_fmi3_is_the_fmi2_run_bit_for_bit_with_the_same_mode_changes(
+        stop_and_go, fmi3_archive, kind):
+    """The stops are state events, located by CVode's root finder on the
+    event indicator (Model Exchange) or by the FMU's own integrator
+    (Co-Simulation); the mode changes are logged with their times."""
+    fmi3, fmi2 = run_stop_and_go(fmi3_archive, kind), stop_and_go[kind]
+    assert_same_bits(fmi3.result, fmi2.result, f"stop and go, {kind}")
+    assert fmi3.changes == fmi2.changes
+    assert len(fmi3.changes) == 2 * (CYCLES + 1)
 
 
 def test_stop_and_go_with_euler_logs_one_stop_and_one_pull_away_per_cycle(stop_and_go):

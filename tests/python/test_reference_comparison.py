@@ -14,6 +14,13 @@ Every maneuver stays where docs/model.md's equations hold exactly (low speed
 extension, point 5): v >= 2 m/s, well above v_blend = 1 m/s, and the engine
 turning at or above idle, so that neither the low-speed blend nor the clutch
 slip at w_idle takes part. Expected values all come from the reference.
+
+Both archives run every maneuver: each against the reference, and the FMI 3.0
+archive's trajectory against the FMI 2.0 one's, which must be the same bits.
+The two faces hand the same calls to the same core (fmi3EnterInitializationMode
+takes fmi2SetupExperiment's tolerance and start time, fmi3DoStep fmi2DoStep's
+communication point and step), and fmpy drives both through the same loop:
+the same inputs set at the same communication points, the same steps.
 """
 
 from __future__ import annotations
@@ -26,6 +33,7 @@ import numpy as np
 import pytest
 
 import reference_model as ref
+from fmu_helpers import simulation
 
 #: Communication step of fmpy [s]; the inputs change only on this grid.
 STEP = 0.01
@@ -176,11 +184,13 @@ EACH_MANEUVER = pytest.mark.parametrize("name", MANEUVERS)
 # --- Runs, each computed once per module ------------------------------------------
 
 class Runs:
-    """The FMU's and the references' trajectories of each maneuver, computed
-    on first use: {name: array} on the communication grid."""
+    """The FMU's trajectories of each maneuver through each archive and the
+    references', computed on first use: {name: array} on the communication
+    grid."""
 
-    def __init__(self, simulate, params):
-        self.simulate, self.params = simulate, params
+    def __init__(self, archives, params):
+        self.simulate = {archive.version: simulation(archive) for archive in archives}
+        self.params = params
         self._fmu, self._reference = {}, {}
 
     @staticmethod
@@ -188,13 +198,14 @@ class Runs:
         """fmpy's communication points, start_time + n * step."""
         return np.arange(int(round(m.stop_time / step)) + 1) * step
 
-    def fmu(self, name: str, step: float = STEP) -> dict:
-        if (name, step) not in self._fmu:
+    def fmu(self, name: str, step: float = STEP, version: str = "2.0") -> dict:
+        """The maneuver run through the archive of FMI `version`, every output recorded."""
+        if (name, step, version) not in self._fmu:
             m = MANEUVERS[name]
-            self._fmu[name, step] = self.simulate(
+            self._fmu[name, step, version] = self.simulate[version](
                 {**m.start, "tyreModel": m.tyre}, m.schedule,
                 stop_time=m.stop_time, step=step, rtol=FMU_RTOL)
-        return self._fmu[name, step]
+        return self._fmu[name, step, version]
 
     def reference(self, name: str, method: str = "DOP853", step: float = STEP) -> dict:
         if (name, method, step) not in self._reference:
@@ -206,8 +217,8 @@ class Runs:
 
 
 @pytest.fixture(scope="module")
-def runs(simulate, params):
-    return Runs(simulate, params)
+def runs(fmi2_archive, fmi3_archive, params):
+    return Runs([fmi2_archive, fmi3_archive], params)
 
 
 @pytest.fixture(scope="module")
@@ -217,7 +228,7 @@ def worst_errors(error_table):
         columns=[*ref.STATE_NAMES, "DOP853-Radau"],
         legend=[
             "state columns: FMU against the worse of the two references, D = DOP853, R = Radau"
-            f" (rtol = atol = 1e-12); bound {FMU_BOUND:g}",
+            f" (rtol = atol = 1e-12), the worse of the FMI 2.0 and 3.0 archives; bound {FMU_BOUND:g}",
             f"DOP853-Radau: the references against each other, worst state; bound {REFERENCE_AGREEMENT:g}",
             "scales: x, y 1 m; v 1 m/s; beta, psi 0.01 rad; w_z 0.01 rad/s; '!' = above bound",
         ])
@@ -274,8 +285,8 @@ def test_full_throttle_upshifts_happen_between_4000_and_4600_rpm(runs, params):
 
 @EACH_MANEUVER
 @pytest.mark.parametrize("method", METHODS)
-def test_fmu_states_match_reference_to_1e_7_of_their_scale(runs, worst_errors, name, method):
-    fmu, reference = runs.fmu(name), runs.reference(name, method)
+def test_fmu_states_match_reference_to_1e_7_of_their_scale(runs, worst_errors, archive, name, method):
+    fmu, reference = runs.fmu(name, version=archive.version), runs.reference(name, method)
     # The same communication points: fmpy steps exactly to each input change.
     np.testing.assert_allclose(fmu["time"], reference["time"], rtol=0, atol=1e-12)
     errors = scaled_errors(fmu, reference)
@@ -307,11 +318,11 @@ def test_most_maneuvers_also_run_on_the_coarse_grid():
 
 
 @pytest.mark.parametrize("name", COARSE_MANEUVERS)
-def test_fmu_with_100_ms_steps_matches_reference_to_1e_7_of_scale(runs, worst_errors, name):
+def test_fmu_with_100_ms_steps_matches_reference_to_1e_7_of_scale(runs, worst_errors, archive, name):
     # With 0.1 s between communication points the integrator takes several
     # steps per interval (the yaw dynamics' time constants are ~0.1 s), so the
     # tolerance, not the grid, bounds the error; the bound stays FMU_BOUND.
-    fmu = runs.fmu(name, COARSE_STEP)
+    fmu = runs.fmu(name, COARSE_STEP, archive.version)
     reference = runs.reference(name, "DOP853", COARSE_STEP)
     np.testing.assert_allclose(fmu["time"], reference["time"], rtol=0, atol=1e-12)
     errors = scaled_errors(fmu, reference)
@@ -319,3 +330,29 @@ def test_fmu_with_100_ms_steps_matches_reference_to_1e_7_of_scale(runs, worst_er
         worst_errors.add(f"{name} @ {COARSE_STEP:g} s", state, error, TAG["DOP853"], FMU_BOUND)
     too_large = {s: f"{e:.2e}" for s, e in errors.items() if not e < FMU_BOUND}
     assert not too_large, f"|FMU - DOP853| / scale above {FMU_BOUND:g} at {COARSE_STEP} s: {too_large}"
+
+
+# --- FMI 3.0 against FMI 2.0 ------------------------------------------------------
+
+EACH_GRID = [(name, STEP) for name in MANEUVERS] + [(name, COARSE_STEP) for name in COARSE_MANEUVERS]
+
+
+def assert_same_bits(fmi3: dict, fmi2: dict, what: str):
+    """Every recorded variable (time included) of the FMI 3.0 run is the FMI
+    2.0 run's, bit for bit; tyreModel, an Enumeration in FMI 3.0, is recorded
+    as Int64 there and as Integer in FMI 2.0, the same numbers."""
+    assert sorted(fmi3) == sorted(fmi2), f"{what}: other variables recorded"
+    differing = {}
+    for variable in fmi2:
+        unequal = np.flatnonzero(fmi3[variable] != fmi2[variable])
+        if unequal.size:
+            k = unequal[0]
+            differing[variable] = (f"{unequal.size} of {len(fmi2[variable])} points, first at "
+                                   f"t = {fmi2['time'][k]}: {fmi3[variable][k]!r} != {fmi2[variable][k]!r}")
+    assert not differing, f"{what}: FMI 3.0 differs from FMI 2.0 in {differing}"
+
+
+@pytest.mark.parametrize("name, step", EACH_GRID)
+def test_fmi3_co_simulation_gives_the_fmi2_trajectory_bit_for_bit(runs, name, step):
+    assert_same_bits(runs.fmu(name, step, "3.0"), runs.fmu(name, step, "2.0"),
+                     f"{name} at {step:g} s")

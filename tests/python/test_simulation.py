@@ -1,7 +1,8 @@
 """Simulating the FMU with fmpy as a user would: the DefaultExperiment, start
 values for parameters and initial states, the tyre model switch. Expected
 values come from reference_model.py (docs/model.md's equations integrated by
-scipy at rtol 1e-12), never from the FMU's own output."""
+scipy at rtol 1e-12), never from the FMU's own output. Every test runs on
+both archives, FMI 2.0 and FMI 3.0."""
 
 import numpy as np
 import pytest
@@ -17,8 +18,8 @@ import reference_model as ref
 V_TOL_DEFAULT_RTOL = 1e-3  # m/s
 
 
-def test_default_simulation_coasts_in_third_gear_from_20_to_about_12_m_s(fmu_path, params, default_state):
-    result = fmpy.simulate_fmu(fmu_path)  # every setting from the model description
+def test_default_simulation_coasts_in_third_gear_from_20_to_about_12_m_s(archive, params, default_state):
+    result = fmpy.simulate_fmu(archive.path)  # every setting from the model description
 
     t, v = result["time"], result["v"]
     assert t[0] == 0.0
@@ -35,8 +36,9 @@ def test_default_simulation_coasts_in_third_gear_from_20_to_about_12_m_s(fmu_pat
     assert np.all(np.diff(v) < 0)
 
 
-def test_states_parameters_and_tyre_model_can_be_set_by_name(fmu_path):
-    result = fmpy.simulate_fmu(fmu_path, start_values={"v": 20, "tyreModel": 1, "m": 1500},
+def test_states_parameters_and_tyre_model_can_be_set_by_name(archive):
+    # tyreModel: an Integer in FMI 2.0, an Enumeration (set as Int64) in FMI 3.0.
+    result = fmpy.simulate_fmu(archive.path, start_values={"v": 20, "tyreModel": 1, "m": 1500},
                                stop_time=1.0, output=["v", "m", "tyreModel"])
     assert result["time"][-1] == pytest.approx(1.0)
     assert result["v"][0] == 20.0
@@ -44,9 +46,9 @@ def test_states_parameters_and_tyre_model_can_be_set_by_name(fmu_path):
     assert result["tyreModel"][0] == 1
 
 
-def test_heavier_car_coasts_as_hand_computation_predicts(simulate, params, default_state):
+def test_heavier_car_coasts_as_hand_computation_predicts(simulate_archive, params, default_state):
     heavy = dict(params, m=1500.0)
-    result = simulate({"m": 1500.0}, stop_time=10.0, step=0.01)
+    result = simulate_archive({"m": 1500.0}, stop_time=10.0, step=0.01)
 
     # At t = 0: a_x = (F_lr - F_Ax + F_lf)/m, where the engine and air drag
     # do not scale with m but rolling resistance does.
@@ -61,16 +63,16 @@ def test_heavier_car_coasts_as_hand_computation_predicts(simulate, params, defau
     assert result["v"][-1] == pytest.approx(expected, abs=V_TOL_DEFAULT_RTOL)
 
 
-def test_initial_states_can_be_set_by_name(simulate):
+def test_initial_states_can_be_set_by_name(simulate_archive):
     start = {"x": 3.0, "y": -4.0, "v": 17.0, "beta": 0.01, "psi": 2.5, "w_z": -0.05}
-    result = simulate(start, stop_time=0.1, step=0.01)
+    result = simulate_archive(start, stop_time=0.1, step=0.01)
     for name, value in start.items():
         assert result[name][0] == value, name
 
 
-def test_every_parameter_can_be_set_before_initialisation(simulate, model_description, params):
+def test_every_parameter_can_be_set_before_initialisation(archive, simulate_archive, params):
     failures = []
-    for var in model_description.modelVariables:
+    for var in archive.model_description.modelVariables:
         if var.causality != "parameter":
             continue
         if var.name == "tyreModel":
@@ -78,7 +80,7 @@ def test_every_parameter_can_be_set_before_initialisation(simulate, model_descri
         else:
             value = params[var.name] * 1.01  # admissible: inside every min/max
         try:
-            result = simulate({var.name: value}, stop_time=0.02, step=0.01,
+            result = simulate_archive({var.name: value}, stop_time=0.02, step=0.01,
                               output=[var.name, "v"])
         except Exception as error:  # collect all, report together
             failures.append(f"{var.name} = {value}: {error}")
@@ -91,12 +93,12 @@ def test_every_parameter_can_be_set_before_initialisation(simulate, model_descri
 
 
 @pytest.fixture(scope="module")
-def cornering_runs(simulate):
+def cornering_runs(simulate_archive):
     """AT and Pacejka, the same steering step (0.04 rad, large for 20 m/s)."""
     schedule = [(0.0, {"delta": 0.04, "phi": 0.2})]
     runs = {}
     for tyre in (ref.AT, ref.PACEJKA):
-        runs[tyre] = simulate({"tyreModel": tyre}, schedule, stop_time=3.0,
+        runs[tyre] = simulate_archive({"tyreModel": tyre}, schedule, stop_time=3.0,
                               step=0.01, rtol=1e-8)
     return schedule, runs
 
@@ -117,18 +119,18 @@ def test_tyre_models_differ_in_cornering_at_large_steer(cornering_runs, params, 
             f"tyreModel {tyre}"
 
 
-def test_fmpy_command_line_simulates_to_the_default_stop_time(fmu_path, tmp_path):
+def test_fmpy_command_line_simulates_to_the_default_stop_time(archive, tmp_path):
     """`fmpy simulate SingleTrack.fmu` with default settings, as a user types it."""
     import subprocess
     import sys
 
     output = tmp_path / "result.csv"
     completed = subprocess.run(
-        [sys.executable, "-m", "fmpy.cli", "simulate", str(fmu_path), "--output-file", str(output)],
+        [sys.executable, "-m", "fmpy.cli", "simulate", archive.path, "--output-file", str(output)],
         capture_output=True, text=True, timeout=120,
     )
     assert completed.returncode == 0, completed.stderr
     rows = np.genfromtxt(output, delimiter=",", names=True)
     assert rows["time"][-1] == pytest.approx(10.0, abs=1e-9)
-    api = fmpy.simulate_fmu(fmu_path, output=["v"])
+    api = fmpy.simulate_fmu(archive.path, output=["v"])
     assert rows["v"][-1] == pytest.approx(api["v"][-1], rel=1e-12)

@@ -1,5 +1,7 @@
-"""The archive and its model description, as an importer sees them before
-simulating anything (docs/fmu.md, "Identity"; docs/model.md, "Parameters")."""
+"""The archives and their model descriptions, as an importer sees them before
+simulating anything (docs/fmu.md, "Identity"; docs/model.md, "Parameters").
+The tests that take `archive` run on both archives, FMI 2.0 and FMI 3.0; the
+FMI 3.0 archive's own contents are in test_fmi3_archive.py."""
 
 import zipfile
 
@@ -24,8 +26,8 @@ MODEL_MD_DEFAULTS = {
 }
 
 
-def test_fmpy_validation_finds_no_problems(fmu_path):
-    problems = validate_fmu(fmu_path)
+def test_fmpy_validation_finds_no_problems(archive):
+    problems = validate_fmu(archive.path)
     assert problems == []
 
 
@@ -36,8 +38,8 @@ BINARIES = ("binaries/linux64/SingleTrack.so",
 
 
 def test_archive_holds_model_description_binaries_and_documentation(fmu_path):
-    with zipfile.ZipFile(fmu_path) as archive:
-        names = set(archive.namelist())
+    with zipfile.ZipFile(fmu_path) as zipped:
+        names = set(zipped.namelist())
     for required in ("modelDescription.xml", *BINARIES, "documentation/index.html"):
         assert required in names, f"{required} missing from {sorted(names)}"
     assert {name for name in names if name.startswith("binaries/")} == set(BINARIES)
@@ -50,8 +52,8 @@ def test_fmpy_lists_the_three_platforms(fmu_path):
     assert "Platforms          darwin64, linux64, win64" in fmu_info(fmu_path)
 
 
-def test_default_experiment_is_ten_seconds_at_tolerance_1e_6(model_description):
-    experiment = model_description.defaultExperiment
+def test_default_experiment_is_ten_seconds_at_tolerance_1e_6(archive):
+    experiment = archive.model_description.defaultExperiment
     assert float(experiment.startTime) == 0.0
     assert float(experiment.stopTime) == 10.0
     assert float(experiment.tolerance) == 1e-6
@@ -97,7 +99,7 @@ def test_model_description_from_fmu_equals_interface_file(fmu_path):
     assert as_tuples(shipped) == as_tuples(declared)
 
 
-def test_model_description_names_author_version_license_and_the_commits_date(fmu_path):
+def test_model_description_names_author_version_license_and_the_commits_date(archive):
     """fmpy shows this metadata; the date is the packed commit's (or
     SOURCE_DATE_EPOCH's), so the same commit always packs the same bytes."""
     import datetime
@@ -107,7 +109,7 @@ def test_model_description_names_author_version_license_and_the_commits_date(fmu
     import tomllib
 
     root = pathlib.Path(__file__).resolve().parents[2]
-    md = fmpy.read_model_description(fmu_path)
+    md = archive.model_description
     cargo = tomllib.loads((root / "Cargo.toml").read_text())
     assert md.version == cargo["package"]["version"]
     assert md.license == cargo["workspace"]["package"]["license"]
