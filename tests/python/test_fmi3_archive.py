@@ -46,8 +46,8 @@ from fmpy.fmi3 import fmi3Error
 
 import reference_model as ref
 import fmu_helpers
-from fmu_helpers import (LOG, enter_initialization_mode, get_reals, instance_opener,
-                         log_fmi3, model_opener, set_values)
+from fmu_helpers import (LOG, enter_initialization_mode, get_reals, input_signals,
+                         instance_opener, log_fmi3, model_opener, result_as_dict, set_values)
 from test_jacobians import POINTS, REAL_INPUTS, TYRES
 
 STATES = ref.STATE_NAMES
@@ -394,7 +394,7 @@ def moved(point: dict) -> list[float]:
 
 
 #: test_jacobians' operating points, with each tyre model.
-EACH_POINT = pytest.mark.parametrize("tyre_name, point_name", itertools.product(TYRES, POINTS))
+EACH_POINT = pytest.mark.parametrize("tyre_name, point_name", list(itertools.product(TYRES, POINTS)))
 
 
 @contextlib.contextmanager
@@ -552,22 +552,46 @@ def test_gear_through_another_types_setter_is_an_error_that_names_int32(
     assert any(("gear" in m or gear in m) and "Int32" in m for m in errors), fmu_log
 
 
-def test_fmi3_refuses_event_mode_and_early_return_in_co_simulation(fmi3_archive, fmu_log):
-    """The capabilities say no event mode and no early return: an
-    instantiation that asks for either is refused with a logged reason."""
-    from fmpy.fmi3 import FMU3Slave
+#: What fmi3InstantiateCoSimulation refuses: event mode and intermediate
+#: updates, which the capabilities say this FMU does not provide.
+REFUSED_REQUESTS = {
+    "event mode": {"eventModeUsed": True},
+    "intermediate variables": {"requiredIntermediateVariables": [12]},  # v
+}
 
-    md = fmi3_archive.model_description
-    for request in ({"eventModeUsed": True}, {"earlyReturnAllowed": True}):
-        fmu = FMU3Slave(guid=md.guid, unzipDirectory=fmi3_archive.unzipdir,
-                        modelIdentifier="SingleTrack", instanceName="pytest")
-        LOG.clear()
-        try:
-            with pytest.raises(Exception, match="Failed to instantiate"):
-                fmu.instantiate(loggingOn=True, logMessage=log_fmi3, **request)
-        finally:
-            fmu.freeLibrary()
-        assert [m for s, _, m in LOG if s >= fmi3Error], f"{request}: nothing logged"
+
+@pytest.mark.parametrize("request_name", [*REFUSED_REQUESTS, "scheduled execution"])
+def test_what_the_capabilities_deny_is_refused_at_instantiation_with_a_logged_reason(
+        fmi3_archive, fmu_log, request_name):
+    from fmpy.fmi3 import FMU3ScheduledExecution, FMU3Slave
+
+    kind = FMU3ScheduledExecution if request_name == "scheduled execution" else FMU3Slave
+    fmu = kind(guid=fmi3_archive.model_description.guid, unzipDirectory=fmi3_archive.unzipdir,
+               modelIdentifier="SingleTrack", instanceName="pytest")
+    LOG.clear()
+    try:
+        with pytest.raises(Exception, match="Failed to instantiate"):
+            fmu.instantiate(loggingOn=True, logMessage=log_fmi3,
+                            **REFUSED_REQUESTS.get(request_name, {}))
+    finally:
+        fmu.freeLibrary()
+    assert [m for s, _, m in fmu_log if s >= fmi3Error], f"{request_name}: nothing logged"
+
+
+def test_early_return_allowed_changes_nothing_since_the_fmu_never_returns_early(fmi3_archive):
+    """earlyReturnAllowed only permits an early return; with
+    mightReturnEarlyFromDoStep="false" every step runs to its end (fmpy
+    raises if a step returns early when it is not allowed, and records the
+    early time when it is)."""
+    runs = {}
+    for allowed in (False, True):
+        runs[allowed] = result_as_dict(fmpy.simulate_fmu(
+            fmi3_archive.unzipdir, model_description=fmi3_archive.model_description,
+            stop_time=3.0, output_interval=0.01, input=input_signals(CORNERING, 3.0),
+            early_return_allowed=allowed, output=list(STATES), **fmi3_archive.logger))
+    assert len(runs[True]["time"]) == 301
+    for name in ("time", *STATES):
+        np.testing.assert_array_equal(runs[True][name], runs[False][name], err_msg=name)
 
 
 def test_every_fmi3_float64_variable_reads_as_the_fmi2_real_after_a_step(
