@@ -1,6 +1,6 @@
 //! What each packed binary must be, checked on its bytes before it is packed:
-//! the platform's file format and architectures, exactly the FMI 2.0
-//! functions exported, only the platform's own system libraries imported, the
+//! the platform's file format and architectures, exactly the FMI 2.0 and FMI
+//! 3.0 functions exported (one binary serves both archives), only the platform's own system libraries imported, the
 //! oldest system it loads on, no symbol table, and on macOS a neutral install
 //! name and, for arm64, a valid ad-hoc signature.
 //!
@@ -68,6 +68,100 @@ pub const FMI2_FUNCTIONS: [&str; 44] = [
     "fmi2GetStringStatus",
 ];
 
+/// The FMI 3.0 functions, `fmi3Functions.h` of FMI 3.0: every one of
+/// them, for all three interfaces, as the standard requires of a binary
+/// whatever interfaces it implements (FMI 3.0, 2.3.1). The binary exports
+/// these and [`FMI2_FUNCTIONS`], and nothing else.
+pub const FMI3_FUNCTIONS: [&str; 75] = [
+    // Inquire version numbers and set debug logging.
+    "fmi3GetVersion",
+    "fmi3SetDebugLogging",
+    // Creation and destruction of instances.
+    "fmi3InstantiateModelExchange",
+    "fmi3InstantiateCoSimulation",
+    "fmi3InstantiateScheduledExecution",
+    "fmi3FreeInstance",
+    // Enter and exit the different modes.
+    "fmi3EnterInitializationMode",
+    "fmi3ExitInitializationMode",
+    "fmi3EnterEventMode",
+    "fmi3Terminate",
+    "fmi3Reset",
+    // Getting and setting variable values.
+    "fmi3GetFloat32",
+    "fmi3GetFloat64",
+    "fmi3GetInt8",
+    "fmi3GetUInt8",
+    "fmi3GetInt16",
+    "fmi3GetUInt16",
+    "fmi3GetInt32",
+    "fmi3GetUInt32",
+    "fmi3GetInt64",
+    "fmi3GetUInt64",
+    "fmi3GetBoolean",
+    "fmi3GetString",
+    "fmi3GetBinary",
+    "fmi3GetClock",
+    "fmi3SetFloat32",
+    "fmi3SetFloat64",
+    "fmi3SetInt8",
+    "fmi3SetUInt8",
+    "fmi3SetInt16",
+    "fmi3SetUInt16",
+    "fmi3SetInt32",
+    "fmi3SetUInt32",
+    "fmi3SetInt64",
+    "fmi3SetUInt64",
+    "fmi3SetBoolean",
+    "fmi3SetString",
+    "fmi3SetBinary",
+    "fmi3SetClock",
+    // Getting variable dependency information.
+    "fmi3GetNumberOfVariableDependencies",
+    "fmi3GetVariableDependencies",
+    // Getting and setting the internal FMU state.
+    "fmi3GetFMUState",
+    "fmi3SetFMUState",
+    "fmi3FreeFMUState",
+    "fmi3SerializedFMUStateSize",
+    "fmi3SerializeFMUState",
+    "fmi3DeserializeFMUState",
+    // Getting partial derivatives.
+    "fmi3GetDirectionalDerivative",
+    "fmi3GetAdjointDerivative",
+    // Entering and exiting the Configuration or Reconfiguration Mode.
+    "fmi3EnterConfigurationMode",
+    "fmi3ExitConfigurationMode",
+    // Clock related functions.
+    "fmi3GetIntervalDecimal",
+    "fmi3GetIntervalFraction",
+    "fmi3GetShiftDecimal",
+    "fmi3GetShiftFraction",
+    "fmi3SetIntervalDecimal",
+    "fmi3SetIntervalFraction",
+    "fmi3SetShiftDecimal",
+    "fmi3SetShiftFraction",
+    "fmi3EvaluateDiscreteStates",
+    "fmi3UpdateDiscreteStates",
+    // Functions for Model Exchange.
+    "fmi3EnterContinuousTimeMode",
+    "fmi3CompletedIntegratorStep",
+    "fmi3SetTime",
+    "fmi3SetContinuousStates",
+    "fmi3GetContinuousStateDerivatives",
+    "fmi3GetEventIndicators",
+    "fmi3GetContinuousStates",
+    "fmi3GetNominalsOfContinuousStates",
+    "fmi3GetNumberOfEventIndicators",
+    "fmi3GetNumberOfContinuousStates",
+    // Functions for Co-Simulation.
+    "fmi3EnterStepMode",
+    "fmi3GetOutputDerivatives",
+    "fmi3DoStep",
+    // Functions for Scheduled Execution.
+    "fmi3ActivateModelPartition",
+];
+
 /// The shared libraries of glibc (and GCC's unwinder, which glibc's own
 /// `pthread_cancel` loads) that every Linux distribution has.
 const LINUX_SYSTEM_LIBRARIES: [&str; 8] = [
@@ -104,9 +198,19 @@ fn unprefixed(name: &str) -> String {
     name.strip_prefix('_').unwrap_or(name).to_string()
 }
 
-/// Whether the Mach-O symbol `name` is one of the FMI 2.0 functions.
-pub fn is_fmi2_function(name: &str) -> bool {
-    FMI2_FUNCTIONS.contains(&unprefixed(name).as_str())
+/// Whether the Mach-O symbol `name` is one of the FMI 2.0 or FMI 3.0 functions.
+pub fn is_fmi_function(name: &str) -> bool {
+    let name = unprefixed(name);
+    FMI2_FUNCTIONS.contains(&name.as_str()) || FMI3_FUNCTIONS.contains(&name.as_str())
+}
+
+/// Every function the binary exports: those of FMI 2.0 and of FMI 3.0.
+fn fmi_functions() -> BTreeSet<String> {
+    FMI2_FUNCTIONS
+        .iter()
+        .chain(&FMI3_FUNCTIONS)
+        .map(|name| name.to_string())
+        .collect()
 }
 
 /// Inspects the binary `bytes` that is to be packed for `platform`, and
@@ -160,23 +264,24 @@ impl Account {
     }
 }
 
+/// What the binary exports, in the words of [`check_exports`]' fact.
+pub const EXPORTS_FACT: &str = "exports exactly the 44 FMI 2.0 and the 75 FMI 3.0 functions";
+
 /// Checks that `exported` (symbol names with the platform's prefix removed)
-/// are exactly the FMI 2.0 functions.
+/// are exactly the FMI 2.0 and FMI 3.0 functions.
 fn check_exports(exported: &BTreeSet<String>, what: &str, account: &mut Account) {
-    let expected: BTreeSet<String> = FMI2_FUNCTIONS.iter().map(|name| name.to_string()).collect();
+    let expected = fmi_functions();
     let missing: Vec<&String> = expected.difference(exported).collect();
     let extra: Vec<&String> = exported.difference(&expected).collect();
     account.require(
         missing.is_empty() && extra.is_empty(),
+        format!("{what}{EXPORTS_FACT}"),
         format!(
-            "{what}exports exactly the {} FMI 2.0 functions",
-            expected.len()
-        ),
-        format!(
-            "{what}must export exactly the {} FMI 2.0 functions; it lacks {} and also exports {} \
-             symbol(s){}",
-            expected.len(),
-            listing(&missing),
+            "{what}must export exactly the {} FMI 2.0 and {} FMI 3.0 functions; it lacks {} and \
+             also exports {} symbol(s){}",
+            FMI2_FUNCTIONS.len(),
+            FMI3_FUNCTIONS.len(),
+            shortened(&missing, 10),
             extra.len(),
             if extra.is_empty() {
                 String::new()
@@ -199,6 +304,16 @@ fn export_names<'data>(file: &impl Object<'data>, account: &mut Account) -> BTre
             account.fault(format!("has an unreadable table of exports: {error}"));
             BTreeSet::new()
         }
+    }
+}
+
+/// The first `count` of `items` as [`listing`] gives them, and `…` for the rest.
+fn shortened<T: AsRef<str>>(items: &[T], count: usize) -> String {
+    let text = listing(&items[..items.len().min(count)]);
+    if items.len() > count {
+        format!("{text}, … ({} in all)", items.len())
+    } else {
+        text
     }
 }
 
@@ -411,6 +526,51 @@ fn inspect_universal(
     }
 }
 
+/// Inspects one thin Mach-O binary of a universal `platform`'s slices, as
+/// the FMI 3.0 archive holds them: each slice is checked as within the
+/// universal binary.
+pub fn inspect_thin_macho(
+    platform: &Platform,
+    architecture: Architecture,
+    bytes: &[u8],
+) -> Result<Vec<String>, Vec<String>> {
+    let mut account = Account::default();
+    let Format::MachOUniversal { slices } = platform.format else {
+        account.fault(format!("{} has no Mach-O slices", platform.summary));
+        return account.into_result();
+    };
+    match slices.iter().find(|(slice, _)| *slice == architecture) {
+        Some(&(_, oldest_macos)) => {
+            let what = format!("{architecture:?} ");
+            match object::FileKind::parse(bytes) {
+                Ok(object::FileKind::MachO64) => inspect_macho_slice(
+                    bytes,
+                    &what,
+                    &platform.library_name(),
+                    oldest_macos,
+                    &mut account,
+                ),
+                kind => account.fault(format!("is not a thin 64-bit Mach-O file: {kind:?}")),
+            }
+            if let Ok(file) = MachOFile64::<object::Endianness>::parse(bytes) {
+                account.require(
+                    file.architecture() == architecture,
+                    format!("Mach-O for {architecture:?}"),
+                    format!(
+                        "is a Mach-O file for {:?}, not {architecture:?}",
+                        file.architecture()
+                    ),
+                );
+            }
+        }
+        None => account.fault(format!(
+            "{} has no {architecture:?} slice",
+            platform.summary
+        )),
+    }
+    account.into_result()
+}
+
 fn inspect_macho_slice(
     slice: &[u8],
     what: &str,
@@ -613,18 +773,22 @@ mod tests {
 
     #[test]
     fn exports_other_than_the_fmi_functions_are_named() {
-        let mut exported: BTreeSet<String> =
-            FMI2_FUNCTIONS.iter().map(|name| name.to_string()).collect();
+        let mut exported = fmi_functions();
+        assert_eq!(exported.len(), 44 + 75, "no function is in both lists");
         let mut account = Account::default();
         check_exports(&exported, "", &mut account);
         assert!(account.faults.is_empty(), "{:?}", account.faults);
 
         exported.remove("fmi2DoStep");
+        exported.remove("fmi3GetAdjointDerivative");
         exported.insert("rust_begin_unwind".to_string());
         let mut account = Account::default();
         check_exports(&exported, "x86_64 ", &mut account);
         let fault = account.into_result().expect_err("refused");
-        assert!(fault[0].contains("lacks fmi2DoStep"), "{fault:?}");
+        assert!(
+            fault[0].contains("lacks fmi2DoStep, fmi3GetAdjointDerivative"),
+            "{fault:?}"
+        );
         assert!(fault[0].contains("rust_begin_unwind"), "{fault:?}");
     }
 
@@ -665,14 +829,93 @@ mod tests {
             let facts =
                 inspect(platform, &bytes).unwrap_or_else(|faults| panic!("{name}: {faults:#?}"));
             assert!(
-                facts
-                    .iter()
-                    .any(|fact| fact.contains("exports exactly the 44")),
+                facts.iter().any(|fact| fact.contains(EXPORTS_FACT)),
                 "{facts:?}"
             );
             packed += 1;
         }
         assert_eq!(packed, 3, "linux64, win64 and darwin64");
+    }
+
+    /// The FMI 3.0 archive the tests check: `$SINGLETRACK_FMU3`, or what
+    /// `cargo xtask fmu` wrote.
+    fn packaged_fmi3_archive() -> std::path::PathBuf {
+        match std::env::var_os(crate::packaged_fmu::FMU3_VARIABLE) {
+            Some(path) => path.into(),
+            None => {
+                let workspace = crate::workspace::Workspace::locate().expect("the workspace");
+                crate::package::fmi3_archive_path(&workspace).expect("the archive's path")
+            }
+        }
+    }
+
+    #[test]
+    fn the_fmi3_archive_holds_the_same_binaries_in_fmi3s_folders() {
+        let fmi2 = packaged_archive();
+        let fmi3 = packaged_fmi3_archive();
+        let names: Vec<String> = crate::package::list_archive(&fmi3)
+            .unwrap_or_else(|e| panic!("{e} (run `cargo xtask fmu` first)"))
+            .into_iter()
+            .map(|(name, ..)| name)
+            .filter(|name| name.starts_with("binaries/"))
+            .collect();
+        assert!(
+            names
+                .iter()
+                .any(|name| name.starts_with("binaries/x86_64-windows/")),
+            "{} holds no Windows binary: it is a host-only build; run `cargo xtask fmu`",
+            fmi3.display()
+        );
+        let mut expected = Vec::new();
+        for platform in crate::platforms::ALL.iter() {
+            let fmi2_binary = platform.fmi2_folder.map(|folder| {
+                let name = format!("binaries/{folder}/{}", platform.library_name());
+                crate::package::read_entry(&fmi2, &name).expect("the FMI 2.0 binary")
+            });
+            for folder in platform.fmi3_folders() {
+                let name = format!("binaries/{folder}/{}", platform.library_name());
+                let bytes = crate::package::read_entry(&fmi3, &name)
+                    .unwrap_or_else(|e| panic!("{e} (run `cargo xtask fmu` first)"));
+                let facts = match platform.format {
+                    Format::MachOUniversal { .. } => {
+                        let architecture = match folder {
+                            "x86_64-darwin" => Architecture::X86_64,
+                            _ => Architecture::Aarch64,
+                        };
+                        // The slice of the FMI 2.0 archive's universal binary, byte for byte.
+                        let universal = fmi2_binary.as_deref().expect("darwin64");
+                        let fat = MachOFatFile32::parse(universal).expect("universal");
+                        let slice = fat
+                            .arches()
+                            .iter()
+                            .find(|arch| arch.architecture() == architecture)
+                            .and_then(|arch| arch.data(universal).ok())
+                            .expect("the slice");
+                        assert!(slice == bytes.as_slice(), "{name} is the darwin64 slice");
+                        inspect_thin_macho(platform, architecture, &bytes)
+                    }
+                    _ => {
+                        if let Some(fmi2_binary) = &fmi2_binary {
+                            assert!(*fmi2_binary == bytes, "{name} is the FMI 2.0 binary");
+                        }
+                        inspect(platform, &bytes)
+                    }
+                };
+                let facts = facts.unwrap_or_else(|faults| panic!("{name}: {faults:#?}"));
+                assert!(
+                    facts.iter().any(|fact| fact.contains(EXPORTS_FACT)),
+                    "{name}: {facts:?}"
+                );
+                expected.push(name);
+            }
+        }
+        expected.sort();
+        let mut names = names;
+        names.sort();
+        assert_eq!(
+            names, expected,
+            "exactly one binary per FMI 3.0 platform folder"
+        );
     }
 
     #[test]
