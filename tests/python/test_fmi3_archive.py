@@ -344,6 +344,9 @@ def test_terminals_group_the_drivers_commands_and_the_vehicles_motion(fmi3_archi
     motion = {"x", "y", "psi", "v", "a_x", "a_y", "w_z"}
     assert commands in members.values(), members
     assert any(motion <= m and m <= set(STATES) | set(OUTPUTS) for m in members.values()), members
+    # Every input is in a terminal: a system builder connects them all.
+    inputs = {n for n, v in fmi3_archive.variables.items() if v.causality == "input"}
+    assert inputs <= set().union(*members.values()), inputs - set().union(*members.values())
     for name, member_list in terminals.items():
         for variable, kind in member_list:
             assert variable in fmi3_archive.variables, f"terminal {name}: no variable {variable}"
@@ -458,9 +461,12 @@ def test_fmi3_directional_derivatives_are_the_fmi2_ones_and_the_adjoint_their_tr
         # are products with 0).
         rows = np.array([adjoint(fmi3, fmi3_archive, seed) for seed in np.eye(len(ME_UNKNOWNS))])
         np.testing.assert_array_equal(rows, j3)
-        # Random seeds: v^T (J u) and (J^T v)^T u are the same sum in two
-        # orders; each is within n * eps * sum |v_i J_ij u_j| of the exact
-        # value (n = 27 terms in the longest chain).
+        # Random seeds: J u comes from one forward-mode pass seeded with u,
+        # J^T v from the columns; v^T (J u) and (J^T v)^T u are the same
+        # bilinear form rounded in two orders. Summing the 10 + 17 products
+        # in turn costs each at most 27 eps of sum |v_i J_ij u_j|, so they
+        # differ by at most twice that (measured: 3.2 eps of it at most, 20
+        # seed pairs at each of the 14 points).
         generator = np.random.default_rng(sum(map(ord, tyre_name + point_name)))
         for _ in range(5):
             u = generator.standard_normal(len(ME_KNOWNS))
@@ -606,3 +612,75 @@ def test_every_fmi3_float64_variable_reads_as_the_fmi2_real_after_a_step(
     differing = {n: (values["3.0"][n], values["2.0"][n]) for n in values["2.0"]
                  if values["3.0"][n] != values["2.0"][n] or math.isnan(values["2.0"][n])}
     assert not differing, f"FMI 3.0, FMI 2.0: {differing}"
+
+
+# --- What FMI 3.0 has and this FMU has no use for ---------------------------------------------
+
+def test_configuration_mode_is_an_error_since_there_are_no_structural_parameters(
+        fmi3_archive, fmu_log):
+    with instance_opener(fmi3_archive)(initialise=False) as fmu:
+        with pytest.raises(FMICallException) as raised:
+            fmu.enterConfigurationMode()
+        assert raised.value.status == fmi3Error
+    assert [m for s, _, m in fmu_log if s == fmi3Error], fmu_log
+
+
+#: Types without variables in this FMU, with the C type of their values.
+TYPES_WITHOUT_VARIABLES = {"Float32": ctypes.c_float, "Int8": ctypes.c_int8,
+                           "UInt16": ctypes.c_uint16, "UInt64": ctypes.c_uint64,
+                           "Boolean": ctypes.c_bool}
+
+
+@pytest.mark.parametrize("kind", TYPES_WITHOUT_VARIABLES)
+def test_a_type_without_variables_gets_an_empty_request_and_refuses_naming_the_variables_type(
+        fmi3_archive, fmu_log, kind):
+    c_type = TYPES_WITHOUT_VARIABLES[kind]
+    v = fmi3_archive.variables["v"]
+    with instance_opener(fmi3_archive)() as fmu:
+        get, set_ = getattr(fmu, f"fmi3Get{kind}"), getattr(fmu, f"fmi3Set{kind}")
+        nothing, no_values = (ctypes.c_uint32 * 0)(), (c_type * 0)()
+        assert get(fmu.component, nothing, 0, no_values, 0) == 0  # fmi3OK
+        assert set_(fmu.component, nothing, 0, no_values, 0) == 0
+        vr, values = c_array([v.valueReference], ctypes.c_uint32), (c_type * 1)()
+        for call in (get, set_):
+            LOG.clear()
+            with pytest.raises(FMICallException) as raised:
+                call(fmu.component, vr, 1, values, 1)
+            assert raised.value.status == fmi3Error
+            errors = [m for s, _, m in LOG if s == fmi3Error]
+            # v is a Float64: the message says so.
+            assert any("Float64" in m for m in errors), LOG
+        assert get_reals(fmu, fmi3_archive.variables, ["v"])["v"] == 20.0
+
+
+@pytest.mark.parametrize("source, target", [("2.0", "3.0"), ("3.0", "2.0")])
+def test_a_serialized_fmu_state_resumes_in_the_other_version_bit_for_bit(
+        fmi2_archive, fmi3_archive, source, target):
+    """The core serializes; both faces hand it the same bytes. A state taken
+    in one version and resumed in the other continues as it would have."""
+    archives = {"2.0": fmi2_archive, "3.0": fmi3_archive}
+    start = {"v": 22.0, "delta": 0.03, "phi": 0.3, "gear": 4}
+    with instance_opener(archives[source])(start) as first, \
+            instance_opener(archives[target])() as second:
+        first.doStep(0.0, 0.5)
+        if source == "3.0":
+            state = first.getFMUState()
+            serialized = first.serializeFMUState(state)
+            first.freeFMUState(state)
+        else:
+            state = first.getFMUstate()
+            serialized = first.serializeFMUstate(state)
+            first.freeFMUstate(state)
+        if target == "3.0":
+            restored = second.deserializeFMUState(serialized)
+            second.setFMUState(restored)
+            second.freeFMUState(restored)
+        else:
+            restored = second.deSerializeFMUstate(serialized)
+            second.setFMUstate(restored)
+            second.freeFMUstate(restored)
+        for fmu in (first, second):
+            fmu.doStep(0.5, 0.5)
+        reals = [n for n, v in fmi2_archive.variables.items() if v.type == "Real"]
+        assert get_reals(second, archives[target].variables, reals) == \
+            get_reals(first, archives[source].variables, reals)

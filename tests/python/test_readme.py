@@ -2,8 +2,8 @@
 
 Each ```python block of README.md is followed by the ```text block of what it
 prints; this runs every block on its own, in an empty folder outside the
-repository with SINGLETRACK_FMU naming the packaged FMU, and compares the
-output line by line. A snippet that needs a name from another one, a path
+repository with SINGLETRACK_FMU and SINGLETRACK_FMU3 naming the packaged
+archives (FMI 2.0 and FMI 3.0), and compares the output line by line. A snippet that needs a name from another one, a path
 relative to the repository or a figure that the code no longer gives fails
 here."""
 
@@ -26,19 +26,24 @@ def snippets() -> list[tuple[str, str]]:
     return pairs
 
 
+#: FMI 3.0 with fmpy; fmpy Co-Simulation, the driver in the loop, Model
+#: Exchange, libcosim (FMI 2.0).
+SNIPPETS = 5
+
+
 def test_the_readme_has_its_snippets():
-    # fmpy Co-Simulation, the driver in the loop, Model Exchange, libcosim
-    assert len(snippets()) == 4
+    assert len(snippets()) == SNIPPETS
 
 
-@pytest.mark.parametrize("index", range(4))
+@pytest.mark.parametrize("index", range(SNIPPETS))
 def test_a_readme_snippet_runs_alone_from_another_folder_and_prints_what_the_readme_shows(
-        fmu_path, tmp_path, index):
+        fmi2_archive, fmi3_archive, tmp_path, index):
     code, shown = snippets()[index]
     script = tmp_path / "snippet.py"
     script.write_text(code)
     run = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
                          text=True, timeout=300,
-                         env={**os.environ, "SINGLETRACK_FMU": str(fmu_path)})
+                         env={**os.environ, "SINGLETRACK_FMU": fmi2_archive.path,
+                              "SINGLETRACK_FMU3": fmi3_archive.path})
     assert run.returncode == 0, f"snippet {index + 1} failed:\n{run.stderr}"
     assert run.stdout.rstrip("\n").splitlines() == shown.rstrip("\n").splitlines()
