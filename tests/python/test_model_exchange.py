@@ -654,12 +654,17 @@ HEADING_CHANGE = re.compile(
     r"the car (turned tail first|faces forwards again|came to rest) at t = (\S+) s")
 
 
+def heading_changes(log) -> list[tuple[str, float]]:
+    """(change, t) of each heading change and stop the FMU logged."""
+    return [(m.group(1), float(m.group(2))) for _s, _c, message in log
+            if (m := HEADING_CHANGE.fullmatch(message))]
+
+
 def test_a_spinning_car_turns_tail_first_and_back_at_events_and_matches_co_simulation(
         simulate, simulate_me, params):
     cs = simulate(SPIN, stop_time=SPIN_STOP_TIME, step=STEP, rtol=SPIN_CS_RTOL)
     me, log = logged(lambda: simulate_me(SPIN, stop_time=SPIN_STOP_TIME, debug_logging=True))
-    events = [(m.group(1), float(m.group(2))) for _s, _c, message in log
-              if (m := HEADING_CHANGE.fullmatch(message))]
+    events = heading_changes(log)
     assert [kind for kind, _ in events] == [
         "turned tail first", "faces forwards again", "came to rest"], events
     # Each heading event lies where Co-Simulation's cos(beta) changes sign,
@@ -711,6 +716,19 @@ def test_a_spinning_car_turns_tail_first_and_back_at_events_and_matches_co_simul
         too_large = {s: f"{e:.2e}" for s, e in versus_reference[interface].items()
                      if not e <= bound}
         assert not too_large, f"|{interface} - reference| / scale above {bound:g}: {too_large}"
+
+
+def test_a_spinning_car_through_fmi3_is_the_fmi2_run_bit_for_bit_with_the_same_heading_events(
+        simulate_me, fmi3_archive):
+    """The heading's event indicator, cos(beta), crosses 0 twice: CVode's root
+    finder locates both crossings at the same instants through both archives."""
+    runs = {version: logged(lambda run=run: run(SPIN, stop_time=SPIN_STOP_TIME, debug_logging=True))
+            for version, run in (("2.0", simulate_me), ("3.0", me_simulation(fmi3_archive)))}
+    assert_same_bits(runs["3.0"][0], runs["2.0"][0], "spinning car")
+    events = {version: heading_changes(log) for version, (_, log) in runs.items()}
+    assert events["3.0"] == events["2.0"]
+    assert [kind for kind, _ in events["3.0"]] == [
+        "turned tail first", "faces forwards again", "came to rest"]
 
 
 # --- 6. fmpy's own CVode loop, which sets the unchanged gear in continuous time ----
