@@ -53,8 +53,9 @@ from test_jacobians import POINTS, REAL_INPUTS, TYRES
 STATES = ref.STATE_NAMES
 OUTPUTS = ref.OUTPUT_NAMES
 DERIVATIVES = tuple(f"der({name})" for name in STATES)
-#: The event indicators' variables (docs/fmu.md, "Model Exchange"), in the
-#: order of fmi2GetEventIndicators: the motion's, then the heading's.
+#: The event indicators' variables (docs/fmu.md, "Event indicators as
+#: variables"), in the order of fmi2GetEventIndicators: the motion's, then the
+#: heading's.
 EVENT_INDICATORS = ("z_motion", "z_heading")
 
 #: docs/fmu.md, "Platforms": FMI 3.0's platform tuples for the five binaries.
@@ -66,10 +67,10 @@ BINARIES3 = ("binaries/x86_64-linux/SingleTrack.so",
 TERMINALS = "terminalsAndIcons/terminalsAndIcons.xml"
 ICON = "terminalsAndIcons/icon.png"
 
-#: The FMI 3.0 types of the FMI 2.0 ones (docs/fmu.md); tyreModel is the
-#: exception, an Enumeration.
+#: The FMI 3.0 types of the FMI 2.0 ones (docs/fmu.md, "Variables and
+#: types"); tyreModel is the exception, an Enumeration.
 FMI3_TYPES = {"Real": "Float64", "Integer": "Int32"}
-#: docs/fmu.md: tyreModel's codes.
+#: docs/fmu.md: tyreModel's codes, its items in FMI 3.0.
 TYRE_MODEL_ITEMS = [("AT", 1), ("Pacejka", 2)]
 
 
