@@ -542,11 +542,17 @@ def test_gear_is_an_int32_input_that_shifts_at_a_communication_point(fmi3_archiv
         assert w_mot > 1.4 * engine_speed(v, 3, params)  # i_g2 / i_g3 = 1.5
 
 
-@pytest.mark.parametrize("setter, c_type", [("fmi3SetInt64", ctypes.c_int64),
-                                             ("fmi3SetFloat64", ctypes.c_double),
-                                             ("fmi3SetUInt32", ctypes.c_uint32)])
-def test_gear_through_another_types_setter_is_an_error_that_names_int32(
-        fmi3_archive, fmu_log, setter, c_type):
+#: Setters of other types than gear's, and what the refusal must say: gear
+#: is an Int32; the Int64 functions serve the Enumeration tyreModel only.
+OTHER_SETTERS = {"fmi3SetInt64": (ctypes.c_int64, "Enumeration"),
+                 "fmi3SetFloat64": (ctypes.c_double, "Int32"),
+                 "fmi3SetUInt32": (ctypes.c_uint32, "Int32")}
+
+
+@pytest.mark.parametrize("setter", OTHER_SETTERS)
+def test_gear_through_another_types_setter_is_an_error_that_says_what_gear_is(
+        fmi3_archive, fmu_log, setter):
+    c_type, said = OTHER_SETTERS[setter]
     with instance_opener(fmi3_archive)() as fmu:
         LOG.clear()
         vr = c_array([fmi3_archive.variables["gear"].valueReference], ctypes.c_uint32)
@@ -555,8 +561,7 @@ def test_gear_through_another_types_setter_is_an_error_that_names_int32(
         assert raised.value.status == fmi3Error
         assert fmu.getInt32([fmi3_archive.variables["gear"].valueReference]) == [3]
     errors = [m for s, _, m in fmu_log if s == fmi3Error]
-    gear = str(fmi3_archive.variables["gear"].valueReference)
-    assert any(("gear" in m or gear in m) and "Int32" in m for m in errors), fmu_log
+    assert any("gear" in m and said in m for m in errors), fmu_log
 
 
 #: What fmi3InstantiateCoSimulation refuses: event mode and intermediate
