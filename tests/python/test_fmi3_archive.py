@@ -340,7 +340,7 @@ def terminal_members(fmi3_archive) -> dict[str, list[tuple[str, str]]]:
 def test_terminals_group_the_drivers_commands_and_the_vehicles_motion(fmi3_archive):
     terminals = terminal_members(fmi3_archive)
     members = {name: {variable for variable, _ in m} for name, m in terminals.items()}
-    # The groups: what a system builder connects.
+    # docs/fmu.md's groups: what a system builder connects.
     commands = {"delta", "F_B", "phi", "gear"}
     motion = {"x", "y", "psi", "v", "a_x", "a_y", "w_z"}
     assert commands in members.values(), members
