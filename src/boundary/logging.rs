@@ -140,6 +140,8 @@ pub trait Callback {
     /// The standard's function, without the prefix, that sets the tolerance,
     /// start and stop time.
     const SETUP_FUNCTION: &'static str;
+    /// The argument of instantiation that names the FMU.
+    const IDENTITY_ARGUMENT: &'static str;
 
     /// Calls the importer with a message that passed the filter.
     fn call(&self, environment: Environment, level: Level, category: Category, message: &CStr);
@@ -209,6 +211,10 @@ impl<C: Callback> Log for Logger<C> {
 
     fn setup_function(&self) -> &'static str {
         C::SETUP_FUNCTION
+    }
+
+    fn identity_argument(&self) -> &'static str {
+        C::IDENTITY_ARGUMENT
     }
 
     fn type_name(&self, kind: Kind) -> &'static str {

@@ -97,7 +97,8 @@ impl<L: Log> Instance<L> {
     ) -> Result<Self, (L, Refusal)> {
         if guid != GUID {
             let message = format!(
-                "fmuGUID \"{guid}\" is not this FMU's GUID {GUID}; the model description and the binary do not belong together"
+                "{} \"{guid}\" does not name this FMU, whose model description gives {GUID}; the model description and the binary do not belong together",
+                logger.identity_argument()
             );
             return Err((logger, Refusal::error(message)));
         }

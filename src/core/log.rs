@@ -64,6 +64,10 @@ pub trait Log {
         }
     }
 
+    /// The argument of instantiation that names the FMU (`fmuGUID`,
+    /// `instantiationToken`), for messages.
+    fn identity_argument(&self) -> &'static str;
+
     /// The standard's name of a variable type, for messages (`Real`, `Float64`).
     fn type_name(&self, kind: Kind) -> &'static str;
 

@@ -38,6 +38,10 @@ impl Log for RecordingLogger {
         ""
     }
 
+    fn identity_argument(&self) -> &'static str {
+        "token"
+    }
+
     fn setup_function(&self) -> &'static str {
         "setup"
     }

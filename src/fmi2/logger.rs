@@ -36,6 +36,7 @@ impl logging::Callback for Callback {
     const VERSION: Version = Version::Fmi2;
     const PREFIX: &'static str = "fmi2";
     const SETUP_FUNCTION: &'static str = "SetupExperiment";
+    const IDENTITY_ARGUMENT: &'static str = "fmuGUID";
 
     fn phase_name(phase: Phase) -> &'static str {
         MachineState::of(phase).name()

@@ -21,6 +21,7 @@ impl logging::Callback for Callback {
     const VERSION: Version = Version::Fmi3;
     const PREFIX: &'static str = "fmi3";
     const SETUP_FUNCTION: &'static str = "EnterInitializationMode";
+    const IDENTITY_ARGUMENT: &'static str = "instantiationToken";
 
     fn phase_name(phase: Phase) -> &'static str {
         state_name(phase)
