@@ -8,6 +8,9 @@
 use std::ffi::{c_char, c_int, c_void};
 use std::path::Path;
 
+use crate::c_api::{Handle, Shared, Status, Version};
+use crate::model_description::ModelDescription;
+
 pub type fmi2Component = *mut c_void;
 pub type fmi2FMUstate = *mut c_void;
 pub type fmi2ValueReference = u32;
@@ -75,65 +78,8 @@ pub struct fmi2CallbackFunctions {
     pub componentEnvironment: *mut c_void,
 }
 
-macro_rules! api {
-    ($($name:ident: fn($($arg:ty),*) $(-> $ret:ty)?;)*) => {
-        /// Every FMI 2.0 function of both interfaces, resolved from the binary.
-        pub struct Api {
-            $(pub $name: unsafe extern "C" fn($($arg),*) $(-> $ret)?,)*
-            /// The library the functions are in, kept loaded while they are
-            /// used; `None` for functions linked into the program.
-            _library: Option<libloading::Library>,
-        }
-
-        /// The names of the functions of [`Api`], as exported.
-        pub const FUNCTIONS: &[&str] = &[$(stringify!($name)),*];
-
-        impl Api {
-            /// The functions of the shared library at `path`.
-            pub fn load(path: &Path) -> Result<Api, String> {
-                // SAFETY: loading the FMU runs no initialisers beyond Rust's
-                // own; each symbol is declared with the signature of the
-                // FMI 2.0 headers, which the FMU implements.
-                unsafe {
-                    let library = libloading::Library::new(path)
-                        .map_err(|e| format!("cannot load {}: {e}", path.display()))?;
-                    Ok(Api {
-                        $($name: *library
-                            .get::<unsafe extern "C" fn($($arg),*) $(-> $ret)?>(
-                                concat!(stringify!($name), "\0").as_bytes(),
-                            )
-                            .map_err(|e| format!("{} is not exported by {}: {e}", stringify!($name), path.display()))?,)*
-                        _library: Some(library),
-                    })
-                }
-            }
-
-            /// The functions linked into this program under their FMI names:
-            /// the FMU crate's, in-process, called through the C ABI.
-            #[cfg(feature = "linked")]
-            pub fn linked() -> Api {
-                mod symbols {
-                    use super::*;
-                    unsafe extern "C" {
-                        $(pub fn $name($(_: $arg),*) $(-> $ret)?;)*
-                    }
-                }
-                Api {
-                    $($name: symbols::$name,)*
-                    _library: None,
-                }
-            }
-        }
-
-        impl std::fmt::Debug for Api {
-            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.debug_struct("Api").field("loaded", &self._library.is_some()).finish_non_exhaustive()
-            }
-        }
-    };
-}
-
-api! {
+crate::c_api::api! {
+    "Every FMI 2.0 function of both interfaces, resolved from the binary.";
     fmi2GetTypesPlatform: fn() -> *const c_char;
     fmi2GetVersion: fn() -> *const c_char;
     fmi2SetDebugLogging: fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status;
@@ -206,3 +152,64 @@ pub const MODEL_EXCHANGE_FUNCTIONS: [&str; 10] = [
     "fmi2GetContinuousStates",
     "fmi2GetNominalsOfContinuousStates",
 ];
+
+impl Version for Api {
+    const NAME: &'static str = "FMI 2.0";
+    const BINARY_IN_ARCHIVE: &'static str = "binaries/linux64/SingleTrack.so";
+
+    fn load(path: &Path) -> Result<Api, String> {
+        Api::load(path)
+    }
+
+    #[cfg(feature = "linked")]
+    fn linked() -> Api {
+        Api::linked()
+    }
+
+    fn shared(&self) -> Shared {
+        Shared {
+            free_instance: self.fmi2FreeInstance,
+            exit_initialization_mode: self.fmi2ExitInitializationMode,
+            terminate: self.fmi2Terminate,
+            reset: self.fmi2Reset,
+            enter_event_mode: self.fmi2EnterEventMode,
+            enter_continuous_time_mode: self.fmi2EnterContinuousTimeMode,
+            set_time: self.fmi2SetTime,
+            set_continuous_states: self.fmi2SetContinuousStates,
+            get_continuous_states: self.fmi2GetContinuousStates,
+            get_derivatives: self.fmi2GetDerivatives,
+            get_event_indicators: self.fmi2GetEventIndicators,
+            get_nominals_of_continuous_states: self.fmi2GetNominalsOfContinuousStates,
+            get_state: self.fmi2GetFMUstate,
+            set_state: self.fmi2SetFMUstate,
+            free_state: self.fmi2FreeFMUstate,
+            serialized_size: self.fmi2SerializedFMUstateSize,
+        }
+    }
+
+    fn serialize_into(&self, c: Handle, state: *mut c_void, bytes: &mut [u8]) -> Status {
+        // SAFETY: the caller's instance and state, which the FMU checks, and
+        // `bytes.len()` writable bytes.
+        unsafe {
+            (self.fmi2SerializeFMUstate)(
+                c,
+                state,
+                bytes.as_mut_ptr().cast::<fmi2Byte>(),
+                bytes.len(),
+            )
+        }
+    }
+
+    fn deserialize_into(&self, c: Handle, bytes: &[u8], state: &mut *mut c_void) -> Status {
+        // SAFETY: the caller's instance, `bytes.len()` readable bytes and a
+        // writable slot.
+        unsafe {
+            (self.fmi2DeSerializeFMUstate)(c, bytes.as_ptr().cast::<fmi2Byte>(), bytes.len(), state)
+        }
+    }
+
+    /// The archive's own description, which is FMI 2.0's.
+    fn model_description(xml: &str) -> Result<ModelDescription, String> {
+        Ok(crate::model_description::parse(xml))
+    }
+}

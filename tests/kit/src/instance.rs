@@ -2,27 +2,35 @@
 //! through the C ABI with arrays and slots of the right lengths: what an
 //! importer's code does. Bad arguments are passed through [`Instance::api`]
 //! and [`Instance::c`] directly.
+//!
+//! [`Instance`] is generic over the FMI version: what both versions call
+//! alike (the FMU states, the Model Exchange arrays, terminate, reset, free)
+//! is written here once; this file adds FMI 2.0's own calls, and
+//! [`crate::instance3`] FMI 3.0's.
 
 use std::ffi::{CString, c_int};
 use std::ptr::{null, null_mut};
 
+use crate::c_api::{Handle, RealsGetter, Status, Version};
 use crate::fmi2::*;
 use crate::logger::{Log, Message, callbacks};
 use crate::package::{Fmu, model, packaged};
 
-/// One instance of the FMU with a recording logger; freed on drop.
+/// One instance of the FMU, of FMI version `V` (FMI 2.0 unless said), with a
+/// recording logger; freed on drop.
 #[derive(Debug)]
-pub struct Instance {
+pub struct Instance<V: Version = Api> {
     /// The FMU this is an instance of.
-    pub fmu: &'static Fmu,
-    pub api: &'static Api,
-    pub c: fmi2Component,
+    pub fmu: &'static Fmu<V>,
+    pub api: &'static V,
+    pub c: Handle,
     pub log: Box<Log>,
 }
 
 // SAFETY: the FMU's instances may be used from any thread, one call at a time
-// (FMI 2.0, and this FMU keeps no thread-local state); `Instance` is not `Sync`.
-unsafe impl Send for Instance {}
+// (FMI 2.0 and 3.0, and this FMU keeps no thread-local state); `Instance` is
+// not `Sync`.
+unsafe impl<V: Version> Send for Instance<V> {}
 
 impl Instance {
     /// A Co-Simulation instance with the archive's GUID and logging on.
@@ -159,21 +167,6 @@ impl Instance {
         unsafe { (self.api.fmi2EnterInitializationMode)(self.c) }
     }
 
-    pub fn exit_initialization_mode(&self) -> fmi2Status {
-        // SAFETY: a live instance.
-        unsafe { (self.api.fmi2ExitInitializationMode)(self.c) }
-    }
-
-    pub fn terminate(&self) -> fmi2Status {
-        // SAFETY: a live instance.
-        unsafe { (self.api.fmi2Terminate)(self.c) }
-    }
-
-    pub fn reset(&self) -> fmi2Status {
-        // SAFETY: a live instance.
-        unsafe { (self.api.fmi2Reset)(self.c) }
-    }
-
     pub fn do_step(&self, t: f64, h: f64) -> fmi2Status {
         // SAFETY: a live instance.
         unsafe { (self.api.fmi2DoStep)(self.c, t, h, fmi2True) }
@@ -247,64 +240,10 @@ impl Instance {
             .collect();
         self.get_reals(&vrs)
     }
-
-    /// `fmi2GetFMUstate` into a new state.
-    pub fn get_state(&self) -> (fmi2Status, fmi2FMUstate) {
-        let mut state = null_mut();
-        // SAFETY: a live instance and a place for the state.
-        let status = unsafe { (self.api.fmi2GetFMUstate)(self.c, &mut state) };
-        (status, state)
-    }
-
-    pub fn set_state(&self, state: fmi2FMUstate) -> fmi2Status {
-        // SAFETY: a live instance; the FMU checks the state.
-        unsafe { (self.api.fmi2SetFMUstate)(self.c, state) }
-    }
-
-    pub fn free_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
-        // SAFETY: a live instance; the FMU checks the state.
-        unsafe { (self.api.fmi2FreeFMUstate)(self.c, state) }
-    }
-
-    /// `fmi2SerializedFMUstateSize` and `fmi2SerializeFMUstate` of `state`.
-    pub fn serialize(&self, state: fmi2FMUstate) -> (fmi2Status, Vec<u8>) {
-        let mut size = 0usize;
-        // SAFETY: a live instance and a place for the size.
-        let status = unsafe { (self.api.fmi2SerializedFMUstateSize)(self.c, state, &mut size) };
-        if status != fmi2OK {
-            return (status, Vec::new());
-        }
-        let mut bytes = vec![0u8; size];
-        // SAFETY: a buffer of `size` bytes.
-        let status = unsafe {
-            (self.api.fmi2SerializeFMUstate)(self.c, state, bytes.as_mut_ptr().cast(), size)
-        };
-        (status, bytes)
-    }
-
-    /// `fmi2DeSerializeFMUstate` of `bytes` into a new state.
-    pub fn deserialize(&self, bytes: &[u8]) -> (fmi2Status, fmi2FMUstate) {
-        let mut state = null_mut();
-        // SAFETY: `bytes.len()` readable bytes and a place for the state.
-        let status = unsafe {
-            (self.api.fmi2DeSerializeFMUstate)(
-                self.c,
-                bytes.as_ptr().cast(),
-                bytes.len(),
-                &mut state,
-            )
-        };
-        (status, state)
-    }
 }
 
-/// The Model Exchange functions, each called with arrays of the lengths given.
+/// FMI 2.0's own Model Exchange calls.
 impl Instance {
-    pub fn enter_event_mode(&self) -> fmi2Status {
-        // SAFETY: a live instance.
-        unsafe { (self.api.fmi2EnterEventMode)(self.c) }
-    }
-
     /// `fmi2NewDiscreteStates`: the status and the event info it wrote.
     pub fn new_discrete_states(&self) -> (fmi2Status, fmi2EventInfo) {
         // Flags the FMU must overwrite: 2 is neither fmi2True nor fmi2False.
@@ -319,11 +258,6 @@ impl Instance {
         // SAFETY: a live instance and a place for the event info.
         let status = unsafe { (self.api.fmi2NewDiscreteStates)(self.c, &mut info) };
         (status, info)
-    }
-
-    pub fn enter_continuous_time_mode(&self) -> fmi2Status {
-        // SAFETY: a live instance.
-        unsafe { (self.api.fmi2EnterContinuousTimeMode)(self.c) }
     }
 
     /// `fmi2CompletedIntegratorStep`: the status, `enterEventMode` and
@@ -341,40 +275,131 @@ impl Instance {
         };
         (status, enter_event_mode, terminate)
     }
+}
 
-    pub fn set_time(&self, time: f64) -> fmi2Status {
+/// What both versions call alike: the same C signatures, reached through
+/// [`Version::shared`].
+impl<V: Version> Instance<V> {
+    pub fn exit_initialization_mode(&self) -> Status {
         // SAFETY: a live instance.
-        unsafe { (self.api.fmi2SetTime)(self.c, time) }
+        unsafe { (self.api.shared().exit_initialization_mode)(self.c) }
     }
 
-    pub fn set_continuous_states(&self, x: &[f64]) -> fmi2Status {
+    pub fn terminate(&self) -> Status {
+        // SAFETY: a live instance.
+        unsafe { (self.api.shared().terminate)(self.c) }
+    }
+
+    pub fn reset(&self) -> Status {
+        // SAFETY: a live instance.
+        unsafe { (self.api.shared().reset)(self.c) }
+    }
+
+    /// `GetFMUstate` into a new state.
+    pub fn get_state(&self) -> (Status, Handle) {
+        let mut state = null_mut();
+        let status = self.get_state_into(&mut state);
+        (status, state)
+    }
+
+    /// `GetFMUstate` into the slot `state`: a new state if it is null, else
+    /// the state it holds overwritten.
+    pub fn get_state_into(&self, state: &mut Handle) -> Status {
+        // SAFETY: a live instance and a writable slot; the FMU checks its content.
+        unsafe { (self.api.shared().get_state)(self.c, state) }
+    }
+
+    pub fn set_state(&self, state: Handle) -> Status {
+        // SAFETY: a live instance; the FMU checks the state.
+        unsafe { (self.api.shared().set_state)(self.c, state) }
+    }
+
+    pub fn free_state(&self, state: &mut Handle) -> Status {
+        // SAFETY: a live instance; the FMU checks the state.
+        unsafe { (self.api.shared().free_state)(self.c, state) }
+    }
+
+    /// `SerializedFMUstateSize` of `state`.
+    pub fn serialized_size(&self, state: Handle) -> (Status, usize) {
+        let mut size = 0usize;
+        // SAFETY: a live instance and a place for the size; the FMU checks the state.
+        let status = unsafe { (self.api.shared().serialized_size)(self.c, state, &mut size) };
+        (status, size)
+    }
+
+    /// `SerializedFMUstateSize` and `SerializeFMUstate` of `state`.
+    pub fn serialize(&self, state: Handle) -> (Status, Vec<u8>) {
+        let (status, size) = self.serialized_size(state);
+        if status != fmi2OK {
+            return (status, Vec::new());
+        }
+        let mut bytes = vec![0u8; size];
+        let status = self.serialize_into(state, &mut bytes);
+        (status, bytes)
+    }
+
+    /// `SerializeFMUstate` of `state` into `bytes`, whose length is the size
+    /// announced.
+    pub fn serialize_into(&self, state: Handle, bytes: &mut [u8]) -> Status {
+        self.api.serialize_into(self.c, state, bytes)
+    }
+
+    /// `DeSerializeFMUstate` of `bytes` into a new state.
+    pub fn deserialize(&self, bytes: &[u8]) -> (Status, Handle) {
+        let mut state = null_mut();
+        let status = self.deserialize_into(bytes, &mut state);
+        (status, state)
+    }
+
+    /// `DeSerializeFMUstate` of `bytes` into the slot `state`.
+    pub fn deserialize_into(&self, bytes: &[u8], state: &mut Handle) -> Status {
+        self.api.deserialize_into(self.c, bytes, state)
+    }
+
+    pub fn enter_event_mode(&self) -> Status {
+        // SAFETY: a live instance.
+        unsafe { (self.api.shared().enter_event_mode)(self.c) }
+    }
+
+    pub fn enter_continuous_time_mode(&self) -> Status {
+        // SAFETY: a live instance.
+        unsafe { (self.api.shared().enter_continuous_time_mode)(self.c) }
+    }
+
+    pub fn set_time(&self, time: f64) -> Status {
+        // SAFETY: a live instance.
+        unsafe { (self.api.shared().set_time)(self.c, time) }
+    }
+
+    pub fn set_continuous_states(&self, x: &[f64]) -> Status {
         // SAFETY: an array of `x.len()` elements.
-        unsafe { (self.api.fmi2SetContinuousStates)(self.c, x.as_ptr(), x.len()) }
+        unsafe { (self.api.shared().set_continuous_states)(self.c, x.as_ptr(), x.len()) }
     }
 
-    /// `fmi2GetContinuousStates` into `n` elements.
-    pub fn get_continuous_states(&self, n: usize) -> (fmi2Status, Vec<f64>) {
-        self.get_reals_into(self.api.fmi2GetContinuousStates, n)
+    /// `GetContinuousStates` into `n` elements.
+    pub fn get_continuous_states(&self, n: usize) -> (Status, Vec<f64>) {
+        self.get_reals_into(self.api.shared().get_continuous_states, n)
     }
 
-    /// `fmi2GetDerivatives` into `n` elements.
-    pub fn get_derivatives(&self, n: usize) -> (fmi2Status, Vec<f64>) {
-        self.get_reals_into(self.api.fmi2GetDerivatives, n)
+    /// `GetDerivatives` (FMI 3.0: `GetContinuousStateDerivatives`) into `n`
+    /// elements.
+    pub fn get_derivatives(&self, n: usize) -> (Status, Vec<f64>) {
+        self.get_reals_into(self.api.shared().get_derivatives, n)
     }
 
-    /// `fmi2GetEventIndicators` into `n` elements.
-    pub fn get_event_indicators(&self, n: usize) -> (fmi2Status, Vec<f64>) {
-        self.get_reals_into(self.api.fmi2GetEventIndicators, n)
+    /// `GetEventIndicators` into `n` elements.
+    pub fn get_event_indicators(&self, n: usize) -> (Status, Vec<f64>) {
+        self.get_reals_into(self.api.shared().get_event_indicators, n)
     }
 
-    /// `fmi2GetNominalsOfContinuousStates` into `n` elements.
-    pub fn get_nominals_of_continuous_states(&self, n: usize) -> (fmi2Status, Vec<f64>) {
-        self.get_reals_into(self.api.fmi2GetNominalsOfContinuousStates, n)
+    /// `GetNominalsOfContinuousStates` into `n` elements.
+    pub fn get_nominals_of_continuous_states(&self, n: usize) -> (Status, Vec<f64>) {
+        self.get_reals_into(self.api.shared().get_nominals_of_continuous_states, n)
     }
 
     /// `getter`, one of the functions above, into `n` elements that are NaN
     /// until it writes them.
-    fn get_reals_into(&self, getter: RealsGetter, n: usize) -> (fmi2Status, Vec<f64>) {
+    fn get_reals_into(&self, getter: RealsGetter, n: usize) -> (Status, Vec<f64>) {
         let mut values = vec![f64::NAN; n];
         // SAFETY: an array of `n` elements.
         let status = unsafe { getter(self.c, values.as_mut_ptr(), n) };
@@ -382,61 +407,16 @@ impl Instance {
     }
 }
 
-/// The Model Exchange functions that fill an array of Reals of a given length.
-type RealsGetter = unsafe extern "C" fn(fmi2Component, *mut fmi2Real, usize) -> fmi2Status;
-
-impl Drop for Instance {
+impl<V: Version> Drop for Instance<V> {
     fn drop(&mut self) {
         // SAFETY: the instance is live and freed once.
-        unsafe { (self.api.fmi2FreeInstance)(self.c) };
+        unsafe { (self.api.shared().free_instance)(self.c) };
     }
 }
 
 /// The calls the scenario and the fuzz targets make with buffers and slots
 /// of their own.
 impl Instance {
-    /// `fmi2GetFMUstate` into the slot `state`: a new state if it is null,
-    /// else the state it holds overwritten.
-    pub fn get_state_into(&self, state: &mut fmi2FMUstate) -> fmi2Status {
-        // SAFETY: a live instance and a writable slot; the FMU checks its content.
-        unsafe { (self.api.fmi2GetFMUstate)(self.c, state) }
-    }
-
-    /// `fmi2SerializedFMUstateSize` of `state`.
-    pub fn serialized_size(&self, state: fmi2FMUstate) -> (fmi2Status, usize) {
-        let mut size = 0usize;
-        // SAFETY: a live instance and a place for the size; the FMU checks the state.
-        let status = unsafe { (self.api.fmi2SerializedFMUstateSize)(self.c, state, &mut size) };
-        (status, size)
-    }
-
-    /// `fmi2SerializeFMUstate` of `state` into `bytes`, whose length is the
-    /// size announced.
-    pub fn serialize_into(&self, state: fmi2FMUstate, bytes: &mut [u8]) -> fmi2Status {
-        // SAFETY: a live instance and `bytes.len()` writable bytes.
-        unsafe {
-            (self.api.fmi2SerializeFMUstate)(
-                self.c,
-                state,
-                bytes.as_mut_ptr().cast::<fmi2Byte>(),
-                bytes.len(),
-            )
-        }
-    }
-
-    /// `fmi2DeSerializeFMUstate` of `bytes` into the slot `state`.
-    pub fn deserialize_into(&self, bytes: &[u8], state: &mut fmi2FMUstate) -> fmi2Status {
-        // SAFETY: `bytes.len()` readable bytes and a writable slot.
-        unsafe {
-            (self.api.fmi2DeSerializeFMUstate)(
-                self.c,
-                bytes.as_ptr().cast::<fmi2Byte>(),
-                bytes.len(),
-                state,
-            )
-        }
-    }
-
     /// `fmi2GetDirectionalDerivative` of `unknowns` along the seed `seed` of
     /// `knowns`, into `derivatives`.
     pub fn get_directional_derivative(

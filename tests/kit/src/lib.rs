@@ -21,9 +21,12 @@
 // that is what the tests check, so these calls are safe functions.
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
+pub mod c_api;
 pub mod call_sequence;
 pub mod fmi2;
+pub mod fmi3;
 pub mod instance;
+pub mod instance3;
 pub mod logger;
 pub mod model_description;
 pub mod package;
@@ -31,7 +34,10 @@ pub mod scenario;
 
 pub use fmi2::*;
 pub use instance::Instance;
+pub use instance3::Instance3;
 pub use logger::{Log, Message, callbacks, text};
 pub use model_description::{ModelDescription, Variable};
-pub use package::{Fmu, api, fmu_path, model, ni, nx, packaged, packaged_file, vr};
+pub use package::{
+    Fmu, Fmu3, api, fmu_path, fmu3_path, model, ni, nx, packaged, packaged_file, packaged3, vr,
+};
 pub use proptest;

@@ -1,5 +1,8 @@
 //! The recording logger: every message an instance logs, with its status,
-//! category and text, for the tests to check what a refusal said.
+//! category and text, for the tests to check what a refusal said. One [`Log`]
+//! serves both versions: FMI 2.0's variadic logger ([`callbacks`]) and FMI
+//! 3.0's `fmi3LogMessageCallback` ([`fmi3_logger`], with [`environment`]);
+//! the statuses of both versions agree from OK (0) to Fatal (4).
 
 use std::ffi::{CStr, c_char, c_void};
 use std::sync::{Mutex, PoisonError};
@@ -7,6 +10,7 @@ use std::sync::{Mutex, PoisonError};
 use crate::fmi2::{
     fmi2CallbackFunctions, fmi2CallbackLogger, fmi2Error, fmi2Status, fmi2String, fmi2Warning,
 };
+use crate::fmi3::{fmi3InstanceEnvironment, fmi3LogMessageCallback, fmi3Status, fmi3String};
 
 /// What the text of a message starts with when the FMU logged with a format
 /// other than `"%s"` (docs/fmu.md: it never does); the variadic arguments of
@@ -76,6 +80,19 @@ impl Log {
             .collect()
     }
 
+    /// Records one message.
+    fn push(&self, status: fmi2Status, category: *const c_char, text: String) {
+        let category = self::text(category).unwrap_or_default();
+        self.0
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .push(Message {
+                status,
+                category,
+                text,
+            });
+    }
+
     fn with_status(&self, status: fmi2Status) -> Vec<String> {
         self.messages()
             .into_iter()
@@ -111,14 +128,33 @@ unsafe extern "C" fn record(
     } else {
         format!("{FORMAT_VIOLATION}: the format was {:?}", text(format))
     };
-    log.0
-        .lock()
-        .unwrap_or_else(PoisonError::into_inner)
-        .push(Message {
-            status,
-            category: text(category).unwrap_or_default(),
-            text: formatted,
-        });
+    log.push(status, category, formatted);
+}
+
+/// FMI 3.0's logger: the message is the text itself. Every string is read to
+/// its end, so that valgrind checks every byte of it.
+unsafe extern "C" fn record_fmi3(
+    environment: fmi3InstanceEnvironment,
+    status: fmi3Status,
+    category: fmi3String,
+    message: fmi3String,
+) {
+    // SAFETY: the environment is the `Log` of the instance (see
+    // `environment`), which outlives it.
+    let log = unsafe { &*environment.cast::<Log>() };
+    log.push(status, category, text(message).unwrap_or_default());
+}
+
+/// The FMI 3.0 logger that records into the `Log` given as the instance
+/// environment ([`environment`]).
+pub fn fmi3_logger() -> fmi3LogMessageCallback {
+    record_fmi3
+}
+
+/// `log` as the instance environment of an FMI 3.0 instance whose logger is
+/// [`fmi3_logger`]; `log` must outlive the instance.
+pub fn environment(log: &Log) -> fmi3InstanceEnvironment {
+    std::ptr::from_ref(log).cast_mut().cast::<c_void>()
 }
 
 /// Callbacks whose logger records into `log`, which must outlive the
@@ -151,6 +187,6 @@ pub fn callbacks(log: &Log) -> fmi2CallbackFunctions {
         allocateMemory: None,
         freeMemory: None,
         stepFinished: None,
-        componentEnvironment: std::ptr::from_ref(log).cast_mut().cast::<c_void>(),
+        componentEnvironment: environment(log),
     }
 }

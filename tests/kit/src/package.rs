@@ -3,31 +3,36 @@
 //! targets, the FMU crate linked into the program with the repository's
 //! model description.
 //!
-//! The archive is `$SINGLETRACK_FMU`, or else `target/fmu/SingleTrack.fmu`,
-//! which `cargo xtask fmu` builds. Its binary is unpacked into the system's
-//! temporary folder, loaded, and the file removed.
+//! The FMI 2.0 archive is `$SINGLETRACK_FMU`, or else
+//! `target/fmu/SingleTrack.fmu`; the FMI 3.0 archive `$SINGLETRACK_FMU3`, or
+//! else `target/fmu/SingleTrack-fmi3.fmu`; `cargo xtask fmu` builds both.
+//! The binary is unpacked into the system's temporary folder, loaded, and the
+//! file removed.
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use crate::c_api::Version;
 use crate::fmi2::Api;
-use crate::model_description::{self, ModelDescription};
+use crate::fmi3;
+use crate::model_description::ModelDescription;
 
-/// The binary of this platform inside the archive.
-pub const BINARY_IN_ARCHIVE: &str = "binaries/linux64/SingleTrack.so";
-
-/// An FMU's functions and what its model description says.
+/// An FMU's functions, of FMI version `V` (FMI 2.0 unless said), and what its
+/// model description says.
 #[derive(Debug)]
-pub struct Fmu {
-    pub api: Api,
+pub struct Fmu<V: Version = Api> {
+    pub api: V,
     pub model: ModelDescription,
 }
 
-impl Fmu {
+/// The FMI 3.0 FMU.
+pub type Fmu3 = Fmu<fmi3::Api>;
+
+impl<V: Version> Fmu<V> {
     /// The FMU packed in the archive at `archive`: its binary loaded, its
     /// model description read.
-    pub fn open(archive: &Path) -> Result<Fmu, String> {
+    pub fn open(archive: &Path) -> Result<Fmu<V>, String> {
         let xml =
             String::from_utf8(archive_file(archive, "modelDescription.xml")?).map_err(|e| {
                 format!(
@@ -35,30 +40,30 @@ impl Fmu {
                     archive.display()
                 )
             })?;
-        let binary = archive_file(archive, BINARY_IN_ARCHIVE)?;
+        let binary = archive_file(archive, V::BINARY_IN_ARCHIVE)?;
         let directory = std::env::temp_dir().join("singletrack-test-kit");
         std::fs::create_dir_all(&directory)
             .map_err(|e| format!("cannot create {}: {e}", directory.display()))?;
-        // One file per process: test binaries may run at once.
-        let path = directory.join(format!("SingleTrack-{}.so", std::process::id()));
+        // One file per process and version: test binaries may run at once.
+        let version = V::NAME.replace([' ', '.'], "");
+        let path = directory.join(format!("SingleTrack-{version}-{}.so", std::process::id()));
         std::fs::write(&path, binary)
             .map_err(|e| format!("cannot unpack the binary to {}: {e}", path.display()))?;
-        let api = Api::load(&path);
+        let api = V::load(&path);
         // The loaded library stays mapped; the file is no longer needed.
         let _ = std::fs::remove_file(&path);
-        Ok(Fmu {
-            api: api?,
-            model: model_description::parse(&xml),
-        })
+        let model =
+            V::model_description(&xml).map_err(|e| format!("{}: {e}", archive.display()))?;
+        Ok(Fmu { api: api?, model })
     }
 
     /// The FMU crate linked into this program, described by the repository's
     /// `modelDescription/modelDescription.xml`, from which it was built.
     #[cfg(feature = "linked")]
-    pub fn linked() -> Fmu {
+    pub fn linked() -> Fmu<V> {
         Fmu {
-            api: Api::linked(),
-            model: model_description::parse(include_str!(
+            api: V::linked(),
+            model: crate::model_description::parse(include_str!(
                 "../../../modelDescription/modelDescription.xml"
             )),
         }
@@ -73,11 +78,20 @@ pub fn fmu_path() -> PathBuf {
     }
 }
 
+/// Where the packaged FMI 3.0 FMU is: `$SINGLETRACK_FMU3`, else
+/// `target/fmu/SingleTrack-fmi3.fmu`.
+pub fn fmu3_path() -> PathBuf {
+    match std::env::var_os("SINGLETRACK_FMU3") {
+        Some(path) => PathBuf::from(path),
+        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu/SingleTrack-fmi3.fmu"),
+    }
+}
+
 /// The entry `name` of the archive at `archive`.
 pub fn archive_file(archive: &Path, name: &str) -> Result<Vec<u8>, String> {
     let file = std::fs::File::open(archive).map_err(|e| {
         format!(
-            "no FMU at {}: {e}; run `cargo xtask fmu` first (or set SINGLETRACK_FMU)",
+            "no FMU at {}: {e}; run `cargo xtask fmu` first (or set SINGLETRACK_FMU or SINGLETRACK_FMU3)",
             archive.display()
         )
     })?;
@@ -99,10 +113,23 @@ pub fn packaged() -> &'static Fmu {
     PACKAGED.get_or_init(|| Fmu::open(&fmu_path()).unwrap_or_else(|e| panic!("{e}")))
 }
 
+/// The packaged FMI 3.0 FMU of [`fmu3_path`], opened once per process.
+pub fn packaged3() -> &'static Fmu3 {
+    static PACKAGED: OnceLock<Fmu3> = OnceLock::new();
+    PACKAGED.get_or_init(|| Fmu::open(&fmu3_path()).unwrap_or_else(|e| panic!("{e}")))
+}
+
 /// The FMU crate linked into this program, set up once per process.
 #[cfg(feature = "linked")]
 pub fn linked() -> &'static Fmu {
     static LINKED: OnceLock<Fmu> = OnceLock::new();
+    LINKED.get_or_init(Fmu::linked)
+}
+
+/// The FMU crate linked into this program, through its FMI 3.0 functions.
+#[cfg(feature = "linked")]
+pub fn linked3() -> &'static Fmu3 {
+    static LINKED: OnceLock<Fmu3> = OnceLock::new();
     LINKED.get_or_init(Fmu::linked)
 }
 
