@@ -7,6 +7,8 @@ mod raw;
 mod bad_arguments;
 mod exports;
 mod extremes;
+mod fmi3_derivatives;
+mod fmi3_state_machine;
 mod properties;
 mod state_machine;
 mod state_machine_me;

@@ -274,18 +274,14 @@ impl Version for Api {
     }
 }
 
-/// The variables that FMI 3.0 declares as an `Enumeration` (read and written
-/// through `fmi3GetInt64`/`fmi3SetInt64`) where FMI 2.0 declares an
-/// `Integer`: the tyre model, whose codes are the items of `TyreModel`.
-pub const ENUMERATIONS: [&str; 1] = ["tyreModel"];
-
 /// The FMI 3.0 type of a variable of the (FMI 2.0) description: `Float64`
-/// for a `Real`, `Enumeration` for the [`ENUMERATIONS`], `Int32` for the
-/// other `Integer`s.
+/// for a `Real`, `Enumeration` for an `Integer` annotated as one (read and
+/// written through `fmi3GetInt64`/`fmi3SetInt64`), `Int32` for the other
+/// `Integer`s.
 pub fn fmi3_type(variable: &crate::model_description::Variable) -> &'static str {
     match variable.kind.as_str() {
         "Real" => "Float64",
-        "Integer" if ENUMERATIONS.contains(&variable.name.as_str()) => "Enumeration",
+        "Integer" if variable.enumeration.is_some() => "Enumeration",
         "Integer" => "Int32",
         "Enumeration" => "Enumeration",
         "Boolean" => "Boolean",

@@ -17,6 +17,12 @@ pub struct Variable {
     pub nominal: Option<f64>,
     /// For a state derivative: the index (from 1) of the state it is the derivative of.
     pub derivative: Option<usize>,
+    /// For an event indicator: its index (from 0) among the event indicators,
+    /// from the project's annotation.
+    pub event_indicator: Option<usize>,
+    /// For an Integer that FMI 3.0 declares as an Enumeration: the type of
+    /// its items, from the project's annotation.
+    pub enumeration: Option<String>,
 }
 
 /// What a `modelDescription.xml` says.
@@ -80,6 +86,18 @@ impl ModelDescription {
             .map(|(_, value)| value.as_str())
     }
 
+    /// The event-indicator variables, in the order of their indices (FMI
+    /// 3.0's `<EventIndicator>` elements, and `fmi3GetEventIndicators`).
+    pub fn event_indicators(&self) -> Vec<&Variable> {
+        let mut indicators: Vec<&Variable> = self
+            .variables
+            .iter()
+            .filter(|v| v.event_indicator.is_some())
+            .collect();
+        indicators.sort_by_key(|v| v.event_indicator);
+        indicators
+    }
+
     /// The variables with this causality, in the order of the description.
     pub fn with_causality<'a>(&'a self, causality: &'a str) -> impl Iterator<Item = &'a Variable> {
         self.variables
@@ -109,6 +127,8 @@ pub fn parse(xml: &str) -> ModelDescription {
                 max: attributes.max_number(),
                 nominal: attributes.nominal_number(),
                 derivative: variable.derivative,
+                event_indicator: variable.event_indicator,
+                enumeration: variable.enumeration.clone(),
             }
         })
         .collect();
