@@ -28,13 +28,13 @@ const POINTS: usize = 200;
 /// magnitudes of their terms: both are the same products, summed in another
 /// order, and a few rounding errors of each apart.
 const ROUNDING: f64 = 1e-12;
-/// The automatic derivatives agree with central differences to this,
-/// relative to the magnitude of the row's terms: the truncation error of a
-/// central difference with a relative step of 1e-5 is about 1e-10 of the
-/// second derivative, its rounding error about 1e-11.
+/// The automatic derivatives agree with the extrapolated central
+/// differences to this, relative to the magnitude of the row's terms: with a
+/// relative step of 1e-3 the truncation error is of order 1e-12 of the fifth
+/// derivative, the rounding error of order 1e-13 of the value.
 const DIFFERENCE: f64 = 1e-6;
 /// The step of a central difference, relative to the known's scale.
-const RELATIVE_STEP: f64 = 1e-5;
+const RELATIVE_STEP: f64 = 1e-3;
 
 /// A small deterministic generator (SplitMix64): the same points every run.
 struct Random(u64);
@@ -68,8 +68,9 @@ fn random_state(random: &mut Random) -> [(&'static str, f64); 6] {
     ]
 }
 
-/// Random Real inputs within their declared ranges (the wind to a quarter of
-/// its range, a storm already).
+/// Random Real inputs within their declared ranges, a hundredth of the range
+/// away from either end so that the differences stay inside (the wind to a
+/// quarter of its range, a storm already).
 fn random_inputs(model: &ModelDescription, random: &mut Random) -> Vec<(String, f64)> {
     real_inputs(model)
         .map(|input| {
@@ -79,7 +80,8 @@ fn random_inputs(model: &ModelDescription, random: &mut Random) -> Vec<(String, 
             } else {
                 (lo, hi)
             };
-            (input.name.clone(), random.uniform(lo, hi))
+            let margin = (hi - lo) / 100.0;
+            (input.name.clone(), random.uniform(lo + margin, hi - margin))
         })
         .collect()
 }
@@ -168,7 +170,24 @@ impl Point<'_> {
         values
     }
 
-    /// The Jacobian by central differences, column by column.
+    /// The central difference of the unknowns along the known `j` with the
+    /// step `h`, the known set back afterwards.
+    fn central(&self, j: usize, h: f64, states: &mut [f64]) -> Vec<f64> {
+        self.set(j, self.values[j] + h, states);
+        let plus = self.unknowns_now();
+        self.set(j, self.values[j] - h, states);
+        let minus = self.unknowns_now();
+        self.set(j, self.values[j], states);
+        plus.iter()
+            .zip(&minus)
+            .map(|(p, m)| (p - m) / (2.0 * h))
+            .collect()
+    }
+
+    /// The Jacobian by central differences, column by column, each
+    /// extrapolated from the steps `h` and `h/2` (Richardson: the error of
+    /// `(4 D(h/2) − D(h))/3` is of order `h⁴`, which lets `h` be large enough
+    /// that rounding stays small where the tyre curves bend sharply).
     fn differences(&self) -> Vec<Vec<f64>> {
         let nx = self.fmu.fmu.model.derivatives.len();
         let (status, mut states) = if self.knowns.iter().any(|k| matches!(k, Known::State(_))) {
@@ -180,14 +199,11 @@ impl Point<'_> {
         (0..self.knowns.len())
             .map(|j| {
                 let h = RELATIVE_STEP * self.scales[j];
-                self.set(j, self.values[j] + h, &mut states);
-                let plus = self.unknowns_now();
-                self.set(j, self.values[j] - h, &mut states);
-                let minus = self.unknowns_now();
-                self.set(j, self.values[j], &mut states);
-                plus.iter()
-                    .zip(&minus)
-                    .map(|(p, m)| (p - m) / (2.0 * h))
+                let coarse = self.central(j, h, &mut states);
+                let fine = self.central(j, h / 2.0, &mut states);
+                fine.iter()
+                    .zip(&coarse)
+                    .map(|(f, c)| (4.0 * f - c) / 3.0)
                     .collect()
             })
             .collect()

@@ -256,8 +256,9 @@ fn settle(fmu: &Instance3) {
     panic!("the event iteration did not settle in 10 rounds");
 }
 
-/// Calls `function` once on `fmu` with valid arguments and returns its status.
-fn call(function: &str, fmu: &Instance3, interface: Interface) -> fmi3Status {
+/// Calls `function` once on `fmu`, whose time is `time`, with valid
+/// arguments and returns its status.
+fn call(function: &str, fmu: &Instance3, time: f64, interface: Interface) -> fmi3Status {
     let model = &fmu.fmu.model;
     let nx = model.derivatives.len();
     let ni = model.event_indicators().len();
@@ -347,13 +348,17 @@ fn call(function: &str, fmu: &Instance3, interface: Interface) -> fmi3Status {
         }
         "fmi3SetTime" => fmu.set_time(0.0),
         "fmi3SetContinuousStates" => {
-            let (status, x) = fmu.get_continuous_states(nx);
-            assert_eq!(status, fmi3OK, "fmi3GetContinuousStates, for {function}");
+            // The start values, which are valid states.
+            let x: Vec<f64> = model
+                .continuous_states()
+                .iter()
+                .map(|s| s.start.unwrap_or(0.0))
+                .collect();
             fmu.set_continuous_states(&x)
         }
         "fmi3CompletedIntegratorStep" => fmu.completed_integrator_step().0,
         "fmi3EnterStepMode" => fmu.enter_step_mode(),
-        "fmi3DoStep" => fmu.do_step(0.0, 0.01).0,
+        "fmi3DoStep" => fmu.do_step(time, 0.01).0,
         "fmi3GetOutputDerivatives" => fmu.output_derivatives(&outputs, &[1]).0,
         "fmi3EnterConfigurationMode" => fmu.enter_configuration_mode(),
         "fmi3ExitConfigurationMode" => fmu.exit_configuration_mode(),
@@ -403,7 +408,12 @@ fn check(interface: Interface) {
         for (function, _) in TABLE {
             let fmu = interface.reach(state, route);
             let seen = fmu.log.len();
-            let status = call(function, &fmu, interface);
+            let time = if route.ends_with("after a step") {
+                0.01
+            } else {
+                0.0
+            };
+            let status = call(function, &fmu, time, interface);
             calls += 1;
             let expected = expected(function, state, interface);
             if let Err(failure) = judge(function, expected, status, &fmu, seen) {

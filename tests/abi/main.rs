@@ -7,6 +7,7 @@ mod raw;
 mod bad_arguments;
 mod exports;
 mod extremes;
+mod fmi3_bad_arguments;
 mod fmi3_derivatives;
 mod fmi3_state_machine;
 mod properties;
