@@ -1,9 +1,11 @@
 //! The packaged FMU through the `fmi` crate's FMI 2.0 importer: Co-Simulation
-//! and Model Exchange runs against the independent reference of `common`.
+//! and Model Exchange runs against the independent reference of `common`;
+//! and the FMI 3.0 archive through its FMI 3.0 importer, against FMI 2.0.
 //! (The calls the FMU refuses are tested over the raw C symbols, in
 //! tests/abi/bad_arguments.rs.)
 
 mod common;
 
 mod cosimulation;
+mod fmi3;
 mod model_exchange;

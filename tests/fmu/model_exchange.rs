@@ -9,7 +9,7 @@
 use std::sync::Arc;
 
 use crate::common::reference::{self, Inputs, MODEL_TABLE, TyreModel};
-use crate::common::{CORNERING, STATES, Slave, Status, assert_close, model, vr};
+use crate::common::{CORNERING, Integrated, STATES, Slave, Status, assert_close, model, vr};
 use fmi::EventFlags;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{Common, FmuState, InstanceME, ModelExchange};
@@ -20,7 +20,7 @@ use fmi::traits::FmiStatus;
 const NOMINALS: [f64; 6] = [1.0, 1.0, 10.0, 0.1, 0.1, 0.1];
 
 /// One Model Exchange instance and the import it came from.
-struct Model {
+pub(crate) struct Model {
     // Declared before `_import`, so dropped (and its library unloaded)
     // before the unpacked FMU is deleted.
     instance: InstanceME,
@@ -43,7 +43,7 @@ impl Model {
     /// Initialised with the DefaultExperiment and the given start values or
     /// inputs, its first event iteration done: in continuous-time mode at
     /// the start time.
-    fn simulating(name: &str, start: &[(&str, f64)]) -> Model {
+    pub(crate) fn simulating(name: &str, start: &[(&str, f64)]) -> Model {
         let mut model = Model::instantiate(name);
         let (tolerance, t0) = (
             crate::common::default_tolerance(),
@@ -68,7 +68,7 @@ impl Model {
     }
 
     /// Sets a Real or an Integer variable by name.
-    fn set(&mut self, name: &str, value: f64) -> Status {
+    pub(crate) fn set(&mut self, name: &str, value: f64) -> Status {
         if crate::common::is_real(name) {
             self.instance.set_real(&[vr(name)], &[value]).into()
         } else {
@@ -146,48 +146,6 @@ impl Model {
         assert_eq!(status, Status::Ok, "fmi2EnterContinuousTimeMode");
     }
 
-    /// The derivative at time `t` and states `x`, as a solver evaluates it.
-    fn f(&mut self, t: f64, x: &[f64; 6]) -> [f64; 6] {
-        self.set_time(t);
-        self.set_states(x);
-        self.derivatives()
-    }
-
-    /// One classical RK4 step of `h` from `t`, its end state set and the
-    /// step completed; the end state.
-    fn rk4_step(&mut self, t: f64, h: f64) -> [f64; 6] {
-        let x = self.states();
-        let axpy = |a: f64, k: &[f64; 6]| -> [f64; 6] { std::array::from_fn(|i| x[i] + a * k[i]) };
-        let k1 = self.f(t, &x);
-        let k2 = self.f(t + h / 2.0, &axpy(h / 2.0, &k1));
-        let k3 = self.f(t + h / 2.0, &axpy(h / 2.0, &k2));
-        let k4 = self.f(t + h, &axpy(h, &k3));
-        let end: [f64; 6] =
-            std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
-        self.set_time(t + h);
-        self.set_states(&end);
-        let (mut enter_event_mode, mut terminate) = (true, true);
-        let status: Status = self
-            .instance
-            .completed_integrator_step(true, &mut enter_event_mode, &mut terminate)
-            .into();
-        assert_eq!(status, Status::Ok, "fmi2CompletedIntegratorStep");
-        assert!(
-            !enter_event_mode && !terminate,
-            "the model has no step events"
-        );
-        end
-    }
-
-    /// `n` RK4 steps of `h` from `t`; the end time.
-    fn rk4(&mut self, mut t: f64, h: f64, n: usize) -> f64 {
-        for _ in 0..n {
-            self.rk4_step(t, h);
-            t += h;
-        }
-        t
-    }
-
     fn save(&mut self) -> FmuState {
         self.instance
             .get_fmu_state()
@@ -210,6 +168,34 @@ impl Model {
     /// which must succeed.
     fn directional_derivative(&mut self, unknown: &str, known: &str) -> f64 {
         crate::common::directional_derivative(&self.instance, unknown, known)
+    }
+}
+
+impl Integrated for Model {
+    fn states(&mut self) -> [f64; 6] {
+        Model::states(self)
+    }
+
+    fn set_time(&mut self, t: f64) {
+        Model::set_time(self, t);
+    }
+
+    fn set_states(&mut self, x: &[f64; 6]) {
+        Model::set_states(self, x);
+    }
+
+    fn derivatives(&mut self) -> [f64; 6] {
+        Model::derivatives(self)
+    }
+
+    fn completed_integrator_step(&mut self) -> (bool, bool) {
+        let (mut enter_event_mode, mut terminate) = (true, true);
+        let status: Status = self
+            .instance
+            .completed_integrator_step(true, &mut enter_event_mode, &mut terminate)
+            .into();
+        assert_eq!(status, Status::Ok, "fmi2CompletedIntegratorStep");
+        (enter_event_mode, terminate)
     }
 }
 

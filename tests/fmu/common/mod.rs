@@ -424,3 +424,52 @@ pub fn assert_close(what: &str, got: f64, expected: f64, rel: f64, abs: f64) {
         "{what}: expected {expected:.15e}, got {got:.15e}; error {error:.3e} > allowed {allowed:.3e}"
     );
 }
+
+/// A Model Exchange instance of either FMI version as an explicit solver
+/// drives it: the calls it makes, and the classical RK4 step over them.
+pub trait Integrated {
+    fn states(&mut self) -> [f64; 6];
+    fn set_time(&mut self, t: f64);
+    fn set_states(&mut self, x: &[f64; 6]);
+    fn derivatives(&mut self) -> [f64; 6];
+    /// `CompletedIntegratorStep`, which must succeed: `enterEventMode` and
+    /// `terminateSimulation`.
+    fn completed_integrator_step(&mut self) -> (bool, bool);
+
+    /// The derivative at time `t` and states `x`, as a solver evaluates it.
+    fn f(&mut self, t: f64, x: &[f64; 6]) -> [f64; 6] {
+        self.set_time(t);
+        self.set_states(x);
+        self.derivatives()
+    }
+
+    /// One classical RK4 step of `h` from `t`, its end state set and the
+    /// step completed; the end state.
+    fn rk4_step(&mut self, t: f64, h: f64) -> [f64; 6] {
+        let x = self.states();
+        let axpy = |a: f64, k: &[f64; 6]| -> [f64; 6] { std::array::from_fn(|i| x[i] + a * k[i]) };
+        let k1 = self.f(t, &x);
+        let k2 = self.f(t + h / 2.0, &axpy(h / 2.0, &k1));
+        let k3 = self.f(t + h / 2.0, &axpy(h / 2.0, &k2));
+        let k4 = self.f(t + h, &axpy(h, &k3));
+        let end: [f64; 6] =
+            std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        self.set_time(t + h);
+        self.set_states(&end);
+        let (enter_event_mode, terminate) = self.completed_integrator_step();
+        assert!(
+            !enter_event_mode && !terminate,
+            "the model has no step events"
+        );
+        end
+    }
+
+    /// `n` RK4 steps of `h` from `t`; the end time.
+    fn rk4(&mut self, mut t: f64, h: f64, n: usize) -> f64 {
+        for _ in 0..n {
+            self.rk4_step(t, h);
+            t += h;
+        }
+        t
+    }
+}
