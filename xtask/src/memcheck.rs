@@ -1,10 +1,12 @@
 //! `cargo xtask memcheck [--cycles N]`: the test kit's scenario (`tests/kit`,
-//! its `memcheck-loop` binary, which calls every function of both interfaces)
-//! run under valgrind's memcheck, which fails on memory that the FMU leaks and
-//! on any invalid memory access or use of uninitialised memory.
+//! its `memcheck-loop` binary, which calls every function of both interfaces
+//! of FMI 2.0 and every function of FMI 3.0 in each cycle) run under
+//! valgrind's memcheck, which fails on memory that the FMU leaks and on any
+//! invalid memory access or use of uninitialised memory.
 //!
 //! The loop is built with cargo and loads the binary of the packaged FMU from
-//! the archive. Valgrind's own output
+//! each archive: the FMI 2.0 one it is given, and the FMI 3.0 one
+//! (`$SINGLETRACK_FMU3`, else the one `cargo xtask fmu` writes). Valgrind's own output
 //! goes to `target/memcheck/valgrind.log`; its summaries are parsed from there
 //! and printed, and the whole log is printed when the check fails.
 
@@ -92,7 +94,17 @@ pub fn parse_options(arguments: &[&str], default_cycles: u64) -> Result<Options,
     Ok(options)
 }
 
-/// Runs the loop for `cycles` cycles on the FMU at `archive` under valgrind,
+/// The FMI 3.0 archive: `$SINGLETRACK_FMU3`, else the one `cargo xtask fmu`
+/// writes.
+fn fmi3_archive(workspace: &Workspace) -> Result<PathBuf, String> {
+    match env::var_os(crate::packaged_fmu::FMU3_VARIABLE) {
+        Some(path) => Ok(PathBuf::from(path)),
+        None => crate::package::fmi3_archive_path(workspace),
+    }
+}
+
+/// Runs the loop for `cycles` cycles on the FMUs of `archive` (and
+/// [`fmi3_archive`]) under valgrind,
 /// prints valgrind's summaries, and fails on any leak or memory error.
 /// Returns a one-line account for the test suite's summary.
 pub fn run(workspace: &Workspace, archive: &Path, cycles: u64) -> Result<String, String> {
@@ -100,11 +112,17 @@ pub fn run(workspace: &Workspace, archive: &Path, cycles: u64) -> Result<String,
         "valgrind is not installed: install Debian's `valgrind` package \
          (`cargo xtask test` installs it itself when run as root)",
     )?;
-    if !archive.is_file() {
-        return Err(format!(
-            "no FMU at {}: run `cargo xtask fmu` first (or set SINGLETRACK_FMU)",
-            archive.display()
-        ));
+    let archive3 = fmi3_archive(workspace)?;
+    for (path, variable) in [
+        (archive, "SINGLETRACK_FMU"),
+        (archive3.as_path(), "SINGLETRACK_FMU3"),
+    ] {
+        if !path.is_file() {
+            return Err(format!(
+                "no FMU at {}: run `cargo xtask fmu` first (or set {variable})",
+                path.display()
+            ));
+        }
     }
     let log = workspace.memcheck_log();
     if let Some(folder) = log.parent() {
@@ -117,7 +135,9 @@ pub fn run(workspace: &Workspace, archive: &Path, cycles: u64) -> Result<String,
         .args(valgrind_arguments(&log))
         .arg(driver)
         .args(["--cycles", &cycles.to_string(), "--fmu"])
-        .arg(archive);
+        .arg(archive)
+        .arg("--fmu3")
+        .arg(&archive3);
     let started = Instant::now();
     let status = process::run_for_status(&mut command)?;
     let elapsed = started.elapsed().as_secs_f64();

@@ -50,10 +50,13 @@
 use std::ffi::c_int;
 use std::ptr::null_mut;
 
+use crate::c_api::{Handle, Status, Version};
 use crate::fmi2::*;
 use crate::instance::Instance;
 use crate::logger::{FORMAT_VIOLATION, Message};
-use crate::package::Fmu;
+use crate::package::{Fmu, Fmu3};
+
+mod fmi3;
 
 /// Communication steps per run of an instance.
 pub const STEPS: usize = 5;
@@ -89,6 +92,9 @@ pub struct Tally {
     pub refused_calls: u64,
     pub messages: u64,
     pub message_bytes: u64,
+    /// The FMI 3.0 instances, and the FMI 3.0 functions each cycle called.
+    pub fmi3_instances: u64,
+    pub fmi3_functions: usize,
 }
 
 impl std::fmt::Display for Tally {
@@ -98,7 +104,8 @@ impl std::fmt::Display for Tally {
             "{} cycles: {} instances ({} Model Exchange), {} communication steps, {} Euler \
              steps, {} events, {} directional derivatives, {} FMU states created \
              ({} freed by fmi2FreeFMUstate, {} left to fmi2FreeInstance), {} refused calls, \
-             {} messages logged ({} bytes)",
+             {} messages logged ({} bytes); {} FMI 3.0 instances, {} FMI 3.0 functions called \
+             in each cycle",
             self.cycles,
             self.instances,
             self.model_exchange_instances,
@@ -111,7 +118,9 @@ impl std::fmt::Display for Tally {
             self.states_left_to_free_instance,
             self.refused_calls,
             self.messages,
-            self.message_bytes
+            self.message_bytes,
+            self.fmi3_instances,
+            self.fmi3_functions
         )
     }
 }
@@ -145,6 +154,8 @@ struct References {
 #[derive(Debug)]
 pub struct Scenario {
     fmu: &'static Fmu,
+    /// The FMI 3.0 FMU, whose cycle follows FMI 2.0's, if there is one.
+    fmu3: Option<&'static Fmu3>,
     references: References,
     /// The parameter `m`'s start value, set in every cycle.
     mass: f64,
@@ -213,11 +224,29 @@ impl Scenario {
             .ok_or("the parameter m has no numeric start value")?;
         Ok(Scenario {
             fmu,
+            fmu3: None,
             references,
             mass,
             cycle: 0,
             tally: Tally::default(),
         })
+    }
+
+    /// The scenario with the FMI 3.0 cycle of `fmu3` after FMI 2.0's; its
+    /// model description must have the same variables.
+    pub fn with_fmi3(mut self, fmu3: &'static Fmu3) -> Result<Scenario, String> {
+        let names = |model: &crate::ModelDescription| -> Vec<(String, u32)> {
+            model
+                .variables
+                .iter()
+                .map(|v| (v.name.clone(), v.value_reference))
+                .collect()
+        };
+        if names(&fmu3.model) != names(&self.fmu.model) {
+            return Err("the FMI 3.0 and FMI 2.0 FMUs have different variables".into());
+        }
+        self.fmu3 = Some(fmu3);
+        Ok(self)
     }
 
     /// What the cycles so far did.
@@ -237,7 +266,11 @@ impl Scenario {
         self.refused_instantiation()?;
         self.instance_lifetime()?;
         self.instance_freed_while_initializing()?;
-        self.model_exchange_lifetime()
+        self.model_exchange_lifetime()?;
+        match self.fmu3 {
+            Some(fmu3) => self.fmi3_cycle(fmu3),
+            None => Ok(()),
+        }
     }
 
     /// The GUID of another FMU: null, and a message that says why.
@@ -822,12 +855,12 @@ impl Scenario {
         }
     }
 
-    /// A call that must return `fmi2Error` and log why.
-    fn refuse(
+    /// A call that must return `fmi2Error` (`fmi3Error`) and log why.
+    fn refuse<V: Version>(
         &mut self,
-        fmu: &Instance,
+        fmu: &Instance<V>,
         what: &str,
-        call: impl FnOnce() -> fmi2Status,
+        call: impl FnOnce() -> Status,
     ) -> Result<(), String> {
         self.take_messages(fmu)?;
         let status = call();
@@ -840,7 +873,7 @@ impl Scenario {
     }
 
     /// Counts what `fmu` logged so far into the tally and empties its log.
-    fn take_messages(&mut self, fmu: &Instance) -> Result<(), String> {
+    fn take_messages<V: Version>(&mut self, fmu: &Instance<V>) -> Result<(), String> {
         self.count(&fmu.log.messages())?;
         fmu.log.clear();
         Ok(())
@@ -862,40 +895,37 @@ impl Scenario {
         Ok(())
     }
 
-    /// A new FMU state of `fmu`, left for `fmi2FreeInstance` to free.
-    fn leave_state(&mut self, fmu: &Instance, what: &str) -> Result<(), String> {
+    /// A new FMU state of `fmu`, left for `FreeInstance` to free.
+    fn leave_state<V: Version>(&mut self, fmu: &Instance<V>, what: &str) -> Result<(), String> {
         let mut left = null_mut();
         self.ok(what, fmu.get_state_into(&mut left))?;
-        self.created(left, "fmi2GetFMUstate")?;
+        self.created(left, what)?;
         self.tally.states_left_to_free_instance += 1;
         Ok(())
     }
 
     /// `taken` serialized and deserialized into a new state: the bytes and the copy.
-    fn serialized_copy(
+    fn serialized_copy<V: Version>(
         &mut self,
-        fmu: &Instance,
-        taken: fmi2FMUstate,
-    ) -> Result<(Vec<u8>, fmi2FMUstate), String> {
+        fmu: &Instance<V>,
+        taken: Handle,
+    ) -> Result<(Vec<u8>, Handle), String> {
         let (status, size) = fmu.serialized_size(taken);
-        self.ok("fmi2SerializedFMUstateSize", status)?;
+        self.ok("SerializedFMUStateSize", status)?;
         let mut bytes = vec![0_u8; size];
-        self.ok(
-            "fmi2SerializeFMUstate",
-            fmu.serialize_into(taken, &mut bytes),
-        )?;
+        self.ok("SerializeFMUState", fmu.serialize_into(taken, &mut bytes))?;
         let mut copy = null_mut();
         self.ok(
-            "fmi2DeSerializeFMUstate into a new state",
+            "DeserializeFMUState into a new state",
             fmu.deserialize_into(&bytes, &mut copy),
         )?;
-        self.created(copy, "fmi2DeSerializeFMUstate")?;
+        self.created(copy, "DeserializeFMUState")?;
         Ok((bytes, copy))
     }
 
-    fn created(&mut self, state: fmi2FMUstate, what: &str) -> Result<(), String> {
+    fn created(&mut self, state: Handle, what: &str) -> Result<(), String> {
         if state.is_null() {
-            return Err(self.at(&format!("{what} returned fmi2OK but no state")));
+            return Err(self.at(&format!("{what} returned OK but no state")));
         }
         self.tally.states_created += 1;
         Ok(())
@@ -908,7 +938,16 @@ impl Scenario {
 
 /// Runs `cycles` cycles of the scenario on `fmu`.
 pub fn run(fmu: &'static Fmu, cycles: u64) -> Result<Tally, String> {
-    let mut scenario = Scenario::new(fmu)?;
+    run_on(Scenario::new(fmu)?, cycles)
+}
+
+/// Runs `cycles` cycles of the scenario on `fmu`, each followed by the FMI
+/// 3.0 cycle on `fmu3`.
+pub fn run_both(fmu: &'static Fmu, fmu3: &'static Fmu3, cycles: u64) -> Result<Tally, String> {
+    run_on(Scenario::new(fmu)?.with_fmi3(fmu3)?, cycles)
+}
+
+fn run_on(mut scenario: Scenario, cycles: u64) -> Result<Tally, String> {
     for _ in 0..cycles {
         scenario.run_cycle()?;
     }

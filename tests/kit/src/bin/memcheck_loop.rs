@@ -1,24 +1,28 @@
 //! The loop that `cargo xtask memcheck` runs under valgrind: the kit's
-//! scenario, cycle after cycle, on the packaged FMU.
+//! scenario, cycle after cycle, on the packaged FMUs of both versions.
 //!
-//! `memcheck-loop [--cycles N] [--fmu PATH]`: N cycles (default 1000) on the
-//! archive at PATH (default `$SINGLETRACK_FMU`, else
-//! `target/fmu/SingleTrack.fmu`). Prints what the cycles did; exits with 1
-//! and the reason on the first call that answers other than expected.
+//! `memcheck-loop [--cycles N] [--fmu PATH] [--fmu3 PATH]`: N cycles
+//! (default 1000), each on the FMI 2.0 archive at `--fmu` (default
+//! `$SINGLETRACK_FMU`, else `target/fmu/SingleTrack.fmu`) and then on the FMI
+//! 3.0 archive at `--fmu3` (default `$SINGLETRACK_FMU3`, else
+//! `target/fmu/SingleTrack-fmi3.fmu`). Prints what the cycles did; exits with
+//! 1 and the reason on the first call that answers other than expected.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::OnceLock;
 
-use fmu_test_kit::{Fmu, fmu_path, scenario};
+use fmu_test_kit::{Fmu, Fmu3, fmu_path, fmu3_path, scenario};
 
 fn main() -> ExitCode {
-    // The FMU stays loaded until the process exits, reachable from here, so
-    // that valgrind's leak check at exit counts it as still reachable.
+    // The FMUs stay loaded until the process exits, reachable from here, so
+    // that valgrind's leak check at exit counts them as still reachable.
     static FMU: OnceLock<Fmu> = OnceLock::new();
-    match options().and_then(|(cycles, archive)| {
+    static FMU3: OnceLock<Fmu3> = OnceLock::new();
+    match options().and_then(|(cycles, archive, archive3)| {
         let fmu = Fmu::open(&archive)?;
-        scenario::run(FMU.get_or_init(|| fmu), cycles)
+        let fmu3 = Fmu3::open(&archive3)?;
+        scenario::run_both(FMU.get_or_init(|| fmu), FMU3.get_or_init(|| fmu3), cycles)
     }) {
         Ok(tally) => {
             println!("memcheck-loop: {tally}");
@@ -31,10 +35,11 @@ fn main() -> ExitCode {
     }
 }
 
-/// `--cycles N` and `--fmu PATH`.
-fn options() -> Result<(u64, PathBuf), String> {
+/// `--cycles N`, `--fmu PATH` and `--fmu3 PATH`.
+fn options() -> Result<(u64, PathBuf, PathBuf), String> {
     let mut cycles = 1000;
     let mut archive = fmu_path();
+    let mut archive3 = fmu3_path();
     let mut arguments = std::env::args().skip(1);
     while let Some(option) = arguments.next() {
         let value = arguments.next().ok_or(format!("{option} needs a value"))?;
@@ -50,12 +55,13 @@ fn options() -> Result<(u64, PathBuf), String> {
                     ))?;
             }
             "--fmu" => archive = PathBuf::from(value),
+            "--fmu3" => archive3 = PathBuf::from(value),
             _ => {
                 return Err(format!(
-                    "unknown option `{option}`; expected --cycles N or --fmu PATH"
+                    "unknown option `{option}`; expected --cycles N, --fmu PATH or --fmu3 PATH"
                 ));
             }
         }
     }
-    Ok((cycles, archive))
+    Ok((cycles, archive, archive3))
 }
