@@ -531,12 +531,12 @@ fn unknown_value_references_and_those_of_another_type_are_errors_and_change_noth
     steps_on(&fmu);
     let variables = model().variables.len();
     let (reals, integers) = (reals().len(), integers().len());
-    assert_eq!((variables, reals, integers), (64, 62, 2));
+    assert_eq!((variables, reals, integers), (66, 64, 2));
     // Unknown ones for all eight functions; Reals to the two Integer functions,
     // Integers to the two Real functions, everything to the four others.
     let expected = 8 * unknown.len() + 2 * reals + 2 * integers + 4 * variables + 2;
     tally.finish(expected);
-    assert_eq!(expected, 474);
+    assert_eq!(expected, 486);
 }
 
 /// "n" before a type name that starts with a vowel: "an Integer".

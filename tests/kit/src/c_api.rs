@@ -72,6 +72,70 @@ macro_rules! api {
 
 pub(crate) use api;
 
+/// Implements [`Version`] for the `Api` of the invoking module: its name,
+/// where its binary is, how its model description is read, which of its
+/// functions the [`Shared`] fields are, and its serialization functions
+/// (whose byte type is the only difference of their C signatures).
+macro_rules! version {
+    (
+        name: $name:literal,
+        binary: $binary:literal,
+        description: $description:path,
+        serialize: $serialize:ident,
+        deserialize: $deserialize:ident,
+        byte: $byte:ty,
+        shared: { $($field:ident: $function:ident,)* }
+    ) => {
+        impl $crate::c_api::Version for Api {
+            const NAME: &'static str = $name;
+            const BINARY_IN_ARCHIVE: &'static str = $binary;
+
+            fn load(path: &std::path::Path) -> Result<Api, String> {
+                Api::load(path)
+            }
+
+            #[cfg(feature = "linked")]
+            fn linked() -> Api {
+                Api::linked()
+            }
+
+            fn shared(&self) -> $crate::c_api::Shared {
+                $crate::c_api::Shared { $($field: self.$function,)* }
+            }
+
+            fn serialize_into(
+                &self,
+                c: $crate::c_api::Handle,
+                state: *mut std::ffi::c_void,
+                bytes: &mut [u8],
+            ) -> $crate::c_api::Status {
+                // SAFETY: the caller's instance and state, which the FMU
+                // checks, and `bytes.len()` writable bytes.
+                unsafe { (self.$serialize)(c, state, bytes.as_mut_ptr().cast::<$byte>(), bytes.len()) }
+            }
+
+            fn deserialize_into(
+                &self,
+                c: $crate::c_api::Handle,
+                bytes: &[u8],
+                state: &mut *mut std::ffi::c_void,
+            ) -> $crate::c_api::Status {
+                // SAFETY: the caller's instance, `bytes.len()` readable bytes
+                // and a writable slot.
+                unsafe { (self.$deserialize)(c, bytes.as_ptr().cast::<$byte>(), bytes.len(), state) }
+            }
+
+            fn model_description(
+                xml: &str,
+            ) -> Result<$crate::model_description::ModelDescription, String> {
+                $description(xml)
+            }
+        }
+    };
+}
+
+pub(crate) use version;
+
 /// An instance handle of either version (`fmi2Component`, `fmi3Instance`).
 pub type Handle = *mut c_void;
 /// A status of either version: `fmi2Status` and `fmi3Status` are C `int`s

@@ -6,9 +6,7 @@
 #![allow(non_camel_case_types, non_snake_case, non_upper_case_globals)]
 
 use std::ffi::{c_char, c_int, c_void};
-use std::path::Path;
 
-use crate::c_api::{Handle, Shared, Status, Version};
 use crate::model_description::ModelDescription;
 
 pub type fmi2Component = *mut c_void;
@@ -153,63 +151,34 @@ pub const MODEL_EXCHANGE_FUNCTIONS: [&str; 10] = [
     "fmi2GetNominalsOfContinuousStates",
 ];
 
-impl Version for Api {
-    const NAME: &'static str = "FMI 2.0";
-    const BINARY_IN_ARCHIVE: &'static str = "binaries/linux64/SingleTrack.so";
-
-    fn load(path: &Path) -> Result<Api, String> {
-        Api::load(path)
+crate::c_api::version! {
+    name: "FMI 2.0",
+    binary: "binaries/linux64/SingleTrack.so",
+    description: description,
+    serialize: fmi2SerializeFMUstate,
+    deserialize: fmi2DeSerializeFMUstate,
+    byte: fmi2Byte,
+    shared: {
+        free_instance: fmi2FreeInstance,
+        exit_initialization_mode: fmi2ExitInitializationMode,
+        terminate: fmi2Terminate,
+        reset: fmi2Reset,
+        enter_event_mode: fmi2EnterEventMode,
+        enter_continuous_time_mode: fmi2EnterContinuousTimeMode,
+        set_time: fmi2SetTime,
+        set_continuous_states: fmi2SetContinuousStates,
+        get_continuous_states: fmi2GetContinuousStates,
+        get_derivatives: fmi2GetDerivatives,
+        get_event_indicators: fmi2GetEventIndicators,
+        get_nominals_of_continuous_states: fmi2GetNominalsOfContinuousStates,
+        get_state: fmi2GetFMUstate,
+        set_state: fmi2SetFMUstate,
+        free_state: fmi2FreeFMUstate,
+        serialized_size: fmi2SerializedFMUstateSize,
     }
+}
 
-    #[cfg(feature = "linked")]
-    fn linked() -> Api {
-        Api::linked()
-    }
-
-    fn shared(&self) -> Shared {
-        Shared {
-            free_instance: self.fmi2FreeInstance,
-            exit_initialization_mode: self.fmi2ExitInitializationMode,
-            terminate: self.fmi2Terminate,
-            reset: self.fmi2Reset,
-            enter_event_mode: self.fmi2EnterEventMode,
-            enter_continuous_time_mode: self.fmi2EnterContinuousTimeMode,
-            set_time: self.fmi2SetTime,
-            set_continuous_states: self.fmi2SetContinuousStates,
-            get_continuous_states: self.fmi2GetContinuousStates,
-            get_derivatives: self.fmi2GetDerivatives,
-            get_event_indicators: self.fmi2GetEventIndicators,
-            get_nominals_of_continuous_states: self.fmi2GetNominalsOfContinuousStates,
-            get_state: self.fmi2GetFMUstate,
-            set_state: self.fmi2SetFMUstate,
-            free_state: self.fmi2FreeFMUstate,
-            serialized_size: self.fmi2SerializedFMUstateSize,
-        }
-    }
-
-    fn serialize_into(&self, c: Handle, state: *mut c_void, bytes: &mut [u8]) -> Status {
-        // SAFETY: the caller's instance and state, which the FMU checks, and
-        // `bytes.len()` writable bytes.
-        unsafe {
-            (self.fmi2SerializeFMUstate)(
-                c,
-                state,
-                bytes.as_mut_ptr().cast::<fmi2Byte>(),
-                bytes.len(),
-            )
-        }
-    }
-
-    fn deserialize_into(&self, c: Handle, bytes: &[u8], state: &mut *mut c_void) -> Status {
-        // SAFETY: the caller's instance, `bytes.len()` readable bytes and a
-        // writable slot.
-        unsafe {
-            (self.fmi2DeSerializeFMUstate)(c, bytes.as_ptr().cast::<fmi2Byte>(), bytes.len(), state)
-        }
-    }
-
-    /// The archive's own description, which is FMI 2.0's.
-    fn model_description(xml: &str) -> Result<ModelDescription, String> {
-        Ok(crate::model_description::parse(xml))
-    }
+/// The archive's own description, which is FMI 2.0's.
+fn description(xml: &str) -> Result<ModelDescription, String> {
+    Ok(crate::model_description::parse(xml))
 }

@@ -7,9 +7,7 @@
 #![allow(non_camel_case_types, non_snake_case, non_upper_case_globals)]
 
 use std::ffi::{c_char, c_int, c_void};
-use std::path::Path;
 
-use crate::c_api::{Handle, Shared, Status, Version};
 use crate::model_description::ModelDescription;
 
 pub type fmi3Instance = *mut c_void;
@@ -194,84 +192,53 @@ pub const CLOCK_FUNCTIONS: [&str; 12] = [
     "fmi3EvaluateDiscreteStates",
 ];
 
-impl Version for Api {
-    const NAME: &'static str = "FMI 3.0";
-    const BINARY_IN_ARCHIVE: &'static str = "binaries/x86_64-linux/SingleTrack.so";
-
-    fn load(path: &Path) -> Result<Api, String> {
-        Api::load(path)
+crate::c_api::version! {
+    name: "FMI 3.0",
+    binary: "binaries/x86_64-linux/SingleTrack.so",
+    description: description,
+    serialize: fmi3SerializeFMUState,
+    deserialize: fmi3DeserializeFMUState,
+    byte: fmi3Byte,
+    shared: {
+        free_instance: fmi3FreeInstance,
+        exit_initialization_mode: fmi3ExitInitializationMode,
+        terminate: fmi3Terminate,
+        reset: fmi3Reset,
+        enter_event_mode: fmi3EnterEventMode,
+        enter_continuous_time_mode: fmi3EnterContinuousTimeMode,
+        set_time: fmi3SetTime,
+        set_continuous_states: fmi3SetContinuousStates,
+        get_continuous_states: fmi3GetContinuousStates,
+        get_derivatives: fmi3GetContinuousStateDerivatives,
+        get_event_indicators: fmi3GetEventIndicators,
+        get_nominals_of_continuous_states: fmi3GetNominalsOfContinuousStates,
+        get_state: fmi3GetFMUState,
+        set_state: fmi3SetFMUState,
+        free_state: fmi3FreeFMUState,
+        serialized_size: fmi3SerializedFMUStateSize,
     }
+}
 
-    #[cfg(feature = "linked")]
-    fn linked() -> Api {
-        Api::linked()
+/// The FMI 3.0 description is generated from the single-source FMI 2.0
+/// one with the same names, value references and structure, so the kit
+/// reads that source (what its variables are called and where they are),
+/// after checking that `xml` is FMI 3.0's and carries the source's GUID
+/// as its `instantiationToken`. The `fmi` crate's importer reads the
+/// FMI 3.0 text itself (tests/fmu), and compares.
+fn description(xml: &str) -> Result<ModelDescription, String> {
+    let source = crate::model_description::parse(include_str!(
+        "../../../modelDescription/modelDescription.xml"
+    ));
+    if !xml.contains(r#"fmiVersion="3.0""#) {
+        return Err(r#"the FMI 3.0 archive's modelDescription.xml has no fmiVersion="3.0""#.into());
     }
-
-    fn shared(&self) -> Shared {
-        Shared {
-            free_instance: self.fmi3FreeInstance,
-            exit_initialization_mode: self.fmi3ExitInitializationMode,
-            terminate: self.fmi3Terminate,
-            reset: self.fmi3Reset,
-            enter_event_mode: self.fmi3EnterEventMode,
-            enter_continuous_time_mode: self.fmi3EnterContinuousTimeMode,
-            set_time: self.fmi3SetTime,
-            set_continuous_states: self.fmi3SetContinuousStates,
-            get_continuous_states: self.fmi3GetContinuousStates,
-            get_derivatives: self.fmi3GetContinuousStateDerivatives,
-            get_event_indicators: self.fmi3GetEventIndicators,
-            get_nominals_of_continuous_states: self.fmi3GetNominalsOfContinuousStates,
-            get_state: self.fmi3GetFMUState,
-            set_state: self.fmi3SetFMUState,
-            free_state: self.fmi3FreeFMUState,
-            serialized_size: self.fmi3SerializedFMUStateSize,
-        }
-    }
-
-    fn serialize_into(&self, c: Handle, state: *mut c_void, bytes: &mut [u8]) -> Status {
-        // SAFETY: the caller's instance and state, which the FMU checks, and
-        // `bytes.len()` writable bytes.
-        unsafe {
-            (self.fmi3SerializeFMUState)(
-                c,
-                state,
-                bytes.as_mut_ptr().cast::<fmi3Byte>(),
-                bytes.len(),
-            )
-        }
-    }
-
-    fn deserialize_into(&self, c: Handle, bytes: &[u8], state: &mut *mut c_void) -> Status {
-        // SAFETY: the caller's instance, `bytes.len()` readable bytes and a
-        // writable slot.
-        unsafe {
-            (self.fmi3DeserializeFMUState)(c, bytes.as_ptr().cast::<fmi3Byte>(), bytes.len(), state)
-        }
-    }
-
-    /// The FMI 3.0 description is generated from the single-source FMI 2.0
-    /// one with the same names, value references and structure, so the kit
-    /// reads that source (what its variables are called and where they are),
-    /// after checking that `xml` is FMI 3.0's and carries the source's GUID
-    /// as its `instantiationToken`. The `fmi` crate's importer reads the
-    /// FMI 3.0 text itself (tests/fmu), and compares.
-    fn model_description(xml: &str) -> Result<ModelDescription, String> {
-        let source = crate::model_description::parse(include_str!(
-            "../../../modelDescription/modelDescription.xml"
+    let token = format!(r#"instantiationToken="{}""#, source.guid);
+    if !xml.contains(&token) {
+        return Err(format!(
+            "the FMI 3.0 archive's modelDescription.xml has no {token}: it is not generated from this repository's model description"
         ));
-        if !xml.contains(r#"fmiVersion="3.0""#) {
-            return Err(
-                r#"the FMI 3.0 archive's modelDescription.xml has no fmiVersion="3.0""#.into(),
-            );
-        }
-        let token = format!(r#"instantiationToken="{}""#, source.guid);
-        if !xml.contains(&token) {
-            return Err(format!(
-                "the FMI 3.0 archive's modelDescription.xml has no {token}: it is not generated from this repository's model description"
-            ));
-        }
-        Ok(source)
     }
+    Ok(source)
 }
 
 /// The FMI 3.0 type of a variable of the (FMI 2.0) description: `Float64`

@@ -111,34 +111,28 @@ impl Instance {
     /// This fresh instance with all categories logged, initialised as
     /// [`Instance::initialized`] says.
     pub fn initialize(self, tolerance: Option<f64>, start: &[(&str, f64)]) -> Instance {
-        assert_eq!(self.set_debug_logging(true, &[]), fmi2OK);
-        assert_eq!(self.setup_experiment(tolerance, 0.0, None), fmi2OK);
-        assert_eq!(self.enter_initialization_mode(), fmi2OK);
-        for (name, value) in start {
-            let status = self.set_by_name(name, *value);
-            assert!(status == fmi2OK, "setting {name} = {value}: {status}");
-        }
-        assert_eq!(self.exit_initialization_mode(), fmi2OK);
-        self
+        self.initialize_with(
+            |fmu| {
+                [
+                    fmu.set_debug_logging(true, &[]),
+                    fmu.setup_experiment(tolerance, 0.0, None),
+                    fmu.enter_initialization_mode(),
+                ]
+            },
+            |fmu: &Instance, name: &str, value: f64| fmu.set_by_name(name, value),
+            start,
+        )
     }
 
     pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> fmi2Status {
-        let owned: Vec<CString> = categories
-            .iter()
-            .map(|c| CString::new(*c).unwrap())
-            .collect();
-        let pointers: Vec<fmi2String> = owned.iter().map(|c| c.as_ptr()).collect();
-        // SAFETY: a live instance and `pointers.len()` valid strings.
+        let categories = Categories::new(categories);
+        // SAFETY: a live instance and `categories.len()` valid strings.
         unsafe {
             (self.api.fmi2SetDebugLogging)(
                 self.c,
                 if on { fmi2True } else { fmi2False },
-                pointers.len(),
-                if pointers.is_empty() {
-                    null()
-                } else {
-                    pointers.as_ptr()
-                },
+                categories.len(),
+                categories.array(),
             )
         }
     }
@@ -242,6 +236,40 @@ impl Instance {
     }
 }
 
+/// Log categories as `SetDebugLogging` takes them: C strings and an array
+/// of pointers to them, null when there are none (as both versions require).
+pub(crate) struct Categories {
+    _owned: Vec<CString>,
+    pointers: Vec<*const std::ffi::c_char>,
+}
+
+impl Categories {
+    pub(crate) fn new(categories: &[&str]) -> Categories {
+        let owned: Vec<CString> = categories
+            .iter()
+            .map(|c| CString::new(*c).expect("no NUL"))
+            .collect();
+        let pointers = owned.iter().map(|c| c.as_ptr()).collect();
+        Categories {
+            _owned: owned,
+            pointers,
+        }
+    }
+
+    pub(crate) fn len(&self) -> usize {
+        self.pointers.len()
+    }
+
+    /// The array, valid while `self` is.
+    pub(crate) fn array(&self) -> *const *const std::ffi::c_char {
+        if self.pointers.is_empty() {
+            null()
+        } else {
+            self.pointers.as_ptr()
+        }
+    }
+}
+
 /// FMI 2.0's own Model Exchange calls.
 impl Instance {
     /// `fmi2NewDiscreteStates`: the status and the event info it wrote.
@@ -280,6 +308,34 @@ impl Instance {
 /// What both versions call alike: the same C signatures, reached through
 /// [`Version::shared`].
 impl<V: Version> Instance<V> {
+    /// An initialisation as both versions make it: `begin`, the version's
+    /// calls from logging on into initialisation mode, each of which must
+    /// answer OK; the `start` values set by `set`; `ExitInitializationMode`.
+    pub(crate) fn initialize_with<const N: usize>(
+        self,
+        begin: impl FnOnce(&Self) -> [Status; N],
+        set: impl Fn(&Self, &str, f64) -> Status,
+        start: &[(&str, f64)],
+    ) -> Self {
+        let begun = begin(&self);
+        assert_eq!(begun, [0; N], "{}: into initialisation mode", V::NAME);
+        for (name, value) in start {
+            let status = set(&self, name, *value);
+            assert!(
+                status == 0,
+                "{}: setting {name} = {value}: {status}",
+                V::NAME
+            );
+        }
+        assert_eq!(
+            self.exit_initialization_mode(),
+            0,
+            "{}: ExitInitializationMode",
+            V::NAME
+        );
+        self
+    }
+
     pub fn exit_initialization_mode(&self) -> Status {
         // SAFETY: a live instance.
         unsafe { (self.api.shared().exit_initialization_mode)(self.c) }

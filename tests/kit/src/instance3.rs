@@ -6,12 +6,25 @@ use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
 use crate::fmi3::*;
-use crate::instance::Instance;
+use crate::instance::{Categories, Instance};
 use crate::logger::{Log, Message, environment, fmi3_logger};
 use crate::package::{Fmu3, packaged3};
 
 /// An instance of the FMI 3.0 FMU.
 pub type Instance3 = Instance<Api>;
+
+/// `fmi3GetDirectionalDerivative` and `fmi3GetAdjointDerivative`.
+type DerivativeFunction = unsafe extern "C" fn(
+    fmi3Instance,
+    *const u32,
+    usize,
+    *const u32,
+    usize,
+    *const f64,
+    usize,
+    *mut f64,
+    usize,
+) -> fmi3Status;
 
 /// What `fmi3DoStep` writes besides its status.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -31,6 +44,39 @@ pub struct DiscreteStatesUpdate {
     pub values_of_continuous_states_changed: bool,
     pub next_event_time_defined: bool,
     pub next_event_time: f64,
+}
+
+/// `Instance3::$set` and `Instance3::$get`: the values of the variables
+/// `vrs` set or read through `fmi3Set<Type>` and `fmi3Get<Type>`; what a
+/// getter has not written is `$unset`.
+macro_rules! typed {
+    ($($set:ident, $get:ident: $setter:ident, $getter:ident, $type:ty, $unset:expr;)*) => {
+        impl Instance3 {
+            $(
+                pub fn $set(&self, vrs: &[u32], values: &[$type]) -> fmi3Status {
+                    // SAFETY: arrays of `vrs.len()` and `values.len()` elements.
+                    unsafe {
+                        (self.api.$setter)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len())
+                    }
+                }
+
+                pub fn $get(&self, vrs: &[u32]) -> (fmi3Status, Vec<$type>) {
+                    let mut values = vec![$unset; vrs.len()];
+                    // SAFETY: arrays of `vrs.len()` elements.
+                    let status = unsafe {
+                        (self.api.$getter)(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr(), values.len())
+                    };
+                    (status, values)
+                }
+            )*
+        }
+    };
+}
+
+typed! {
+    set_float64, get_float64: fmi3SetFloat64, fmi3GetFloat64, f64, f64::NAN;
+    set_int32, get_int32: fmi3SetInt32, fmi3GetInt32, i32, i32::MIN;
+    set_int64, get_int64: fmi3SetInt64, fmi3GetInt64, i64, i64::MIN;
 }
 
 /// The C strings of an instantiation: name, token, resource path.
@@ -138,39 +184,21 @@ impl Instance3 {
         Instance3::co_simulation(name).initialize(None, start)
     }
 
-    /// A Model Exchange instance initialised as [`Instance3::initialize`]
-    /// says: in event mode.
-    pub fn initialized_model_exchange_3(name: &str, start: &[(&str, f64)]) -> Instance3 {
-        Instance3::model_exchange(name).initialize(None, start)
-    }
-
     /// This fresh instance with all categories logged, initialised from time
     /// 0 (relative tolerance `tolerance` if given) with the `start` values set
     /// in initialisation mode.
     pub fn initialize(self, tolerance: Option<f64>, start: &[(&str, f64)]) -> Instance3 {
-        assert_eq!(self.set_debug_logging(true, &[]), fmi3OK);
-        assert_eq!(self.enter_initialization_mode(tolerance, 0.0, None), fmi3OK);
-        for (name, value) in start {
-            let status = self.set_by_name(name, *value);
-            assert!(status == fmi3OK, "setting {name} = {value}: {status}");
-        }
-        assert_eq!(self.exit_initialization_mode(), fmi3OK);
-        self
+        let logged_and_entered = move |fmu: &Instance3| {
+            let logged = fmu.set_debug_logging(true, &[]);
+            [logged, fmu.enter_initialization_mode(tolerance, 0.0, None)]
+        };
+        self.initialize_with(logged_and_entered, Instance3::set_by_name, start)
     }
 
     pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> fmi3Status {
-        let owned: Vec<CString> = categories
-            .iter()
-            .map(|c| CString::new(*c).expect("no NUL"))
-            .collect();
-        let pointers: Vec<fmi3String> = owned.iter().map(|c| c.as_ptr()).collect();
-        let array = if pointers.is_empty() {
-            null()
-        } else {
-            pointers.as_ptr()
-        };
-        // SAFETY: a live instance and `pointers.len()` valid strings.
-        unsafe { (self.api.fmi3SetDebugLogging)(self.c, on, pointers.len(), array) }
+        let categories = Categories::new(categories);
+        // SAFETY: a live instance and `categories.len()` valid strings.
+        unsafe { (self.api.fmi3SetDebugLogging)(self.c, on, categories.len(), categories.array()) }
     }
 
     /// `fmi3EnterInitializationMode` with FMI 2.0's experiment arguments.
@@ -231,90 +259,6 @@ impl Instance3 {
             )
         };
         (status, result)
-    }
-
-    pub fn set_float64(&self, vrs: &[u32], values: &[f64]) -> fmi3Status {
-        // SAFETY: arrays of `vrs.len()` and `values.len()` elements.
-        unsafe {
-            (self.api.fmi3SetFloat64)(
-                self.c,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_ptr(),
-                values.len(),
-            )
-        }
-    }
-
-    pub fn get_float64(&self, vrs: &[u32]) -> (fmi3Status, Vec<f64>) {
-        let mut values = vec![f64::NAN; vrs.len()];
-        // SAFETY: arrays of `vrs.len()` elements.
-        let status = unsafe {
-            (self.api.fmi3GetFloat64)(
-                self.c,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-                values.len(),
-            )
-        };
-        (status, values)
-    }
-
-    pub fn set_int32(&self, vrs: &[u32], values: &[i32]) -> fmi3Status {
-        // SAFETY: arrays of `vrs.len()` and `values.len()` elements.
-        unsafe {
-            (self.api.fmi3SetInt32)(
-                self.c,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_ptr(),
-                values.len(),
-            )
-        }
-    }
-
-    pub fn get_int32(&self, vrs: &[u32]) -> (fmi3Status, Vec<i32>) {
-        let mut values = vec![i32::MIN; vrs.len()];
-        // SAFETY: arrays of `vrs.len()` elements.
-        let status = unsafe {
-            (self.api.fmi3GetInt32)(
-                self.c,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-                values.len(),
-            )
-        };
-        (status, values)
-    }
-
-    pub fn set_int64(&self, vrs: &[u32], values: &[i64]) -> fmi3Status {
-        // SAFETY: arrays of `vrs.len()` and `values.len()` elements.
-        unsafe {
-            (self.api.fmi3SetInt64)(
-                self.c,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_ptr(),
-                values.len(),
-            )
-        }
-    }
-
-    pub fn get_int64(&self, vrs: &[u32]) -> (fmi3Status, Vec<i64>) {
-        let mut values = vec![i64::MIN; vrs.len()];
-        // SAFETY: arrays of `vrs.len()` elements.
-        let status = unsafe {
-            (self.api.fmi3GetInt64)(
-                self.c,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-                values.len(),
-            )
-        };
-        (status, values)
     }
 
     /// Sets the variable `name` through the setter of its FMI 3.0 type.
@@ -416,22 +360,13 @@ impl Instance3 {
         knowns: &[u32],
         seed: &[f64],
     ) -> (fmi3Status, Vec<f64>) {
-        let mut sensitivity = vec![f64::NAN; unknowns.len()];
-        // SAFETY: arrays of the lengths passed.
-        let status = unsafe {
-            (self.api.fmi3GetDirectionalDerivative)(
-                self.c,
-                unknowns.as_ptr(),
-                unknowns.len(),
-                knowns.as_ptr(),
-                knowns.len(),
-                seed.as_ptr(),
-                seed.len(),
-                sensitivity.as_mut_ptr(),
-                sensitivity.len(),
-            )
-        };
-        (status, sensitivity)
+        self.derivative(
+            self.api.fmi3GetDirectionalDerivative,
+            unknowns,
+            knowns,
+            seed,
+            unknowns.len(),
+        )
     }
 
     /// `fmi3GetAdjointDerivative`: `seedᵀ J`, where `seed` weighs the
@@ -442,10 +377,29 @@ impl Instance3 {
         knowns: &[u32],
         seed: &[f64],
     ) -> (fmi3Status, Vec<f64>) {
-        let mut sensitivity = vec![f64::NAN; knowns.len()];
+        self.derivative(
+            self.api.fmi3GetAdjointDerivative,
+            unknowns,
+            knowns,
+            seed,
+            knowns.len(),
+        )
+    }
+
+    /// One of the two derivative functions, whose C signatures agree, with
+    /// `n` places for the sensitivities.
+    fn derivative(
+        &self,
+        function: DerivativeFunction,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        n: usize,
+    ) -> (fmi3Status, Vec<f64>) {
+        let mut sensitivity = vec![f64::NAN; n];
         // SAFETY: arrays of the lengths passed.
         let status = unsafe {
-            (self.api.fmi3GetAdjointDerivative)(
+            function(
                 self.c,
                 unknowns.as_ptr(),
                 unknowns.len(),

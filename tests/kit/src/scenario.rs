@@ -317,27 +317,11 @@ impl Scenario {
         }
 
         // FMU states, taken, overwritten, restored and serialized.
-        let mut taken = null_mut();
-        self.ok(
-            "fmi2GetFMUstate into a new state",
-            fmu.get_state_into(&mut taken),
-        )?;
-        self.created(taken, "fmi2GetFMUstate")?;
-        t = self.steps(&fmu, t, 1)?;
-        self.ok(
-            "fmi2GetFMUstate into an existing state",
-            fmu.get_state_into(&mut taken),
-        )?;
-        let taken_at = t;
-        self.steps(&fmu, t, 1)?;
-        self.ok("fmi2SetFMUstate", fmu.set_state(taken))?;
+        let (taken, taken_at, bytes, mut copy) =
+            self.states_round(&fmu, t, |scenario, t| scenario.steps(&fmu, t, 1))?;
         t = taken_at;
-        let (bytes, mut copy) = self.serialized_copy(&fmu, taken)?;
+        let mut taken = taken;
         let size = bytes.len();
-        self.ok(
-            "fmi2DeSerializeFMUstate into an existing state",
-            fmu.deserialize_into(&bytes, &mut copy),
-        )?;
         self.ok("fmi2SetFMUstate of the copy", fmu.set_state(copy))?;
         t = self.steps(&fmu, t, 1)?;
 
@@ -902,6 +886,37 @@ impl Scenario {
         self.created(left, what)?;
         self.tally.states_left_to_free_instance += 1;
         Ok(())
+    }
+
+    /// FMU states at `t`: `GetFMUState` into a new state, a `step`,
+    /// `GetFMUState` into that state, another step, `SetFMUState` back,
+    /// serialized and deserialized into a new state and into that copy again.
+    /// The state, its time, its bytes and the copy.
+    fn states_round<V: Version>(
+        &mut self,
+        fmu: &Instance<V>,
+        t: f64,
+        mut step: impl FnMut(&mut Scenario, f64) -> Result<f64, String>,
+    ) -> Result<(Handle, f64, Vec<u8>, Handle), String> {
+        let mut taken = null_mut();
+        self.ok(
+            "GetFMUState into a new state",
+            fmu.get_state_into(&mut taken),
+        )?;
+        self.created(taken, "GetFMUState")?;
+        let t = step(self, t)?;
+        self.ok(
+            "GetFMUState into an existing state",
+            fmu.get_state_into(&mut taken),
+        )?;
+        step(self, t)?;
+        self.ok("SetFMUState", fmu.set_state(taken))?;
+        let (bytes, mut copy) = self.serialized_copy(fmu, taken)?;
+        self.ok(
+            "DeserializeFMUState into an existing state",
+            fmu.deserialize_into(&bytes, &mut copy),
+        )?;
+        Ok((taken, t, bytes, copy))
     }
 
     /// `taken` serialized and deserialized into a new state: the bytes and the copy.

@@ -33,7 +33,11 @@
 //!   the run repeated, then serialized and deserialized and repeated again:
 //!   each repeat must give the same bits, which the driver checks itself;
 //! - `status.*`: the status of each of a set of bad calls, each checked
-//!   against the status docs/fmu.md promises.
+//!   against the status docs/fmu.md promises;
+//! - `fmi3.*`: the maneuvers and the Model Exchange run again through the
+//!   binary's FMI 3.0 functions (`fmi3.cs.<maneuver>.*`, `fmi3.me.*`), which
+//!   the driver checks are the FMI 2.0 records bit for bit, and the FMI 3.0
+//!   state round trip and bad calls (`fmi3.state.*`, `fmi3.status.*`).
 //!
 //! The driver exits with status 1, naming the check, when a call returns
 //! what it must not; comparing with other platforms is the xtask's part.
@@ -45,6 +49,11 @@
 #[allow(dead_code)]
 mod fmi2_types;
 
+// The FMI 3.0 C types, likewise.
+#[path = "../../../src/fmi3/types.rs"]
+#[allow(dead_code)]
+mod fmi3_types;
+
 use std::collections::BTreeMap;
 use std::ffi::{CString, c_char};
 use std::fmt::Write as _;
@@ -54,23 +63,24 @@ use std::ptr::{null, null_mut};
 use fmi2_types::fmi2Status::{fmi2Error, fmi2OK, fmi2Warning};
 use fmi2_types::*;
 
+/// Declares `$api`, the functions given resolved by name from a library.
 macro_rules! functions {
-    ($($name:ident: fn($($arg:ty),*) $(-> $ret:ty)?;)*) => {
-        /// The FMI 2.0 functions the driver calls, resolved from the binary.
-        struct Api {
+    ($api:ident, $doc:literal; $($name:ident: fn($($arg:ty),*) $(-> $ret:ty)?;)*) => {
+        #[doc = $doc]
+        struct $api {
             $($name: unsafe extern "C" fn($($arg),*) $(-> $ret)?,)*
             _library: libloading::Library,
         }
 
-        impl Api {
-            fn load(path: &str) -> Result<Api, String> {
+        impl $api {
+            fn load(path: &str) -> Result<$api, String> {
                 // SAFETY: loading the FMU runs no initialisers beyond Rust's
-                // own; each symbol is declared with its signature in the FMI
-                // 2.0 headers (fmi2FunctionTypes.h), which the FMU implements.
+                // own; each symbol is declared with its signature in the
+                // headers of its FMI version, which the FMU implements.
                 unsafe {
                     let library = libloading::Library::new(path)
                         .map_err(|e| format!("cannot load {path}: {e}"))?;
-                    Ok(Api {
+                    Ok($api {
                         $($name: *library
                             .get::<unsafe extern "C" fn($($arg),*) $(-> $ret)?>(
                                 concat!(stringify!($name), "\0").as_bytes(),
@@ -84,7 +94,11 @@ macro_rules! functions {
     };
 }
 
+// After the macro, which it uses.
+mod fmi3;
+
 functions! {
+    Api, "The FMI 2.0 functions the driver calls, resolved from the binary.";
     fmi2Instantiate: fn(fmi2String, fmi2Type, fmi2String, fmi2String,
         *const fmi2CallbackFunctions, fmi2Boolean, fmi2Boolean) -> fmi2Component;
     fmi2FreeInstance: fn(fmi2Component);
@@ -159,9 +173,10 @@ fn run(library: &str, plan: &str, results: &str, state: Option<&str>) -> Result<
             let serialized = default_experiment(&fmu, &mut records)?;
             std::fs::write(format!("{results}.state"), &serialized)
                 .map_err(|e| format!("cannot write {results}.state: {e}"))?;
-            maneuvers(&fmu, &mut records)?;
-            model_exchange(&fmu, &mut records)?;
+            maneuvers(&fmi2_start(&fmu), "", &mut records)?;
+            model_exchange(&fmi2_start(&fmu), "", &mut records)?;
             bad_calls(&fmu, &mut records)?;
+            fmi3::run(library, &plan, &mut records)?;
         }
     }
     std::fs::write(results, records.text).map_err(|e| format!("cannot write {results}: {e}"))
@@ -224,14 +239,18 @@ impl Plan {
     }
 }
 
-/// The records, as the text written to `RESULTS`.
+/// The records, as the text written to `RESULTS`, and the numbers of each
+/// key as bits, for the FMI 3.0 records to be compared with FMI 2.0's.
 #[derive(Default)]
 struct Records {
     text: String,
+    bits: BTreeMap<String, Vec<u64>>,
 }
 
 impl Records {
     fn numbers(&mut self, key: &str, values: &[f64]) {
+        self.bits
+            .insert(key.to_owned(), values.iter().map(|v| v.to_bits()).collect());
         let _ = write!(self.text, "{key}");
         for value in values {
             let _ = write!(self.text, " {value:?}");
@@ -723,17 +742,142 @@ fn rounded(value: f64) -> f64 {
     (value * 1e9).round() / 1e9
 }
 
-fn maneuvers(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
+/// What the maneuvers and the Model Exchange run call, in the functions of
+/// either FMI version; each fails with the name of the function that did.
+trait Face {
+    fn put_real(&self, name: &str, value: f64) -> Result<(), String>;
+    fn put_integer(&self, name: &str, value: fmi2Integer) -> Result<(), String>;
+    fn step(&self, t: f64, h: f64) -> Result<(), String>;
+    fn read_outputs(&self) -> Result<Vec<f64>, String>;
+    fn read_real(&self, name: &str) -> Result<f64, String>;
+    fn put_time(&self, t: f64) -> Result<(), String>;
+    fn put_states(&self, x: &[f64; STATES]) -> Result<(), String>;
+    fn read_derivatives(&self) -> Result<[f64; STATES], String>;
+    fn read_indicators(&self) -> Result<[f64; INDICATORS], String>;
+    fn enter_event(&self) -> Result<(), String>;
+    /// The event iteration into continuous-time mode, as
+    /// [`Instance::event_iteration`] does it.
+    fn iterate(
+        &self,
+        x: &mut [f64; STATES],
+        z: &mut [f64; INDICATORS],
+        read_states: bool,
+    ) -> Result<(), String>;
+}
+
+/// A new instance, of Model Exchange if asked, initialised from time 0 with
+/// the reals and integers given.
+type Start<'a> =
+    dyn Fn(bool, &[(&str, f64)], &[(&str, fmi2Integer)]) -> Result<Box<dyn Face + 'a>, String> + 'a;
+
+impl Face for Instance<'_> {
+    fn put_real(&self, name: &str, value: f64) -> Result<(), String> {
+        ok(self.set_real(name, value), &format!("fmi2SetReal({name})"))
+    }
+
+    fn put_integer(&self, name: &str, value: fmi2Integer) -> Result<(), String> {
+        ok(
+            self.set_integer(name, value),
+            &format!("fmi2SetInteger({name})"),
+        )
+    }
+
+    fn step(&self, t: f64, h: f64) -> Result<(), String> {
+        ok(self.do_step(t, h), &format!("fmi2DoStep at t = {t}"))
+    }
+
+    fn read_outputs(&self) -> Result<Vec<f64>, String> {
+        self.outputs()
+    }
+
+    fn read_real(&self, name: &str) -> Result<f64, String> {
+        self.real(name)
+    }
+
+    fn put_time(&self, t: f64) -> Result<(), String> {
+        // SAFETY: `self.c` is live (the contract of `Instance`).
+        unsafe { ok((self.api().fmi2SetTime)(self.c, t), "fmi2SetTime") }
+    }
+
+    fn put_states(&self, x: &[f64; STATES]) -> Result<(), String> {
+        // SAFETY: `self.c` is live and `x` holds STATES values.
+        unsafe {
+            ok(
+                (self.api().fmi2SetContinuousStates)(self.c, x.as_ptr(), STATES),
+                "fmi2SetContinuousStates",
+            )
+        }
+    }
+
+    fn read_derivatives(&self) -> Result<[f64; STATES], String> {
+        let mut dx = [0.0; STATES];
+        // SAFETY: `self.c` is live and `dx` holds STATES values.
+        unsafe {
+            ok(
+                (self.api().fmi2GetDerivatives)(self.c, dx.as_mut_ptr(), STATES),
+                "fmi2GetDerivatives",
+            )?
+        };
+        Ok(dx)
+    }
+
+    fn read_indicators(&self) -> Result<[f64; INDICATORS], String> {
+        let mut z = [0.0; INDICATORS];
+        // SAFETY: `self.c` is live and `z` holds INDICATORS values.
+        unsafe {
+            ok(
+                (self.api().fmi2GetEventIndicators)(self.c, z.as_mut_ptr(), INDICATORS),
+                "fmi2GetEventIndicators",
+            )?
+        };
+        Ok(z)
+    }
+
+    fn enter_event(&self) -> Result<(), String> {
+        // SAFETY: `self.c` is live.
+        unsafe {
+            ok(
+                (self.api().fmi2EnterEventMode)(self.c),
+                "fmi2EnterEventMode",
+            )
+        }
+    }
+
+    fn iterate(
+        &self,
+        x: &mut [f64; STATES],
+        z: &mut [f64; INDICATORS],
+        read_states: bool,
+    ) -> Result<(), String> {
+        self.event_iteration(x, z, read_states)
+    }
+}
+
+/// The FMI 2.0 instances of the checks, through [`Face`].
+fn fmi2_start<'a>(fmu: &'a Fmu<'a>) -> Box<Start<'a>> {
+    Box::new(move |model_exchange, reals, integers| {
+        let kind = if model_exchange {
+            fmi2ModelExchange
+        } else {
+            fmi2CoSimulation
+        };
+        let instance = fmu.instantiate(kind)?;
+        instance.initialize(0.0, reals, integers)?;
+        Ok(Box::new(instance) as Box<dyn Face + 'a>)
+    })
+}
+
+/// The maneuvers in Co-Simulation, recorded as `{prefix}cs.<maneuver>.*`.
+fn maneuvers(start: &Start, prefix: &str, records: &mut Records) -> Result<(), String> {
     for maneuver in &MANEUVERS {
-        let instance = fmu.instantiate(fmi2CoSimulation)?;
         let first = (maneuver.inputs)(0.0, 0.0, 1);
-        instance.initialize(
-            0.0,
+        let instance = start(
+            false,
             &[("v", maneuver.start_speed)],
             &[("tyreModel", maneuver.tyres), ("gear", first.gear)],
         )?;
         let mut gear = first.gear;
-        let mut w_mot = instance.real("w_mot")?;
+        let mut w_mot = instance.read_real("w_mot")?;
         for k in 0..steps_of(maneuver.duration, MANEUVER_STEP) {
             let t = k as f64 * MANEUVER_STEP;
             let inputs = (maneuver.inputs)(t, w_mot, gear);
@@ -742,28 +886,21 @@ fn maneuvers(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
                 ("phi", inputs.phi),
                 ("F_B", inputs.F_B),
             ] {
-                ok(
-                    instance.set_real(name, value),
-                    &format!("fmi2SetReal({name})"),
-                )?;
+                instance.put_real(name, value)?;
             }
             if inputs.gear != gear {
-                ok(
-                    instance.set_integer("gear", inputs.gear),
-                    "fmi2SetInteger(gear)",
-                )?;
+                instance.put_integer("gear", inputs.gear)?;
                 gear = inputs.gear;
             }
-            ok(
-                instance.do_step(t, MANEUVER_STEP),
-                &format!("fmi2DoStep of {} at t = {t}", maneuver.name),
-            )?;
-            let outputs = instance.outputs()?;
+            instance
+                .step(t, MANEUVER_STEP)
+                .map_err(|e| format!("{}: {e}", maneuver.name))?;
+            let outputs = instance.read_outputs()?;
             w_mot = outputs[14];
-            records.numbers(&format!("cs.{}.{}", maneuver.name, k + 1), &outputs);
+            records.numbers(&format!("{prefix}cs.{}.{}", maneuver.name, k + 1), &outputs);
         }
         records.numbers(
-            &format!("cs.{}.final_gear", maneuver.name),
+            &format!("{prefix}cs.{}.final_gear", maneuver.name),
             &[f64::from(gear)],
         );
     }
@@ -772,16 +909,13 @@ fn maneuvers(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
 
 /// Model Exchange, integrated by classic Runge-Kutta at a fixed step: a car
 /// at 3 m/s braked to a stop (an event), held, then released with throttle
-/// (the pull-away event) and steered.
-fn model_exchange(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
-    let instance = fmu.instantiate(fmi2ModelExchange)?;
-    let api = fmu.api;
-    let c = instance.c;
-    instance.initialize(0.0, &[("v", 3.0), ("F_B", 6000.0)], &[("gear", 1)])?;
+/// (the pull-away event) and steered; recorded as `{prefix}me.*`.
+fn model_exchange(start: &Start, prefix: &str, records: &mut Records) -> Result<(), String> {
+    let instance = start(true, &[("v", 3.0), ("F_B", 6000.0)], &[("gear", 1)])?;
     let mut events = 0usize;
     let mut x = [0.0; STATES];
     let mut z = [0.0; INDICATORS];
-    instance.event_iteration(&mut x, &mut z, true)?;
+    instance.iterate(&mut x, &mut z, true)?;
     let steps = steps_of(6.0, RK4_STEP);
     let inputs = |t: f64| -> [(&str, f64); 3] {
         if t < 2.0 {
@@ -792,29 +926,12 @@ fn model_exchange(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
     };
     // The derivatives at (t, x) with the inputs of the step that starts at t0.
     let derivatives = |t: f64, t0: f64, x: &[f64; STATES]| -> Result<[f64; STATES], String> {
-        let mut dx = [0.0; STATES];
-        // SAFETY: `c` is live while `instance` is, and `x` holds STATES values.
-        unsafe {
-            ok((api.fmi2SetTime)(c, t), "fmi2SetTime")?;
-            ok(
-                (api.fmi2SetContinuousStates)(c, x.as_ptr(), STATES),
-                "fmi2SetContinuousStates",
-            )?;
-        }
+        instance.put_time(t)?;
+        instance.put_states(x)?;
         for (name, value) in inputs(t0) {
-            ok(
-                instance.set_real(name, value),
-                &format!("fmi2SetReal({name})"),
-            )?;
+            instance.put_real(name, value)?;
         }
-        // SAFETY: `c` is live while `instance` is, and `dx` holds STATES values.
-        unsafe {
-            ok(
-                (api.fmi2GetDerivatives)(c, dx.as_mut_ptr(), STATES),
-                "fmi2GetDerivatives",
-            )?
-        };
-        Ok(dx)
+        instance.read_derivatives()
     };
     for k in 0..steps {
         let t = k as f64 * RK4_STEP;
@@ -828,24 +945,17 @@ fn model_exchange(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
         }
         let dx = derivatives(t + h, t + h, &x)?;
         let before = z;
-        // SAFETY: `c` is live while `instance` is, and `z` holds INDICATORS values.
-        unsafe {
-            ok(
-                (api.fmi2GetEventIndicators)(c, z.as_mut_ptr(), INDICATORS),
-                "fmi2GetEventIndicators",
-            )?;
-        }
+        z = instance.read_indicators()?;
         let crossed = before.iter().zip(&z).any(|(a, b)| (*a > 0.0) != (*b > 0.0));
         if crossed {
             events += 1;
-            // SAFETY: `c` is live while `instance` is.
-            unsafe { ok((api.fmi2EnterEventMode)(c), "fmi2EnterEventMode")? };
-            instance.event_iteration(&mut x, &mut z, false)?;
-            records.numbers(&format!("me.event.{events}"), &[t + h]);
+            instance.enter_event()?;
+            instance.iterate(&mut x, &mut z, false)?;
+            records.numbers(&format!("{prefix}me.event.{events}"), &[t + h]);
         }
         if (k + 1) % 10 == 0 {
             let row: Vec<f64> = x.iter().chain(&dx).chain(&z).copied().collect();
-            records.numbers(&format!("me.{}", k + 1), &row);
+            records.numbers(&format!("{prefix}me.{}", k + 1), &row);
         }
     }
     if events < 2 {
@@ -853,7 +963,7 @@ fn model_exchange(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
             "Model Exchange saw {events} events; the car must stop and pull away"
         ));
     }
-    records.numbers("me.events", &[events as f64]);
+    records.numbers(&format!("{prefix}me.events"), &[events as f64]);
     Ok(())
 }
 

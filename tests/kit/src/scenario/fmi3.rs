@@ -221,7 +221,7 @@ impl Scenario {
     ) -> Result<(), String> {
         let fmu = self.fmi3_instance(fmu3, false, called)?;
         self.fmi3_initialize(&fmu, 15.0, called)?;
-        let mut t = self.fmi3_steps(&fmu, 0.0, STEPS)?;
+        let t = self.fmi3_steps(&fmu, 0.0, STEPS)?;
         called.extend([
             "fmi3SetInt32",
             "fmi3DoStep",
@@ -237,25 +237,8 @@ impl Scenario {
         )?;
 
         // FMU states.
-        let mut taken = null_mut();
-        self.ok(
-            "fmi3GetFMUState into a new state",
-            fmu.get_state_into(&mut taken),
-        )?;
-        self.created(taken, "fmi3GetFMUState")?;
-        t = self.fmi3_steps(&fmu, t, 1)?;
-        self.ok(
-            "fmi3GetFMUState into an existing state",
-            fmu.get_state_into(&mut taken),
-        )?;
-        let taken_at = t;
-        self.fmi3_steps(&fmu, t, 1)?;
-        self.ok("fmi3SetFMUState", fmu.set_state(taken))?;
-        let (bytes, mut copy) = self.serialized_copy(&fmu, taken)?;
-        self.ok(
-            "fmi3DeserializeFMUState into an existing state",
-            fmu.deserialize_into(&bytes, &mut copy),
-        )?;
+        let (mut taken, taken_at, bytes, mut copy) =
+            self.states_round(&fmu, t, |scenario, t| scenario.fmi3_steps(&fmu, t, 1))?;
         called.extend([
             "fmi3GetFMUState",
             "fmi3SetFMUState",
