@@ -255,24 +255,28 @@ fn null_arrays_with_elements_announced_are_refused_and_fine_without() {
         &fmu,
         "fmi3GetFloat64, null value references",
         &["fmi3GetFloat64"],
+        // SAFETY: a live instance; the FMU checks the arrays against the lengths passed before it reads or writes them.
         || unsafe { (api.fmi3GetFloat64)(fmu.c, null(), 1, value.as_mut_ptr(), 1) },
     );
     refused(
         &fmu,
         "fmi3GetFloat64, null values",
         &["fmi3GetFloat64"],
+        // SAFETY: a live instance; the FMU checks the arrays against the lengths passed before it reads or writes them.
         || unsafe { (api.fmi3GetFloat64)(fmu.c, vrs.as_ptr(), 1, null_mut(), 1) },
     );
     refused(
         &fmu,
         "fmi3SetFloat64, null values",
         &["fmi3SetFloat64"],
+        // SAFETY: a live instance; the FMU checks the arrays against the lengths passed before it reads or writes them.
         || unsafe { (api.fmi3SetFloat64)(fmu.c, [vr("delta")].as_ptr(), 1, null(), 1) },
     );
     refused(
         &fmu,
         "fmi3GetDirectionalDerivative, null seed",
         &["fmi3GetDirectionalDerivative"],
+        // SAFETY: a live instance; the FMU checks the arrays against the lengths passed before it reads or writes them.
         || unsafe {
             (api.fmi3GetDirectionalDerivative)(
                 fmu.c,
@@ -291,6 +295,7 @@ fn null_arrays_with_elements_announced_are_refused_and_fine_without() {
         &fmu,
         "fmi3GetAdjointDerivative, null sensitivity",
         &["fmi3GetAdjointDerivative"],
+        // SAFETY: a live instance; the FMU checks the arrays against the lengths passed before it reads or writes them.
         || unsafe {
             (api.fmi3GetAdjointDerivative)(
                 fmu.c,
@@ -326,6 +331,7 @@ fn value_counts_that_disagree_with_the_value_references_are_refused() {
             &fmu,
             &format!("fmi3GetFloat64 of 2 with {n_values} values"),
             &["fmi3GetFloat64"],
+            // SAFETY: a live instance; the FMU checks the arrays against the lengths passed before it reads or writes them.
             || unsafe {
                 (api.fmi3GetFloat64)(fmu.c, vrs.as_ptr(), 2, values.as_mut_ptr(), n_values)
             },
@@ -339,6 +345,7 @@ fn value_counts_that_disagree_with_the_value_references_are_refused() {
         &fmu,
         "a directional seed of the wrong length",
         &["fmi3GetDirectionalDerivative"],
+        // SAFETY: a live instance; the FMU checks the arrays against the lengths passed before it reads or writes them.
         || unsafe {
             (api.fmi3GetDirectionalDerivative)(
                 fmu.c,
@@ -357,6 +364,7 @@ fn value_counts_that_disagree_with_the_value_references_are_refused() {
         &fmu,
         "an adjoint sensitivity of the wrong length",
         &["fmi3GetAdjointDerivative"],
+        // SAFETY: a live instance; the FMU checks the arrays against the lengths passed before it reads or writes them.
         || unsafe {
             (api.fmi3GetAdjointDerivative)(
                 fmu.c,
@@ -576,6 +584,7 @@ fn capabilities_the_fmu_declares_absent_are_refused() {
         &fmu,
         "fmi3GetNumberOfVariableDependencies",
         &["fmi3GetNumberOfVariableDependencies"],
+        // SAFETY: a live instance; the FMU checks the arrays against the lengths passed before it reads or writes them.
         || unsafe { (fmu.api.fmi3GetNumberOfVariableDependencies)(fmu.c, vr("v"), &mut n) },
     );
     refused(

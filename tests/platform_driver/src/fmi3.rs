@@ -539,16 +539,16 @@ fn bad_calls(api: &Api3, plan: &Plan, records: &mut Records) -> Result<(), Strin
     let instance = Instance3::new(api, plan, false, &[], &[])?;
     let unknown: fmi3ValueReference = 999_999;
     let mut value = 0.0;
-    // SAFETY: `instance.c` is live; one value reference and one value.
     status(
         "get_float64_unknown_reference",
+        // SAFETY: `instance.c` is live; one value reference and one value.
         unsafe { (api.fmi3GetFloat64)(instance.c, &unknown, 1, &mut value, 1) },
         fmi3Error,
     )?;
     let gear = plan.reference("gear");
-    // SAFETY: `instance.c` is live; one value reference and one value.
     status(
         "get_float64_of_gear",
+        // SAFETY: `instance.c` is live; one value reference and one value.
         unsafe { (api.fmi3GetFloat64)(instance.c, &gear, 1, &mut value, 1) },
         fmi3Error,
     )?;
