@@ -367,12 +367,13 @@ fn differences(expected: &Records, found: &Records) -> Result<BTreeMap<String, f
 }
 
 /// The checks, by the series that make them up.
-const CHECKS: [(&str, &str); 6] = [
+const CHECKS: [(&str, &str); 7] = [
     ("default experiment (Co-Simulation)", "default"),
     ("maneuvers (Co-Simulation)", "cs."),
     ("Model Exchange with events", "me"),
     ("FMU state get, set, serialize, deserialize", "state."),
     ("bad calls and their statuses", "status."),
+    ("FMI 3.0 functions: maneuvers, Model Exchange, state, derivatives, bad calls", "fmi3."),
     ("resumed from a serialized state", "resumed"),
 ];
 

@@ -151,10 +151,6 @@ impl<'a> Instance3<'a> {
                 "fmi3ExitInitializationMode",
             )?
         };
-        if model_exchange {
-            let (mut x, mut z) = ([0.0; STATES], [0.0; INDICATORS]);
-            instance.iterate(&mut x, &mut z, false)?;
-        }
         Ok(instance)
     }
 
