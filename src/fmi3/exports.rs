@@ -12,16 +12,15 @@
 use std::ffi::c_char;
 use std::panic::catch_unwind;
 
-use crate::boundary::Returned;
-use crate::boundary::pointers::{
-    check_pointer, free_handle, slice, slice_mut, text, texts, update_handle, write_out,
-};
+use crate::boundary::logging::Environment;
+use crate::boundary::pointers::{check_pointer, slice, slice_mut, text, write_out};
+use crate::boundary::{Returned, fmu_states, set_debug_logging};
 use crate::core::{Instance, InterfaceKind, Log, Outcome, Refusal, Success};
-use crate::fmi3::logger::Logger;
+use crate::fmi3::logger::{Callback, Logger};
 use crate::fmi3::state_machine::Call;
 use crate::fmi3::types::*;
 use crate::interface::{
-    CONTINUOUS_STATES, ENUMERATION_VARIABLES, NUMBER_OF_EVENT_INDICATORS, ValueReference,
+    CONTINUOUS_STATES, ENUMERATION_VARIABLES, NUMBER_OF_EVENT_INDICATORS, ValueReference, Variable,
 };
 
 use fmi3Status::{fmi3Discard, fmi3Error, fmi3OK, fmi3Warning};
@@ -47,8 +46,18 @@ fn flag(b: bool) -> fmi3Boolean {
     if b { fmi3True } else { fmi3False }
 }
 
-/// The value references of a get or set call, checked against `nValues`:
-/// every variable of this FMU is a scalar, so there is one value each.
+/// Which variables a get or set function reads or writes: FMI 3.0 reads
+/// and writes Enumerations with the Int64 functions only, and this FMU has
+/// no other Int64 variables.
+#[derive(Clone, Copy, PartialEq)]
+enum Of {
+    Enumerations,
+    Others,
+}
+
+/// The value references of a get or set call, checked against `nValues`
+/// (every variable of this FMU is a scalar, so there is one value each) and
+/// against what the function reads or writes.
 ///
 /// # Safety
 /// A non-null `vrs` points to `nvr` value references.
@@ -56,39 +65,45 @@ unsafe fn scalars<'a>(
     vrs: *const fmi3ValueReference,
     nvr: usize,
     n_values: usize,
-) -> Result<&'a [ValueReference], String> {
+    of: Of,
+) -> Outcome<&'a [ValueReference]> {
     if n_values != nvr {
-        return Err(format!(
+        return Err(Refusal::error(format!(
             "nValues = {n_values} for {nvr} value references; every variable of this FMU \
              is a scalar, so nValues must be {nvr}"
-        ));
+        )));
     }
     // SAFETY: as this function's contract says.
-    unsafe { slice(vrs, nvr, "valueReferences") }
-}
-
-/// Refuses an Int32 call on an Enumeration and an Int64 call on anything
-/// else: FMI 3.0 reads and writes Enumerations as Int64, and this FMU's
-/// integers as Int32.
-fn check_integer_type(vrs: &[ValueReference], enumerations: bool) -> Outcome<()> {
+    let vrs = unsafe { slice(vrs, nvr, "valueReferences") }?;
     for &vr in vrs {
         let is_enumeration = ENUMERATION_VARIABLES.contains(&vr);
-        if is_enumeration != enumerations {
-            let name = crate::interface::Variable::find(vr).map_or("?", |v| v.name);
-            return Err(Refusal::error(if is_enumeration {
-                format!(
-                    "{name} (value reference {vr}) is an Enumeration; FMI 3.0 reads and writes \
-                     it with fmi3GetInt64/fmi3SetInt64"
-                )
-            } else {
-                format!(
-                    "{name} (value reference {vr}) is no Enumeration; this FMU has no Int64 \
-                     variables (gear is an Int32: use fmi3GetInt32/fmi3SetInt32)"
-                )
-            }));
+        if is_enumeration == (of == Of::Enumerations) {
+            continue;
         }
+        let name = Variable::find(vr).map_or("?", |v| v.name);
+        return Err(Refusal::error(if is_enumeration {
+            format!(
+                "{name} (value reference {vr}) is an Enumeration, which FMI 3.0 reads and \
+                 writes with fmi3GetInt64/fmi3SetInt64 only"
+            )
+        } else {
+            format!(
+                "{name} (value reference {vr}) is no Enumeration; fmi3GetInt64/fmi3SetInt64 \
+                 read and write this FMU's Enumerations only ({})",
+                enumeration_names()
+            )
+        }));
     }
-    Ok(())
+    Ok(vrs)
+}
+
+/// The names of the Enumeration variables, for messages.
+fn enumeration_names() -> String {
+    let names: Vec<&str> = ENUMERATION_VARIABLES
+        .iter()
+        .filter_map(|&vr| Variable::find(vr).map(|v| v.name))
+        .collect();
+    names.join(", ")
 }
 
 /// The Int64 values of Enumerations, as the core's integers.
@@ -97,7 +112,7 @@ fn enumeration_codes(vrs: &[ValueReference], values: &[i64]) -> Outcome<Vec<i32>
         .zip(values)
         .map(|(&vr, &value)| {
             i32::try_from(value).map_err(|_| {
-                let name = crate::interface::Variable::find(vr).map_or("?", |v| v.name);
+                let name = Variable::find(vr).map_or("?", |v| v.name);
                 Refusal::error(format!(
                     "{name} = {value} is no code of its Enumeration type (see its items in the \
                      model description)"
@@ -146,7 +161,11 @@ unsafe fn instantiate(
     log_message: Option<fmi3LogMessageCallback>,
 ) -> fmi3Instance {
     let instantiate = || {
-        let logger = Logger::new(log_message, environment, boolean(logging_on));
+        let logger = Logger::new(
+            log_message.map(Callback),
+            Environment(environment),
+            boolean(logging_on),
+        );
         // SAFETY: the strings are null or NUL-terminated, as this function's contract says.
         let (name, token) = unsafe { (text(instance_name), text(instantiation_token)) };
         let (Some(name), Some(token)) = (name, token) else {
@@ -323,7 +342,7 @@ macro_rules! no_variables_of {
                     nValues: usize,
                 ) = Get($name) => |instance| {
                     slice_mut(values, nValues, "values")?;
-                    instance.refuse_type(scalars(valueReferences, nValueReferences, nValues)?, $name)
+                    instance.refuse_type(scalars(valueReferences, nValueReferences, nValues, Of::Others)?, $name)
                 };
 
                 #[doc = concat!("`fmi3Set", $name, "`: this FMU has no ", $name, " variables.")]
@@ -334,7 +353,7 @@ macro_rules! no_variables_of {
                     nValues: usize,
                 ) = SetDiscrete($name) => |instance| {
                     slice(values, nValues, "values")?;
-                    instance.refuse_type(scalars(valueReferences, nValueReferences, nValues)?, $name)
+                    instance.refuse_type(scalars(valueReferences, nValueReferences, nValues, Of::Others)?, $name)
                 };
             )*
         }
@@ -399,12 +418,8 @@ crate::boundary::instance_functions! {
         loggingOn: fmi3Boolean,
         nCategories: usize,
         categories: *const fmi3String,
-    ) = SetDebugLogging => |instance| {
-        let names = texts(categories, nCategories, "categories")?;
-        let names: Vec<&str> = names.iter().map(|n| n.as_ref()).collect();
-        instance.logger_mut().set_debug_logging(boolean(loggingOn), &names)?;
-        OK
-    };
+    ) = SetDebugLogging
+        => |instance| set_debug_logging(instance, boolean(loggingOn), nCategories, categories);
 
     // Initialisation, termination, reset
 
@@ -448,7 +463,7 @@ crate::boundary::instance_functions! {
         values: *mut fmi3Float64,
         nValues: usize,
     ) = Get("Float64") => |instance| instance.get_real(
-        scalars(valueReferences, nValueReferences, nValues)?,
+        scalars(valueReferences, nValueReferences, nValues, Of::Others)?,
         slice_mut(values, nValues, "values")?,
     );
 
@@ -459,7 +474,7 @@ crate::boundary::instance_functions! {
         values: *const fmi3Float64,
         nValues: usize,
     ) = SetFloat64 => |instance| instance.set_real(
-        scalars(valueReferences, nValueReferences, nValues)?,
+        scalars(valueReferences, nValueReferences, nValues, Of::Others)?,
         slice(values, nValues, "values")?,
     );
 
@@ -470,8 +485,7 @@ crate::boundary::instance_functions! {
         values: *mut fmi3Int32,
         nValues: usize,
     ) = Get("Int32") => |instance| {
-        let vrs = scalars(valueReferences, nValueReferences, nValues)?;
-        check_integer_type(vrs, false)?;
+        let vrs = scalars(valueReferences, nValueReferences, nValues, Of::Others)?;
         instance.get_integer(vrs, slice_mut(values, nValues, "values")?)
     };
 
@@ -484,15 +498,14 @@ crate::boundary::instance_functions! {
         nValues: usize,
     ) = SetDiscrete("Int32")
         unless |instance| match (
-            scalars(valueReferences, nValueReferences, nValues),
+            scalars(valueReferences, nValueReferences, nValues, Of::Others),
             slice(values, nValues, "values"),
         ) {
             (Ok(vrs), Ok(values)) => instance.holds_integer_inputs(vrs, values),
             _ => false,
         }
         => |instance| {
-        let vrs = scalars(valueReferences, nValueReferences, nValues)?;
-        check_integer_type(vrs, false)?;
+        let vrs = scalars(valueReferences, nValueReferences, nValues, Of::Others)?;
         instance.set_integer(vrs, slice(values, nValues, "values")?)
     };
 
@@ -503,8 +516,7 @@ crate::boundary::instance_functions! {
         values: *mut fmi3Int64,
         nValues: usize,
     ) = Get("Int64") => |instance| {
-        let vrs = scalars(valueReferences, nValueReferences, nValues)?;
-        check_integer_type(vrs, true)?;
+        let vrs = scalars(valueReferences, nValueReferences, nValues, Of::Enumerations)?;
         let out = slice_mut(values, nValues, "values")?;
         let mut codes = vec![0; vrs.len()];
         let status = instance.get_integer(vrs, &mut codes)?;
@@ -521,8 +533,7 @@ crate::boundary::instance_functions! {
         values: *const fmi3Int64,
         nValues: usize,
     ) = SetDiscrete("Int64") => |instance| {
-        let vrs = scalars(valueReferences, nValueReferences, nValues)?;
-        check_integer_type(vrs, true)?;
+        let vrs = scalars(valueReferences, nValueReferences, nValues, Of::Enumerations)?;
         let codes = enumeration_codes(vrs, slice(values, nValues, "values")?)?;
         instance.set_integer(vrs, &codes)
     };
@@ -537,7 +548,7 @@ crate::boundary::instance_functions! {
     ) = Get("Binary") => |instance| {
         slice_mut(valueSizes, nValues, "valueSizes")?;
         slice_mut(values, nValues, "values")?;
-        instance.refuse_type(scalars(valueReferences, nValueReferences, nValues)?, "Binary")
+        instance.refuse_type(scalars(valueReferences, nValueReferences, nValues, Of::Others)?, "Binary")
     };
 
     /// `fmi3SetBinary`: this FMU has no Binary variables.
@@ -550,7 +561,7 @@ crate::boundary::instance_functions! {
     ) = SetDiscrete("Binary") => |instance| {
         slice(valueSizes, nValues, "valueSizes")?;
         slice(values, nValues, "values")?;
-        instance.refuse_type(scalars(valueReferences, nValueReferences, nValues)?, "Binary")
+        instance.refuse_type(scalars(valueReferences, nValueReferences, nValues, Of::Others)?, "Binary")
     };
 
     /// `fmi3GetClock`: this FMU has no clocks.
@@ -604,38 +615,31 @@ crate::boundary::instance_functions! {
     /// `fmi3GetFMUState`: copies the instance into `*FMUState`, reusing the
     /// state already there.
     fn fmi3GetFMUState(FMUState: *mut fmi3FMUState) = GetFMUState
-        => |instance| update_handle(FMUState, |handle| instance.get_fmu_state(handle));
+        => |instance| fmu_states::get(instance, FMUState);
 
     /// `fmi3SetFMUState`: restores time, state, inputs, parameters and phase.
-    fn fmi3SetFMUState(FMUState: fmi3FMUState) = SetFMUState
-        => |instance| instance.set_fmu_state(FMUState);
+    fn fmi3SetFMUState(FMUState: fmi3FMUState) = SetFMUState => |instance| instance.set_fmu_state(FMUState);
 
     /// `fmi3FreeFMUState`: frees `*FMUState` and sets it to null.
     fn fmi3FreeFMUState(FMUState: *mut fmi3FMUState) = FreeFMUState
-        => |instance| free_handle(FMUState, |handle| instance.free_fmu_state(handle));
+        => |instance| fmu_states::free(instance, FMUState);
 
     /// `fmi3SerializedFMUStateSize`.
-    fn fmi3SerializedFMUStateSize(FMUState: fmi3FMUState, size: *mut usize)
-        = SerializedFMUStateSize => |instance| {
-        write_out(size, instance.serialized_fmu_state_size(FMUState)?, "size")?;
-        OK
-    };
+    fn fmi3SerializedFMUStateSize(FMUState: fmi3FMUState, size: *mut usize) = SerializedFMUStateSize
+        => |instance| fmu_states::serialized_size(instance, FMUState, size);
 
     /// `fmi3SerializeFMUState`.
     fn fmi3SerializeFMUState(FMUState: fmi3FMUState, serializedState: *mut fmi3Byte, size: usize)
-        = SerializeFMUState => |instance| {
-        instance.serialize_fmu_state(FMUState, slice_mut(serializedState, size, "serializedState")?)
-    };
+        = SerializeFMUState
+        => |instance| fmu_states::serialize(instance, FMUState, serializedState.cast(), size);
 
     /// `fmi3DeserializeFMUState`: into the state at `*FMUState`, or a new one.
     fn fmi3DeserializeFMUState(
         serializedState: *const fmi3Byte,
         size: usize,
         FMUState: *mut fmi3FMUState,
-    ) = DeserializeFMUState => |instance| {
-        let bytes = slice(serializedState, size, "serializedState")?;
-        update_handle(FMUState, |handle| instance.deserialize_fmu_state(bytes, handle))
-    };
+    ) = DeserializeFMUState
+        => |instance| fmu_states::deserialize(instance, serializedState.cast(), size, FMUState);
 
     // Derivatives, exact by automatic differentiation
 
@@ -868,5 +872,106 @@ fn check_lengths(n: usize, name: &str, expected: usize, expected_name: &str) -> 
         Err(Refusal::error(format!(
             "{name} = {n} but {expected_name} = {expected}; they must be equal"
         )))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmi2::exports as fmi2;
+
+    fn instantiate_co_simulation() -> fmi3Instance {
+        let token = std::ffi::CString::new(crate::interface::GUID).unwrap();
+        // SAFETY: valid strings; no callbacks.
+        unsafe {
+            fmi3InstantiateCoSimulation(
+                c"test".as_ptr(),
+                token.as_ptr(),
+                std::ptr::null(),
+                fmi3False,
+                fmi3False,
+                fmi3False,
+                fmi3False,
+                std::ptr::null(),
+                0,
+                std::ptr::null_mut(),
+                None,
+                None,
+            )
+        }
+    }
+
+    #[test]
+    fn an_instance_of_the_other_version_is_refused_without_being_read() {
+        let fmi3_instance = instantiate_co_simulation();
+        assert!(!fmi3_instance.is_null());
+        let functions = crate::fmi2::types::fmi2CallbackFunctions {
+            logger: None,
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        };
+        let guid = std::ffi::CString::new(crate::interface::GUID).unwrap();
+        // SAFETY: valid strings and callbacks; every instance pointer is
+        // looked up before it is read.
+        unsafe {
+            let fmi2_instance = fmi2::fmi2Instantiate(
+                c"test".as_ptr(),
+                crate::fmi2::types::fmi2CoSimulation,
+                guid.as_ptr(),
+                std::ptr::null(),
+                &functions,
+                0,
+                0,
+            );
+            assert!(!fmi2_instance.is_null());
+            assert_eq!(fmi3Terminate(fmi2_instance), fmi3Error);
+            assert_eq!(
+                fmi2::fmi2Terminate(fmi3_instance),
+                crate::fmi2::types::fmi2Status::fmi2Error
+            );
+            // Freeing through the wrong face leaves both alive.
+            fmi3FreeInstance(fmi2_instance);
+            fmi2::fmi2FreeInstance(fmi3_instance);
+            assert_eq!(
+                fmi3EnterInitializationMode(fmi3_instance, fmi3False, 0.0, 0.0, fmi3False, 0.0),
+                fmi3OK
+            );
+            assert_eq!(
+                fmi2::fmi2EnterInitializationMode(fmi2_instance),
+                crate::fmi2::types::fmi2Status::fmi2OK
+            );
+            fmi3FreeInstance(fmi3_instance);
+            fmi2::fmi2FreeInstance(fmi2_instance);
+            assert_eq!(fmi3Terminate(fmi3_instance), fmi3Error);
+        }
+    }
+
+    #[test]
+    fn a_step_reports_where_it_ended_and_that_it_needs_nothing_else() {
+        let instance = instantiate_co_simulation();
+        let (mut event, mut terminate, mut early, mut time) = (2u8, 2u8, 2u8, f64::NAN);
+        // SAFETY: `instance` is live; the out-parameters are writable.
+        unsafe {
+            assert_eq!(
+                fmi3EnterInitializationMode(instance, fmi3False, 0.0, 0.0, fmi3False, 0.0),
+                fmi3OK
+            );
+            assert_eq!(fmi3ExitInitializationMode(instance), fmi3OK);
+            let status = fmi3DoStep(
+                instance,
+                0.0,
+                0.125,
+                fmi3False,
+                &mut event,
+                &mut terminate,
+                &mut early,
+                &mut time,
+            );
+            assert_eq!(status, fmi3OK);
+            assert_eq!((event, terminate, early, time), (0, 0, 0, 0.125));
+            fmi3FreeInstance(instance);
+        }
     }
 }
