@@ -1,7 +1,7 @@
 //! The documentation page is complete, correct about units, and safe against
 //! markup in the model description.
 
-use super::render;
+use super::{render, render_fmi3};
 use crate::model_description::ModelDescription;
 use quick_xml::Reader;
 use quick_xml::events::Event;
@@ -881,5 +881,60 @@ fn the_counts_docs_fmu_md_writes_out_are_the_model_descriptions() {
     assert!(
         fmu.contains(&format!("{indicators} event indicators")),
         "{indicators}"
+    );
+}
+
+#[test]
+fn the_fmi3_page_differs_only_in_its_title_identity_and_footer() {
+    let (_, description) = project_model_description();
+    let fmi2 = render(&description);
+    let fmi3 = render_fmi3(&description);
+    let title = "SingleTrack: FMI 3.0 Model Exchange and Co-Simulation FMU";
+    assert!(fmi3.contains(&format!("<title>{title}</title>")), "{title}");
+    assert!(fmi3.contains(&format!("<h1>{title}</h1>")));
+    assert!(fmi3.contains("<dt>Instantiation token</dt>"));
+    assert!(!fmi3.contains("<dt>GUID</dt>"));
+    assert!(fmi3.contains("translated from"));
+    // Whatever lies between the header and the footer is the FMI 2.0 page's.
+    let body = |page: &str| {
+        let start = page.find("</header>").expect("a header");
+        let end = page.find("<footer>").expect("a footer");
+        page[start..end].to_string()
+    };
+    assert_eq!(body(&fmi2), body(&fmi3));
+}
+
+#[test]
+fn the_fmi3_capabilities_are_those_of_the_translation() {
+    let (_, description) = project_model_description();
+    let page = render(&description);
+    let start = page
+        .find("<table class=\"fmi3-capabilities\">")
+        .expect("the FMI 3.0 capabilities' table");
+    let end = start + page[start..].find("</table>").expect("the table ends");
+    let table = &page[start..end];
+    for (attribute, model_exchange, co_simulation) in [
+        ("providesAdjointDerivatives", "true", "true"),
+        ("canGetAndSetFMUState", "true", "true"),
+        ("needsCompletedIntegratorStep", "false", ""),
+        ("hasEventMode", "", "false"),
+    ] {
+        let cell = |value: &str| {
+            if value.is_empty() {
+                "<td></td>".to_string()
+            } else {
+                format!("<td><code>{value}</code></td>")
+            }
+        };
+        let row = format!(
+            "<tr><td><code>{attribute}</code></td>{}{}</tr>",
+            cell(model_exchange),
+            cell(co_simulation)
+        );
+        assert!(table.contains(&row), "{row} in {table}");
+    }
+    assert!(
+        !table.contains("canGetAndSetFMUstate"),
+        "FMI 2.0's spelling"
     );
 }
