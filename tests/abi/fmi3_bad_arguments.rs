@@ -477,9 +477,12 @@ fn getters_and_setters_of_the_wrong_type_are_refused_and_name_the_type() {
     refused(&fmu, "Float64 setter on gear", &["gear", "Int32"], || {
         fmu.set_float64(&[gear], &[2.0])
     });
-    refused(&fmu, "Int64 getter on gear", &["gear", "Int32"], || {
-        fmu.get_int64(&[gear]).0
-    });
+    refused(
+        &fmu,
+        "Int64 getter on gear",
+        &["gear", "Enumeration"],
+        || fmu.get_int64(&[gear]).0,
+    );
     refused(&fmu, "Int32 getter on tyreModel", &["tyreModel"], || {
         fmu.get_int32(&[tyre]).0
     });

@@ -6,7 +6,7 @@
 //!
 //! The loop is built with cargo and loads the binary of the packaged FMU from
 //! each archive: the FMI 2.0 one it is given, and the FMI 3.0 one
-//! (`$SINGLETRACK_FMU3`, else the one `cargo xtask fmu` writes). Valgrind's own output
+//! (`$SINGLETRACK_FMU3`, else `<name>-fmi3.fmu` beside the FMI 2.0 one). Valgrind's own output
 //! goes to `target/memcheck/valgrind.log`; its summaries are parsed from there
 //! and printed, and the whole log is printed when the check fails.
 
@@ -94,12 +94,16 @@ pub fn parse_options(arguments: &[&str], default_cycles: u64) -> Result<Options,
     Ok(options)
 }
 
-/// The FMI 3.0 archive: `$SINGLETRACK_FMU3`, else the one `cargo xtask fmu`
-/// writes.
-fn fmi3_archive(workspace: &Workspace) -> Result<PathBuf, String> {
+/// The FMI 3.0 archive that goes with the FMI 2.0 `archive`:
+/// `$SINGLETRACK_FMU3`, else `<name>-fmi3.fmu` beside it, where `cargo xtask
+/// fmu` writes it.
+fn fmi3_archive(archive: &Path) -> PathBuf {
     match env::var_os(crate::packaged_fmu::FMU3_VARIABLE) {
-        Some(path) => Ok(PathBuf::from(path)),
-        None => crate::package::fmi3_archive_path(workspace),
+        Some(path) => PathBuf::from(path),
+        None => {
+            let name = archive.file_stem().unwrap_or_default().to_string_lossy();
+            archive.with_file_name(format!("{name}-fmi3.fmu"))
+        }
     }
 }
 
@@ -112,7 +116,7 @@ pub fn run(workspace: &Workspace, archive: &Path, cycles: u64) -> Result<String,
         "valgrind is not installed: install Debian's `valgrind` package \
          (`cargo xtask test` installs it itself when run as root)",
     )?;
-    let archive3 = fmi3_archive(workspace)?;
+    let archive3 = fmi3_archive(archive);
     for (path, variable) in [
         (archive, "SINGLETRACK_FMU"),
         (archive3.as_path(), "SINGLETRACK_FMU3"),
