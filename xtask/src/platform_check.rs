@@ -373,7 +373,7 @@ const CHECKS: [(&str, &str); 7] = [
     ("Model Exchange with events", "me"),
     ("FMU state get, set, serialize, deserialize", "state."),
     ("bad calls and their statuses", "status."),
-    ("FMI 3.0 functions: maneuvers, Model Exchange, state, derivatives, bad calls", "fmi3."),
+    ("the same through the FMI 3.0 functions", "fmi3."),
     ("resumed from a serialized state", "resumed"),
 ];
 
