@@ -527,8 +527,9 @@ fn check_event_indicators(md: &ModelDescription) -> Result<(), String> {
         let names: Vec<&str> = indicators.iter().map(|v| v.name.as_str()).collect();
         return Err(format!(
             "numberOfEventIndicators=\"{}\", but {} variables are annotated as event indicators \
-             ({names:?}); annotate each event indicator with <EventIndicator index=\"...\"/> in \
-             <Annotations><Tool name=\"{ANNOTATION_TOOL}\">, or correct numberOfEventIndicators",
+             ({names:?}); list each event indicator as <EventIndicator variable=\"...\"/> in \
+             <VendorAnnotations><Tool name=\"{ANNOTATION_TOOL}\"><Variables>, or correct \
+             numberOfEventIndicators",
             md.number_of_event_indicators,
             indicators.len()
         ));

@@ -83,6 +83,19 @@
 
   <DefaultExperiment startTime="0" stopTime="10" tolerance="1e-6" stepSize="0.001"/>
 
+  <!-- What FMI 2.0 has no words for, read by the build and by the FMI 3.0 translation:
+       the event indicators' variables, in the order of fmi2GetEventIndicators, and the
+       Integers that hold an Enumeration type's codes. -->
+  <VendorAnnotations>
+    <Tool name="SingleTrack">
+      <Variables>
+        <EventIndicator variable="z_motion"/>
+        <EventIndicator variable="z_heading"/>
+        <Enumeration variable="tyreModel" declaredType="TyreModel"/>
+      </Variables>
+    </Tool>
+  </VendorAnnotations>
+
   <ModelVariables>
     <!-- Driver and disturbance inputs: index 1 to 5 -->
     <ScalarVariable name="delta" valueReference="1" causality="input" variability="continuous" description="Steering angle of the front wheel, positive to the left">
@@ -283,22 +296,19 @@
       <Real declaredType="Velocity" start="1.0" min="0.01"/>
     </ScalarVariable>
     <!-- An Integer, not an Enumeration: libcosim ignores FMI 2.0 Enumeration variables.
-         The annotation makes it an Enumeration of TyreModel in FMI 3.0 and in the code. -->
+         VendorAnnotations makes it an Enumeration of TyreModel in FMI 3.0 and in the code. -->
     <ScalarVariable name="tyreModel" valueReference="200" causality="parameter" variability="fixed" description="Lateral tyre model: 1 = AT (arctangent), 2 = Pacejka (magic formula)">
       <Integer start="2" min="1" max="2"/>
-      <Annotations><Tool name="SingleTrack"><Enumeration declaredType="TyreModel"/></Tool></Annotations>
     </ScalarVariable>
 
-    <!-- Event indicators of Model Exchange, in the order of fmi2GetEventIndicators: index 65 and 66.
-         FMI 2.0 returns them through fmi2GetEventIndicators; the annotation makes them the
-         EventIndicator variables of FMI 3.0's ModelStructure. -->
+    <!-- Event indicators of Model Exchange: index 65 and 66. FMI 2.0 returns them through
+         fmi2GetEventIndicators; VendorAnnotations makes them the EventIndicator variables of
+         FMI 3.0's ModelStructure. -->
     <ScalarVariable name="z_motion" valueReference="50" causality="local" variability="continuous" initial="calculated" description="Event indicator of the mode: rolling, v + 1 s*max(a_rest, 0), which falls through 0 where the car comes to rest; stopped, the acceleration at rest a_rest, which rises through 0 where it pulls away">
       <Real/>
-      <Annotations><Tool name="SingleTrack"><EventIndicator index="0"/></Tool></Annotations>
     </ScalarVariable>
     <ScalarVariable name="z_heading" valueReference="51" causality="local" variability="continuous" initial="calculated" description="Event indicator of the heading: cos(beta), positive while the car moves forwards along its axis, crossing 0 where a spinning car turns tail first or forwards again">
       <Real declaredType="Dimensionless"/>
-      <Annotations><Tool name="SingleTrack"><EventIndicator index="1"/></Tool></Annotations>
     </ScalarVariable>
   </ModelVariables>
 

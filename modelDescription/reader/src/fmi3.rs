@@ -12,6 +12,10 @@
 //!   `<EnumerationType>`; a `<ScalarVariable><Real>` becomes `<Float64>`, an
 //!   `<Integer>` `<Int32>`, and an Integer the project's annotation marks as
 //!   holding an Enumeration's codes an `<Enumeration>` of that type.
+//! - A Real that sets its own quantity, unit, display unit or nominal gets a
+//!   `Float64Type` of its own that holds them (`Velocity_v`), since the `fmi`
+//!   crate's reader refuses them on a `<Float64>`; FMI 3.0 reads them as the
+//!   variable's all the same.
 //! - `derivative`, and the `index` and `dependencies` of `ModelStructure`,
 //!   are 1-based indices into `ModelVariables` in FMI 2.0 and value
 //!   references in FMI 3.0.
@@ -285,15 +289,61 @@ fn unit_definitions(fmi2: &ModelDescription) -> String {
 }
 
 fn type_definitions(fmi2: &ModelDescription) -> Result<String, String> {
-    if fmi2.types.is_empty() {
+    let own_types: Vec<&ScalarVariable> = fmi2
+        .variables
+        .iter()
+        .filter(|variable| has_own_type(variable))
+        .collect();
+    if fmi2.types.is_empty() && own_types.is_empty() {
         return Ok(String::new());
     }
     let mut out = String::from("  <TypeDefinitions>\n");
     for simple_type in &fmi2.types {
         out.push_str(&type_definition(simple_type)?);
     }
+    for variable in own_types {
+        let name = own_type_name(variable);
+        if fmi2.simple_type(&name).is_some() {
+            return Err(format!(
+                "variable `{}` needs a Float64Type of its own, named {name}, but the source has a \
+                 SimpleType of that name; rename it",
+                variable.name
+            ));
+        }
+        writeln!(
+            out,
+            "    <Float64Type name=\"{}\"{}/>",
+            escape(&name),
+            type_attributes(&fmi2.effective_attributes(variable))
+        )
+        .unwrap();
+    }
     out.push_str("  </TypeDefinitions>\n\n");
     Ok(out)
+}
+
+/// Whether a Real variable sets its own quantity, unit, display unit or
+/// nominal. FMI 3.0 allows them on a `<Float64>`, but the `fmi` crate's
+/// reader of FMI 3.0 (0.8) refuses them there, so such a variable gets a
+/// `Float64Type` of its own ([`own_type_name`]) that holds them, with
+/// everything else it inherits: the same values, as FMI 3.0 reads a declared
+/// type's attributes as the variable's.
+fn has_own_type(variable: &ScalarVariable) -> bool {
+    let own = &variable.attributes;
+    variable.kind == "Real"
+        && (own.quantity.is_some()
+            || own.unit.is_some()
+            || own.display_unit.is_some()
+            || own.nominal.is_some())
+}
+
+/// The name of a variable's own `Float64Type`: its declared type's and its
+/// own, `Velocity_v`.
+fn own_type_name(variable: &ScalarVariable) -> String {
+    match &variable.declared_type {
+        Some(declared) => format!("{declared}_{}", variable.name),
+        None => format!("Float64_{}", variable.name),
+    }
 }
 
 /// One `<SimpleType>` as FMI 3.0's element of its kind.
@@ -429,14 +479,29 @@ fn model_variable(fmi2: &ModelDescription, variable: &ScalarVariable) -> Result<
     if let Some(initial) = &variable.initial {
         write!(out, " initial=\"{initial}\"").unwrap();
     }
-    let declared_type = variable
-        .enumeration
-        .as_ref()
-        .or(variable.declared_type.as_ref());
-    if let Some(declared_type) = declared_type {
+    let declared_type = if has_own_type(variable) {
+        Some(own_type_name(variable))
+    } else {
+        variable
+            .enumeration
+            .clone()
+            .or_else(|| variable.declared_type.clone())
+    };
+    if let Some(declared_type) = &declared_type {
         write!(out, " declaredType=\"{}\"", escape(declared_type)).unwrap();
     }
-    out.push_str(&type_attributes(&variable.attributes));
+    // The bounds stay on the variable; what else it sets is its own type's.
+    let own = &variable.attributes;
+    let attributes = if has_own_type(variable) {
+        TypeAttributes {
+            min: own.min.clone(),
+            max: own.max.clone(),
+            ..TypeAttributes::default()
+        }
+    } else {
+        own.clone()
+    };
+    out.push_str(&type_attributes(&attributes));
     if let Some(start) = &variable.start {
         write!(out, " start=\"{}\"", escape(start)).unwrap();
     }
@@ -656,19 +721,61 @@ mod tests {
                 ("start", &source.start),
                 ("min", &source.attributes.min),
                 ("max", &source.attributes.max),
-                ("nominal", &source.attributes.nominal),
-                ("unit", &source.attributes.unit),
-                ("displayUnit", &source.attributes.display_unit),
             ] {
                 assert_eq!(element.get(key), value.as_deref(), "{name} {key}");
             }
-            let declared = if name == "tyreModel" {
-                Some("TyreModel")
-            } else {
-                source.declared_type.as_deref()
+            // FMI 2.0 and FMI 3.0 alike read what a variable does not set
+            // from its declared type.
+            let declared_type = element.get("declaredType").map(|type_name| {
+                fmi3.iter()
+                    .find(|e| e.parent == "TypeDefinitions" && e.get("name") == Some(type_name))
+                    .unwrap_or_else(|| panic!("{name}'s declared type {type_name} exists"))
+            });
+            let effective = |key: &str| {
+                element
+                    .get(key)
+                    .or_else(|| declared_type.and_then(|t| t.get(key)))
             };
-            assert_eq!(element.get("declaredType"), declared, "{name}");
+            let expected = fmi2.effective_attributes(source);
+            for (key, value) in [
+                ("quantity", &expected.quantity),
+                ("unit", &expected.unit),
+                ("displayUnit", &expected.display_unit),
+                ("nominal", &expected.nominal),
+                ("min", &expected.min),
+                ("max", &expected.max),
+            ] {
+                assert_eq!(effective(key), value.as_deref(), "{name} {key}");
+            }
+            if name == "tyreModel" {
+                assert_eq!(element.get("declaredType"), Some("TyreModel"));
+            }
         }
+    }
+
+    #[test]
+    fn no_float64_variable_sets_its_unit_or_nominal_itself() {
+        // The fmi crate's reader of FMI 3.0 refuses these attributes on a
+        // variable: a variable that sets them has a type of its own.
+        let fmi2 = project();
+        let fmi3 = translated(&fmi2);
+        for element in fmi3.iter().filter(|e| e.name == "Float64") {
+            for key in ["quantity", "unit", "displayUnit", "nominal"] {
+                assert_eq!(element.get(key), None, "{:?} {key}", element.get("name"));
+            }
+        }
+        let v = fmi3
+            .iter()
+            .find(|e| e.name == "Float64" && e.get("name") == Some("v"))
+            .expect("v");
+        assert_eq!(v.get("declaredType"), Some("Velocity_v"));
+        let own_type = fmi3
+            .iter()
+            .find(|e| e.name == "Float64Type" && e.get("name") == Some("Velocity_v"))
+            .expect("v's own type");
+        assert_eq!(own_type.get("nominal"), Some("10"));
+        assert_eq!(own_type.get("unit"), Some("m/s"));
+        assert_eq!(own_type.get("quantity"), Some("Velocity"));
     }
 
     #[test]
@@ -803,7 +910,10 @@ mod tests {
             .iter()
             .filter(|e| e.parent == "TypeDefinitions")
             .collect();
-        assert_eq!(types.len(), fmi2.types.len());
+        assert!(
+            types.len() >= fmi2.types.len(),
+            "and the variables' own types"
+        );
         for (source, written) in fmi2.types.iter().zip(types) {
             let expected = if source.kind == "Enumeration" {
                 "EnumerationType"

@@ -136,13 +136,14 @@ pub struct ScalarVariable {
     pub derivative: Option<usize>,
     pub attributes: TypeAttributes,
     /// For an event indicator, its 0-based position among the event
-    /// indicators (the order of `fmi2GetEventIndicators`), from the project's
-    /// annotation `<EventIndicator index="..."/>`.
+    /// indicators (the order of `fmi2GetEventIndicators`): the position of
+    /// its `<EventIndicator variable="..."/>` in the project's annotation.
     pub event_indicator: Option<usize>,
     /// For an Integer that holds the codes of an Enumeration type, the name
     /// of that type, from the project's annotation
-    /// `<Enumeration declaredType="..."/>`: an Enumeration in FMI 3.0 and a
-    /// Rust enum in the code, an Integer in FMI 2.0 (which libcosim reads).
+    /// `<Enumeration variable="..." declaredType="..."/>`: an Enumeration in
+    /// FMI 3.0 and a Rust enum in the code, an Integer in FMI 2.0 (which
+    /// libcosim reads).
     pub enumeration: Option<String>,
     /// The attributes of `<ScalarVariable>` and of its type element that the
     /// fields above do not hold (`canHandleMultipleSetPerTimeInstant`,
@@ -150,11 +151,22 @@ pub struct ScalarVariable {
     pub other_attributes: AttributeList,
 }
 
-/// The `name` of the `<Tool>` of a variable's `<Annotations>` that says what
-/// FMI 2.0 cannot: which variables are event indicators (FMI 3.0 declares
-/// them as variables) and which Integers hold an Enumeration's codes. Other
-/// tools' annotations are ignored; an element of this one the reader does not
-/// know is an error.
+/// The `name` of the `<Tool>` of `<VendorAnnotations>` that says what FMI 2.0
+/// cannot: which variables are event indicators (FMI 3.0 declares them as
+/// variables) and which Integers hold an Enumeration's codes. Its one child,
+/// `<Variables>` (FMI 2.0 allows a tool one element), lists them:
+///
+/// ```xml
+/// <Tool name="SingleTrack"><Variables>
+///   <EventIndicator variable="z"/>
+///   <Enumeration variable="law" declaredType="Law"/>
+/// </Variables></Tool>
+/// ```
+///
+/// It annotates the model description rather than each variable because
+/// some importers (the `fmi` crate) refuse `<Annotations>` in a
+/// `<ScalarVariable>`. Other tools' annotations are ignored; an element of
+/// this one the reader does not know is an error.
 pub const ANNOTATION_TOOL: &str = "SingleTrack";
 
 /// One `<Unknown>` of `<ModelStructure>`: of `<Outputs>`, `<Derivatives>` or
@@ -326,9 +338,12 @@ const TYPE_ELEMENTS: [&str; 5] = ["Real", "Integer", "Boolean", "String", "Enume
 #[derive(Default)]
 struct Parser {
     parents: Vec<String>,
-    /// Whether the innermost open element is inside a variable's
-    /// `<Tool name="SingleTrack">`.
+    /// Whether the innermost open element is inside the project's
+    /// `<Tool name="SingleTrack">` of `<VendorAnnotations>`.
     in_annotation: bool,
+    /// The elements of the project's annotation, applied to the variables
+    /// once they are read (`<VendorAnnotations>` comes before them).
+    annotations: Vec<(String, Attributes)>,
     header: Option<Attributes>,
     model_exchange: Option<Interface>,
     co_simulation: Option<Interface>,
@@ -424,10 +439,17 @@ impl Parser {
             ("InitialUnknowns", "Unknown") => {
                 self.initial_unknowns.push(read_unknown(attributes)?);
             }
-            ("Annotations", "Tool") if self.grandparent() == Some("ScalarVariable") => {
+            ("VendorAnnotations", "Tool") if self.grandparent() == Some("fmiModelDescription") => {
                 self.in_annotation = attributes.take("name").as_deref() == Some(ANNOTATION_TOOL);
             }
-            ("Tool", _) if self.in_annotation => self.read_annotation(&name, attributes)?,
+            ("Tool", "Variables") if self.in_annotation => {}
+            ("Tool", _) if self.in_annotation => {
+                return Err(format!(
+                    "<Tool name=\"{ANNOTATION_TOOL}\"> holds <{name}>; it holds one \
+                     <Variables> element, which lists the annotated variables"
+                ));
+            }
+            ("Variables", _) if self.in_annotation => self.annotations.push((name, attributes)),
             _ => {}
         }
         Ok(())
@@ -437,42 +459,6 @@ impl Parser {
     fn grandparent(&self) -> Option<&str> {
         let depth = self.parents.len();
         depth.checked_sub(2).map(|at| self.parents[at].as_str())
-    }
-
-    /// An element of the project's annotation of the last variable.
-    fn read_annotation(&mut self, element: &str, mut attributes: Attributes) -> Result<(), String> {
-        let Some(variable) = self.variables.last_mut() else {
-            return Ok(());
-        };
-        let owner = format!(
-            "{element}> of `{}`'s <Tool name=\"{ANNOTATION_TOOL}\"",
-            variable.name
-        );
-        match element {
-            "EventIndicator" => {
-                let index = attributes.required("index", &owner)?;
-                let position = index.parse::<usize>().map_err(|_| {
-                    format!(
-                        "variable `{}` has <EventIndicator index=\"{index}\">; the index is the \
-                         variable's position among the event indicators, counted from 0",
-                        variable.name
-                    )
-                })?;
-                variable.event_indicator = Some(position);
-            }
-            "Enumeration" => {
-                variable.enumeration = Some(attributes.required("declaredType", &owner)?);
-            }
-            _ => {
-                return Err(format!(
-                    "variable `{}` has <{element}> in its <Tool name=\"{ANNOTATION_TOOL}\"> \
-                     annotation; the project's annotation knows <EventIndicator index=\"...\"/> \
-                     and <Enumeration declaredType=\"...\"/>",
-                    variable.name
-                ));
-            }
-        }
-        Ok(())
     }
 
     fn read_scalar_variable(&mut self, mut attributes: Attributes) -> Result<(), String> {
@@ -513,6 +499,8 @@ impl Parser {
             "the root element is not <fmiModelDescription>: this is not an FMI model description"
                 .to_string()
         })?;
+        let mut variables = self.variables;
+        apply_annotations(&mut variables, self.annotations)?;
         let description = ModelDescription {
             fmi_version: header.required("fmiVersion", "fmiModelDescription")?,
             model_name: header.required("modelName", "fmiModelDescription")?,
@@ -536,7 +524,7 @@ impl Parser {
             types: self.types,
             log_categories: self.log_categories,
             default_experiment: self.default_experiment,
-            variables: self.variables,
+            variables,
             outputs: self.outputs,
             derivatives: self.derivatives,
             initial_unknowns: self.initial_unknowns,
@@ -679,11 +667,52 @@ fn check_derivatives_name_variables(description: &ModelDescription) -> Result<()
     Ok(())
 }
 
-/// The event indicators are local continuous Reals computed by the model,
-/// and their indices number them from 0 without a gap, each once.
+/// Marks the variables the project's annotation names: each event
+/// indicator with its position among them, each Integer that holds an
+/// Enumeration's codes with that type.
+fn apply_annotations(
+    variables: &mut [ScalarVariable],
+    annotations: Vec<(String, Attributes)>,
+) -> Result<(), String> {
+    let mut indicators = 0;
+    for (element, mut attributes) in annotations {
+        let owner = format!("{element}> of <Tool name=\"{ANNOTATION_TOOL}\"");
+        let name = attributes.required("variable", &owner)?;
+        let Some(variable) = variables.iter_mut().find(|v| v.name == name) else {
+            return Err(format!(
+                "<{element} variable=\"{name}\"> of <Tool name=\"{ANNOTATION_TOOL}\"> names no \
+                 variable of ModelVariables"
+            ));
+        };
+        match element.as_str() {
+            "EventIndicator" => {
+                if variable.event_indicator.is_some() {
+                    return Err(format!(
+                        "`{name}` is listed twice as an event indicator; list each once, in \
+                         the order of fmi2GetEventIndicators"
+                    ));
+                }
+                variable.event_indicator = Some(indicators);
+                indicators += 1;
+            }
+            "Enumeration" => {
+                variable.enumeration = Some(attributes.required("declaredType", &owner)?);
+            }
+            _ => {
+                return Err(format!(
+                    "<Tool name=\"{ANNOTATION_TOOL}\"> has <{element} variable=\"{name}\">; the \
+                     project's annotation knows <EventIndicator variable=\"...\"/> and \
+                     <Enumeration variable=\"...\" declaredType=\"...\"/>"
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The event indicators are local continuous Reals computed by the model.
 fn check_event_indicators(description: &ModelDescription) -> Result<(), String> {
-    let indicators = description.event_indicators();
-    for (position, variable) in indicators.iter().enumerate() {
+    for variable in description.event_indicators() {
         let name = &variable.name;
         if variable.kind != "Real"
             || variable.causality != "local"
@@ -695,19 +724,6 @@ fn check_event_indicators(description: &ModelDescription) -> Result<(), String> 
                  event indicator must be a Real with causality=\"local\", \
                  variability=\"continuous\" and initial=\"calculated\"",
                 variable.variability, variable.causality, variable.kind, variable.initial
-            ));
-        }
-        let index = variable.event_indicator.expect("an event indicator");
-        if index != position {
-            return Err(format!(
-                "the event indicators have the indices {:?}; they must be 0 to {}, each once \
-                 (`{name}` has {index})",
-                description
-                    .variables
-                    .iter()
-                    .filter_map(|v| v.event_indicator)
-                    .collect::<Vec<_>>(),
-                indicators.len() - 1
             ));
         }
     }
@@ -1051,20 +1067,22 @@ mod tests {
                 r#"<TypeDefinitions>
     <SimpleType name="Law"><Enumeration><Item name="A" value="1"/></Enumeration></SimpleType>
   </TypeDefinitions>
+  <VendorAnnotations>
+    <Tool name="Other"><EventIndicator variable="h"/></Tool>
+    <Tool name="SingleTrack"><Variables>
+      <EventIndicator variable="z"/>
+      <Enumeration variable="law" declaredType="Law"/>
+    </Variables></Tool>
+  </VendorAnnotations>
   <ModelVariables>"#,
             )
             .replace(
                 "</ModelVariables>",
                 r#"<ScalarVariable name="z" valueReference="5" causality="local" variability="continuous" initial="calculated">
       <Real/>
-      <Annotations>
-        <Tool name="Other"><EventIndicator index="7"/><Anything/></Tool>
-        <Tool name="SingleTrack"><EventIndicator index="0"/></Tool>
-      </Annotations>
     </ScalarVariable>
     <ScalarVariable name="law" valueReference="6" causality="parameter" variability="fixed">
       <Integer start="1" min="1" max="1"/>
-      <Annotations><Tool name="SingleTrack"><Enumeration declaredType="Law"/></Tool></Annotations>
     </ScalarVariable>
   </ModelVariables>"#,
             )
@@ -1078,7 +1096,7 @@ mod tests {
             .iter()
             .map(|v| v.name.as_str())
             .collect();
-        assert_eq!(indicators, ["z"]);
+        assert_eq!(indicators, ["z"], "not h, which another tool names");
         assert_eq!(description.variables[4].event_indicator, Some(0));
         assert_eq!(description.variables[5].event_indicator, None);
         assert_eq!(description.variables[5].enumeration.as_deref(), Some("Law"));
@@ -1086,16 +1104,44 @@ mod tests {
     }
 
     #[test]
-    fn event_indicators_must_be_numbered_from_0_each_once() {
-        let xml = annotated().replace(r#"index="0""#, r#"index="1""#);
+    fn event_indicators_are_numbered_in_the_order_of_the_annotation() {
+        let xml = annotated().replace(
+            r#"<EventIndicator variable="z"/>"#,
+            r#"<EventIndicator variable="z"/><EventIndicator variable="der(v)"/>"#,
+        );
+        let xml = xml.replace(
+            r#"<ScalarVariable name="der(v)" valueReference="4"><Real derivative="2"/>"#,
+            r#"<ScalarVariable name="der(v)" valueReference="4" initial="calculated"><Real derivative="2"/>"#,
+        );
+        let description = ModelDescription::parse(&xml).expect("valid XML");
+        let indicators: Vec<&str> = description
+            .event_indicators()
+            .iter()
+            .map(|v| v.name.as_str())
+            .collect();
+        assert_eq!(
+            indicators,
+            ["z", "der(v)"],
+            "not the order of ModelVariables"
+        );
+    }
+
+    #[test]
+    fn an_event_indicator_listed_twice_or_of_no_variable_is_an_error() {
+        let xml = annotated().replace(
+            r#"<EventIndicator variable="z"/>"#,
+            r#"<EventIndicator variable="z"/><EventIndicator variable="z"/>"#,
+        );
+        let error = ModelDescription::parse(&xml).expect_err("an error");
+        assert!(error.contains("`z` is listed twice"), "{error}");
+        let xml = annotated().replace(r#"variable="z""#, r#"variable="zz""#);
         let error = ModelDescription::parse(&xml).expect_err("an error");
         assert!(
-            error.contains("indices [1]; they must be 0 to 0"),
+            error.contains(
+                r#"<EventIndicator variable="zz"> of <Tool name="SingleTrack"> names no variable"#
+            ),
             "{error}"
         );
-        let xml = annotated().replace(r#"index="0""#, r#"index="first""#);
-        let error = ModelDescription::parse(&xml).expect_err("an error");
-        assert!(error.contains("counted from 0"), "{error}");
     }
 
     #[test]
@@ -1130,14 +1176,19 @@ mod tests {
     #[test]
     fn an_unknown_element_of_the_project_annotation_is_an_error() {
         let xml = annotated().replace(
-            r#"<EventIndicator index="0"/></Tool>"#,
-            r#"<EventIndicator index="0"/><Indicator/></Tool>"#,
+            r#"<EventIndicator variable="z"/>"#,
+            r#"<Indicator variable="z"/>"#,
         );
         let error = ModelDescription::parse(&xml).expect_err("an error");
         assert!(
-            error.contains("`z` has <Indicator> in its <Tool name=\"SingleTrack\">"),
+            error.contains(r#"has <Indicator variable="z">; the project's annotation knows"#),
             "{error}"
         );
+        let xml = annotated()
+            .replace("<Variables>", "<Variables/><Other>")
+            .replace("</Variables>", "</Other>");
+        let error = ModelDescription::parse(&xml).expect_err("an error");
+        assert!(error.contains("holds <Other>"), "{error}");
     }
 
     #[test]
