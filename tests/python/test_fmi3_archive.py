@@ -165,6 +165,10 @@ def test_each_variable_keeps_its_reference_causality_variability_start_range_nom
         was, now = described(fmi2), described(fmi3_archive.variables[name])
         if name == "tyreModel":  # declared as TyreModel in FMI 3.0 only
             assert (was.pop("declaredType"), now.pop("declaredType")) == (None, "TyreModel")
+        elif now["declaredType"] == f"{was['declaredType']}_{name}":
+            # A Float64Type of its own, which holds the unit and nominal the
+            # variable sets (docs/fmu.md, "Variables and types").
+            was.pop("declaredType"), now.pop("declaredType")
         changed = {k: (was[k], now[k]) for k in was if was[k] != now[k]}
         if changed:
             differing[name] = changed
@@ -210,7 +214,12 @@ def test_units_and_real_types_are_the_fmi2_ones(fmi2_archive, fmi3_archive):
         return {t.name: (t.quantity, t.unit, t.displayUnit, t.min, t.max, t.nominal)
                 for t in md.typeDefinitions if t.type == kind}
 
-    assert real_types(md3, "Float64") == real_types(md2, "Real")
+    fmi2_types, fmi3_types = real_types(md2, "Real"), real_types(md3, "Float64")
+    assert {k: v for k, v in fmi3_types.items() if k in fmi2_types} == fmi2_types
+    # The others are the types of their own of variables that set a unit or nominal.
+    variables = {v.name for v in md2.modelVariables}
+    own = [k for k in fmi3_types if k not in fmi2_types]
+    assert own and all(k.split("_", 1)[1] in variables for k in own), own
     assert [t.name for t in md3.typeDefinitions if t.type == "Enumeration"] == ["TyreModel"]
 
 
@@ -240,14 +249,13 @@ def test_each_derivative_names_its_state(fmi2_archive, fmi3_archive):
 
 def fmi2_event_indicator_annotations(fmi2_archive) -> dict[int, str]:
     """index -> variable, from the project's annotation in the FMI 2.0 model
-    description (which FMI 2.0 itself has no element for)."""
+    description (which FMI 2.0 itself has no element for), which lists them in
+    order."""
     with zipfile.ZipFile(fmi2_archive.path) as zipped:
         root = etree.parse(io.BytesIO(zipped.read("modelDescription.xml"))).getroot()
-    marked = {}
-    for variable in root.iterfind("ModelVariables/ScalarVariable"):
-        for marker in variable.iterfind("Annotations/Tool[@name='SingleTrack']/EventIndicator"):
-            marked[int(marker.get("index"))] = variable.get("name")
-    return marked
+    markers = root.iterfind(
+        "VendorAnnotations/Tool[@name='SingleTrack']/Variables/EventIndicator")
+    return {index: marker.get("variable") for index, marker in enumerate(markers)}
 
 
 def test_event_indicators_are_the_two_local_variables_in_fmi2_order(fmi2_archive, fmi3_archive):
