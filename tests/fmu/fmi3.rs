@@ -30,88 +30,17 @@ impl From<Result<Fmi3Res, Fmi3Error>> for Status {
     }
 }
 
-/// The attributes of a `<Float64>` variable in the FMI 3.0 schema
-/// (fmi3RealVariableAttributes and fmi3RealAttributes, those of a type that
-/// a variable may repeat), some of which fmi-schema 0.8, the `fmi` crate's
-/// reader, does not declare for its variables: an unknown attribute is an
-/// error there.
-const FLOAT64_ATTRIBUTES: [&str; 10] = [
-    "quantity",
-    "unit",
-    "displayUnit",
-    "relativeQuantity",
-    "unbounded",
-    "min",
-    "max",
-    "nominal",
-    "derivative",
-    "reinit",
-];
-
-/// The FMI 3.0 archive, unpacked by the `fmi` crate: as packaged if the
-/// crate reads it, else with the standard's Float64 attributes that the
-/// crate rejects removed from its model description, one after another as
-/// the crate names them (any other refusal fails the test), so that the
-/// crate's instances still drive the packaged binary. The attributes removed
-/// are printed.
+/// The FMI 3.0 archive as packaged, unpacked by the `fmi` crate. Its reader
+/// (fmi-schema 0.8) refuses `quantity`, `unit`, `displayUnit` and `nominal`
+/// on a `<Float64>`, so the model description gives them through each
+/// variable's declared type (docs/fmu.md); a description it refuses fails here.
 fn import() -> Arc<Fmi3Import> {
     let path = fmu3_path();
-    let mut archive = std::fs::read(&path).expect("the archive");
-    let mut removed = Vec::new();
-    loop {
-        let error = match fmi::import::new::<_, Fmi3Import>(std::io::Cursor::new(archive.clone())) {
-            Ok(import) => {
-                if !removed.is_empty() {
-                    println!(
-                        "the fmi crate reads {} without the Float64 attributes {removed:?}",
-                        path.display()
-                    );
-                }
-                return Arc::new(import);
-            }
-            Err(error) => error.to_string(),
-        };
-        let attribute = FLOAT64_ATTRIBUTES
-            .into_iter()
-            .find(|a| error.contains(&format!(r#"unknown field "{a}" in element "FmiFloat64""#)))
-            .unwrap_or_else(|| panic!("the fmi crate cannot import {}: {error}", path.display()));
-        assert!(!removed.contains(&attribute), "{attribute} again: {error}");
-        removed.push(attribute);
-        archive = without_attribute(&archive, attribute);
+    let archive = std::fs::read(&path).expect("the archive");
+    match fmi::import::new::<_, Fmi3Import>(std::io::Cursor::new(archive)) {
+        Ok(import) => Arc::new(import),
+        Err(error) => panic!("the fmi crate cannot import {}: {error}", path.display()),
     }
-}
-
-/// The archive `bytes` with every `attribute="..."` of its
-/// modelDescription.xml removed, the other entries copied as they are.
-fn without_attribute(bytes: &[u8], attribute: &str) -> Vec<u8> {
-    use std::io::{Read, Write};
-    let mut archive = zip::ZipArchive::new(std::io::Cursor::new(bytes)).expect("a zip archive");
-    let mut out = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
-    let pattern = format!(" {attribute}=\"");
-    for i in 0..archive.len() {
-        let mut entry = archive.by_index(i).expect("an entry");
-        if entry.name() != "modelDescription.xml" {
-            out.raw_copy_file(entry).expect("copied");
-            continue;
-        }
-        let mut xml = String::new();
-        entry.read_to_string(&mut xml).expect("UTF-8");
-        let mut stripped = String::with_capacity(xml.len());
-        let mut rest = xml.as_str();
-        while let Some(at) = rest.find(&pattern) {
-            stripped.push_str(&rest[..at]);
-            let value = &rest[at + pattern.len()..];
-            rest = &value[value.find('"').expect("a closing quote") + 1..];
-        }
-        stripped.push_str(rest);
-        out.start_file(
-            "modelDescription.xml",
-            zip::write::SimpleFileOptions::default(),
-        )
-        .expect("a new entry");
-        out.write_all(stripped.as_bytes()).expect("written");
-    }
-    out.finish().expect("the archive").into_inner()
 }
 
 /// The `fmi` crate's name for the FMI 3.0 type of a variable.
