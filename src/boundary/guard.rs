@@ -7,43 +7,18 @@
 use std::ffi::{c_char, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use crate::boundary::live_instances::{self, Version};
-use crate::boundary::logging::{Callback, Category, Level, Logger};
+use crate::boundary::live_instances;
+use crate::boundary::logging::{Callback, Level, Logger};
 use crate::boundary::pointers::texts;
 use crate::core::{Instance, InterfaceKind, Log, Outcome, Phase, Refusal, Success};
-
-/// A face's logger: the core's [`Log`] over its standard's callback.
-pub trait Face: Log + Sized {
-    /// The face whose instances have this logger.
-    const VERSION: Version;
-
-    /// Passes `message` to the importer if it wants messages of this level
-    /// and category.
-    fn send(&self, level: Level, category: Category, message: &str);
-
-    /// `SetDebugLogging`: `categories` empty means all of them.
-    fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String>;
-}
-
-impl<C: Callback> Face for Logger<C> {
-    const VERSION: Version = C::VERSION;
-
-    fn send(&self, level: Level, category: Category, message: &str) {
-        Logger::send(self, level, category, message);
-    }
-
-    fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String> {
-        Logger::set_debug_logging(self, on, categories)
-    }
-}
 
 /// `SetDebugLogging` of either version: `categories` holds `n` C strings,
 /// and none means all categories.
 ///
 /// # Safety
 /// A non-null `categories` points to `n` pointers, each null or NUL-terminated.
-pub unsafe fn set_debug_logging<L: Face>(
-    instance: &mut Instance<L>,
+pub unsafe fn set_debug_logging<C: Callback>(
+    instance: &mut Instance<Logger<C>>,
     on: bool,
     n: usize,
     categories: *const *const c_char,
@@ -51,7 +26,7 @@ pub unsafe fn set_debug_logging<L: Face>(
     // SAFETY: as this function's contract says.
     let names = unsafe { texts(categories, n, "categories") }?;
     let names: Vec<&str> = names.iter().map(|n| n.as_ref()).collect();
-    Face::set_debug_logging(instance.logger_mut(), on, &names)?;
+    instance.logger_mut().set_debug_logging(on, &names)?;
     Ok(Success::Ok)
 }
 
@@ -106,27 +81,27 @@ pub enum Returned {
 }
 
 /// Runs `body` on the instance at `c` if `c` is a live instance of the face
-/// of `L` and its state allows `call`. A call the state forbids for which
+/// of the callback `C` and its state allows `call`. A call the state forbids for which
 /// `changes_nothing` holds is accepted as a no-op instead of refused.
 ///
 /// # Safety
 /// No other call on the same instance runs at the same time (an importer
 /// calls one instance from one thread at a time: FMI 2.0, 2.1.4; FMI 3.0,
 /// 2.2.3).
-pub unsafe fn with_instance<L: Face, C: MachineCall>(
+pub unsafe fn with_instance<C: Callback, M: MachineCall>(
     c: *mut c_void,
-    call: C,
-    changes_nothing: impl FnOnce(&Instance<L>) -> bool,
-    body: impl FnOnce(&mut Instance<L>) -> Outcome,
+    call: M,
+    changes_nothing: impl FnOnce(&Instance<Logger<C>>) -> bool,
+    body: impl FnOnce(&mut Instance<Logger<C>>) -> Outcome,
 ) -> Returned {
     // Not found: nothing to log to, since the logger belongs to the instance.
-    if !live_instances::contains(c, L::VERSION) {
+    if !live_instances::contains(c, C::VERSION) {
         return Returned::Error;
     }
-    // SAFETY: `c` is the address of a live Box<Instance<L>> (found above
-    // among the instances of L's face), and the caller guarantees that
+    // SAFETY: `c` is the address of a live Box<Instance<Logger<C>>> (found
+    // above among the instances of C's face), and the caller guarantees that
     // nothing else uses it now.
-    let instance = unsafe { &mut *c.cast::<Instance<L>>() };
+    let instance = unsafe { &mut *c.cast::<Instance<Logger<C>>>() };
     if let Err(message) = call.check(instance.interface(), instance.phase()) {
         let exempt = catch_unwind(AssertUnwindSafe(|| changes_nothing(instance)));
         if matches!(exempt, Ok(true)) {
@@ -151,7 +126,7 @@ pub unsafe fn with_instance<L: Face, C: MachineCall>(
 }
 
 /// Logs a refusal under the function's name and gives what it came to.
-fn report<L: Face>(logger: &L, call: impl MachineCall, refusal: &Refusal) -> Returned {
+fn report<C: Callback>(logger: &Logger<C>, call: impl MachineCall, refusal: &Refusal) -> Returned {
     let (level, category) = Level::of_refusal(refusal.severity());
     logger.send(
         level,
@@ -166,24 +141,24 @@ fn report<L: Face>(logger: &L, call: impl MachineCall, refusal: &Refusal) -> Ret
 
 /// Hands a new instance to the importer: its address, recorded among the
 /// live instances of its face.
-pub fn adopt<L: Face>(instance: Instance<L>) -> *mut c_void {
+pub fn adopt<C: Callback>(instance: Instance<Logger<C>>) -> *mut c_void {
     let address: *mut c_void = Box::into_raw(Box::new(instance)).cast();
-    live_instances::insert(address, L::VERSION);
+    live_instances::insert(address, C::VERSION);
     address
 }
 
 /// Frees the instance at `c`, with the FMU states the importer did not. A
-/// pointer that is no live instance of the face of `L` is left alone.
+/// pointer that is no live instance of the face of the callback `C` is left alone.
 ///
 /// # Safety
 /// No other call on the same instance runs at the same time.
-pub unsafe fn free<L: Face>(c: *mut c_void) {
-    if !live_instances::remove(c, L::VERSION) {
+pub unsafe fn free<C: Callback>(c: *mut c_void) {
+    if !live_instances::remove(c, C::VERSION) {
         return;
     }
-    // SAFETY: `c` was a live instance of L's face, a Box<Instance<L>> leaked
-    // by `adopt`, and is one no more: it is freed once.
-    let instance = unsafe { Box::from_raw(c.cast::<Instance<L>>()) };
+    // SAFETY: `c` was a live instance of C's face, a Box<Instance<Logger<C>>>
+    // leaked by `adopt`, and is one no more: it is freed once.
+    let instance = unsafe { Box::from_raw(c.cast::<Instance<Logger<C>>>()) };
     // A panicking logger must not unwind into the importer.
     let _ = catch_unwind(AssertUnwindSafe(|| instance.logger().event("freed")));
 }

@@ -25,5 +25,5 @@ pub mod logging;
 pub mod pointers;
 
 pub(crate) use guard::instance_functions;
-pub use guard::{Face, MachineCall, Returned, adopt, free, set_debug_logging, with_instance};
+pub use guard::{MachineCall, Returned, adopt, free, set_debug_logging, with_instance};
 pub use live_instances::Version;

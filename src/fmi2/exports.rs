@@ -135,7 +135,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     // SAFETY: as this function's contract says.
-    unsafe { crate::boundary::free::<Logger>(c) }
+    unsafe { crate::boundary::free::<Callback>(c) }
 }
 
 crate::boundary::instance_functions! {

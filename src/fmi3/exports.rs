@@ -257,7 +257,8 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     _visible: fmi3Boolean,
     loggingOn: fmi3Boolean,
     eventModeUsed: fmi3Boolean,
-    earlyReturnAllowed: fmi3Boolean,
+    // Early return is only permitted, and this FMU never returns early.
+    _earlyReturnAllowed: fmi3Boolean,
     _requiredIntermediateVariables: *const fmi3ValueReference,
     nRequiredIntermediateVariables: usize,
     instanceEnvironment: fmi3InstanceEnvironment,
@@ -276,8 +277,6 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
              update (providesIntermediateUpdate=\"false\"); pass none",
         )
     } else {
-        // earlyReturnAllowed only permits returning early: this FMU never does.
-        let _ = earlyReturnAllowed;
         None
     };
     // SAFETY: the strings are null or NUL-terminated, as this function's contract says.
@@ -343,7 +342,7 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3FreeInstance(instance: fmi3Instance) {
     // SAFETY: as this function's contract says.
-    unsafe { crate::boundary::free::<Logger>(instance) }
+    unsafe { crate::boundary::free::<Callback>(instance) }
 }
 
 /// Rows for the get and set functions of a type this FMU has no variables of.
