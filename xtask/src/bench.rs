@@ -123,7 +123,8 @@ const CRITERION_TABLE: [(&str, &str); 19] = [
 
 /// `cargo xtask bench [--runs N]`.
 pub fn run(workspace: &Workspace, runs: usize) -> Result<(), String> {
-    let archive = package::package_fmu(workspace, package::Selection::All)?.fmi2;
+    let [car, _driver] = package::package_fmu(workspace, package::Selection::All)?;
+    let archive = car.fmi2;
     run_criterion(workspace)?;
     let criterion = CRITERION_TABLE
         .iter()

@@ -1,6 +1,8 @@
 //! What each packed binary must be, checked on its bytes before it is packed:
-//! the platform's file format and architectures, exactly the FMI 2.0 and FMI
-//! 3.0 functions exported (one binary serves both archives), only the platform's own system libraries imported, the
+//! the platform's file format and architectures, exactly the FMU's own FMI
+//! 2.0 and FMI 3.0 functions exported (one binary serves both archives; the
+//! car's exports none of the driver's, nor the driver's the car's), only the
+//! platform's own system libraries imported, the
 //! oldest system it loads on, no symbol table, and on macOS a neutral install
 //! name and, for arm64, a valid ad-hoc signature.
 //!
@@ -16,12 +18,12 @@ use object::read::elf::{Dyn as _, ElfFile64};
 use object::read::macho::{FatArch, MachHeader, MachOFatFile32, MachOFile64, Nlist};
 use object::{Architecture, Object, ObjectSection, ObjectSymbol};
 
+use crate::fmus::Fmu;
 use crate::platforms::{Format, Platform};
 
-/// The FMI 2.0 functions of both interfaces, `fmi2Functions.h`: 25 common,
-/// 10 for Model Exchange and 9 for Co-Simulation. The binary exports these
-/// and nothing else.
-pub const FMI2_FUNCTIONS: [&str; 44] = [
+/// The FMI 2.0 functions every binary exports, `fmi2Functions.h`: the 25
+/// common to both interfaces.
+pub const FMI2_COMMON: [&str; 25] = [
     "fmi2GetTypesPlatform",
     "fmi2GetVersion",
     "fmi2SetDebugLogging",
@@ -47,6 +49,10 @@ pub const FMI2_FUNCTIONS: [&str; 44] = [
     "fmi2SerializeFMUstate",
     "fmi2DeSerializeFMUstate",
     "fmi2GetDirectionalDerivative",
+];
+
+/// The 10 FMI 2.0 functions for Model Exchange.
+pub const FMI2_MODEL_EXCHANGE: [&str; 10] = [
     "fmi2EnterEventMode",
     "fmi2NewDiscreteStates",
     "fmi2EnterContinuousTimeMode",
@@ -57,6 +63,10 @@ pub const FMI2_FUNCTIONS: [&str; 44] = [
     "fmi2GetEventIndicators",
     "fmi2GetContinuousStates",
     "fmi2GetNominalsOfContinuousStates",
+];
+
+/// The 9 FMI 2.0 functions for Co-Simulation.
+pub const FMI2_CO_SIMULATION: [&str; 9] = [
     "fmi2SetRealInputDerivatives",
     "fmi2GetRealOutputDerivatives",
     "fmi2DoStep",
@@ -71,7 +81,7 @@ pub const FMI2_FUNCTIONS: [&str; 44] = [
 /// The FMI 3.0 functions, `fmi3Functions.h` of FMI 3.0: every one of
 /// them, for all three interfaces, as the standard requires of a binary
 /// whatever interfaces it implements (FMI 3.0, 2.3.1). The binary exports
-/// these and [`FMI2_FUNCTIONS`], and nothing else.
+/// these and the FMI 2.0 functions of its interfaces, and nothing else.
 pub const FMI3_FUNCTIONS: [&str; 75] = [
     // Inquire version numbers and set debug logging.
     "fmi3GetVersion",
@@ -198,34 +208,17 @@ fn unprefixed(name: &str) -> String {
     name.strip_prefix('_').unwrap_or(name).to_string()
 }
 
-/// Whether the Mach-O symbol `name` is one of the FMI 2.0 or FMI 3.0 functions.
-pub fn is_fmi_function(name: &str) -> bool {
-    let name = unprefixed(name);
-    FMI2_FUNCTIONS.contains(&name.as_str()) || FMI3_FUNCTIONS.contains(&name.as_str())
-}
-
-/// Every function the binary exports: those of FMI 2.0 and of FMI 3.0.
-fn fmi_functions() -> BTreeSet<String> {
-    FMI2_FUNCTIONS
-        .iter()
-        .chain(&FMI3_FUNCTIONS)
-        .map(|name| name.to_string())
-        .collect()
-}
-
 /// Inspects the binary `bytes` that is to be packed for `platform`, and
 /// returns what it found, one fact a line, or every requirement it misses.
-pub fn inspect(platform: &Platform, bytes: &[u8]) -> Result<Vec<String>, Vec<String>> {
+pub fn inspect(platform: &Platform, fmu: &Fmu, bytes: &[u8]) -> Result<Vec<String>, Vec<String>> {
     let mut account = Account::default();
     match platform.format {
         Format::Elf {
             architecture,
             newest_glibc,
-        } => inspect_elf(bytes, architecture, newest_glibc, &mut account),
-        Format::Pe => inspect_pe(bytes, &mut account),
-        Format::MachOUniversal { slices } => {
-            inspect_universal(bytes, &platform.library_name(), slices, &mut account)
-        }
+        } => inspect_elf(bytes, fmu, architecture, newest_glibc, &mut account),
+        Format::Pe => inspect_pe(bytes, fmu, &mut account),
+        Format::MachOUniversal { slices } => inspect_universal(bytes, fmu, slices, &mut account),
     }
     account.into_result()
 }
@@ -264,23 +257,21 @@ impl Account {
     }
 }
 
-/// What the binary exports, in the words of [`check_exports`]' fact.
-pub const EXPORTS_FACT: &str = "exports exactly the 44 FMI 2.0 and the 75 FMI 3.0 functions";
-
 /// Checks that `exported` (symbol names with the platform's prefix removed)
-/// are exactly the FMI 2.0 and FMI 3.0 functions.
-fn check_exports(exported: &BTreeSet<String>, what: &str, account: &mut Account) {
-    let expected = fmi_functions();
+/// are exactly the FMI 2.0 and FMI 3.0 functions of `fmu`.
+fn check_exports(exported: &BTreeSet<String>, fmu: &Fmu, what: &str, account: &mut Account) {
+    let expected = fmu.exports();
     let missing: Vec<&String> = expected.difference(exported).collect();
     let extra: Vec<&String> = exported.difference(&expected).collect();
     account.require(
         missing.is_empty() && extra.is_empty(),
-        format!("{what}{EXPORTS_FACT}"),
+        format!("{what}{}", fmu.exports_fact()),
         format!(
-            "{what}must export exactly the {} FMI 2.0 and {} FMI 3.0 functions; it lacks {} and \
-             also exports {} symbol(s){}",
-            FMI2_FUNCTIONS.len(),
+            "{what}must export exactly the {} FMI 2.0 and {} FMI 3.0 functions of {}; it lacks \
+             {} and also exports {} symbol(s){}",
+            fmu.fmi2_count(),
             FMI3_FUNCTIONS.len(),
+            fmu.model_identifier,
             shortened(&missing, 10),
             extra.len(),
             if extra.is_empty() {
@@ -331,6 +322,7 @@ fn listing<T: AsRef<str>>(items: &[T]) -> String {
 
 fn inspect_elf(
     bytes: &[u8],
+    fmu: &Fmu,
     architecture: Architecture,
     newest_glibc: Option<(u32, u32)>,
     account: &mut Account,
@@ -347,7 +339,7 @@ fn inspect_elf(
             file.architecture()
         ),
     );
-    check_exports(&export_names(&file, account), "", account);
+    check_exports(&export_names(&file, account), fmu, "", account);
 
     match needed_libraries(&file) {
         Ok(needed) => {
@@ -451,7 +443,7 @@ pub fn parse_glibc_version(name: &str) -> Option<(u32, u32)> {
     Some((major, minor))
 }
 
-fn inspect_pe(bytes: &[u8], account: &mut Account) {
+fn inspect_pe(bytes: &[u8], fmu: &Fmu, account: &mut Account) {
     let file = match object::read::pe::PeFile64::parse(bytes) {
         Ok(file) => file,
         Err(error) => return account.fault(format!("is not a 64-bit PE file: {error}")),
@@ -461,7 +453,7 @@ fn inspect_pe(bytes: &[u8], account: &mut Account) {
         "PE DLL for X86_64".to_string(),
         format!("is a PE file for {:?}, not X86_64", file.architecture()),
     );
-    check_exports(&export_names(&file, account), "", account);
+    check_exports(&export_names(&file, account), fmu, "", account);
 
     let imported: BTreeSet<String> = file
         .imports()
@@ -495,7 +487,7 @@ fn inspect_pe(bytes: &[u8], account: &mut Account) {
 /// macOS version.
 fn inspect_universal(
     bytes: &[u8],
-    library_name: &str,
+    fmu: &Fmu,
     slices: &[(Architecture, (u32, u32))],
     account: &mut Account,
 ) {
@@ -520,7 +512,7 @@ fn inspect_universal(
         };
         let what = format!("{architecture:?} ");
         match arch.data(bytes) {
-            Ok(slice) => inspect_macho_slice(slice, &what, library_name, oldest_macos, account),
+            Ok(slice) => inspect_macho_slice(slice, &what, fmu, oldest_macos, account),
             Err(error) => account.fault(format!("{what}slice is out of the file: {error}")),
         }
     }
@@ -531,6 +523,7 @@ fn inspect_universal(
 /// universal binary.
 pub fn inspect_thin_macho(
     platform: &Platform,
+    fmu: &Fmu,
     architecture: Architecture,
     bytes: &[u8],
 ) -> Result<Vec<String>, Vec<String>> {
@@ -543,13 +536,9 @@ pub fn inspect_thin_macho(
         Some(&(_, oldest_macos)) => {
             let what = format!("{architecture:?} ");
             match object::FileKind::parse(bytes) {
-                Ok(object::FileKind::MachO64) => inspect_macho_slice(
-                    bytes,
-                    &what,
-                    &platform.library_name(),
-                    oldest_macos,
-                    &mut account,
-                ),
+                Ok(object::FileKind::MachO64) => {
+                    inspect_macho_slice(bytes, &what, fmu, oldest_macos, &mut account)
+                }
                 kind => account.fault(format!("is not a thin 64-bit Mach-O file: {kind:?}")),
             }
             if let Ok(file) = MachOFile64::<object::Endianness>::parse(bytes) {
@@ -574,7 +563,7 @@ pub fn inspect_thin_macho(
 fn inspect_macho_slice(
     slice: &[u8],
     what: &str,
-    library_name: &str,
+    fmu: &Fmu,
     oldest_macos: (u32, u32),
     account: &mut Account,
 ) {
@@ -587,7 +576,7 @@ fn inspect_macho_slice(
         Ok(trie) => {
             let exported: BTreeSet<String> =
                 trie.iter().map(|export| unprefixed(&export.name)).collect();
-            check_exports(&exported, &format!("{what}export trie: "), account);
+            check_exports(&exported, fmu, &format!("{what}export trie: "), account);
         }
         Err(error) => account.fault(format!("{what}has an unreadable export trie: {error}")),
     }
@@ -597,7 +586,7 @@ fn inspect_macho_slice(
         .filter(|symbol| symbol.is_global() && !symbol.is_undefined())
         .filter_map(|symbol| symbol.name().ok().map(unprefixed))
         .collect();
-    check_exports(&external, &format!("{what}symbol table: "), account);
+    check_exports(&external, fmu, &format!("{what}symbol table: "), account);
 
     let imports = file.imports().unwrap_or_default();
     let foreign: BTreeSet<String> = imports
@@ -636,7 +625,7 @@ fn inspect_macho_slice(
             listing(&commands.linked)
         ),
     );
-    let neutral_name = format!("@rpath/{library_name}");
+    let neutral_name = format!("@rpath/{}.dylib", fmu.model_identifier);
     account.require(
         commands.install_name.as_deref() == Some(neutral_name.as_str()),
         format!("{what}install name {neutral_name}"),
@@ -759,6 +748,7 @@ fn check_ad_hoc_signature(slice: &[u8], offset: usize, size: usize) -> Result<St
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fmus::{CAR, DRIVER};
 
     #[test]
     fn glibc_versions_are_read_from_their_names() {
@@ -773,17 +763,17 @@ mod tests {
 
     #[test]
     fn exports_other_than_the_fmi_functions_are_named() {
-        let mut exported = fmi_functions();
+        let mut exported = CAR.exports();
         assert_eq!(exported.len(), 44 + 75, "no function is in both lists");
         let mut account = Account::default();
-        check_exports(&exported, "", &mut account);
+        check_exports(&exported, &CAR, "", &mut account);
         assert!(account.faults.is_empty(), "{:?}", account.faults);
 
         exported.remove("fmi2DoStep");
         exported.remove("fmi3GetAdjointDerivative");
         exported.insert("rust_begin_unwind".to_string());
         let mut account = Account::default();
-        check_exports(&exported, "x86_64 ", &mut account);
+        check_exports(&exported, &CAR, "x86_64 ", &mut account);
         let fault = account.into_result().expect_err("refused");
         assert!(
             fault[0].contains("lacks fmi2DoStep, fmi3GetAdjointDerivative"),
@@ -792,21 +782,51 @@ mod tests {
         assert!(fault[0].contains("rust_begin_unwind"), "{fault:?}");
     }
 
-    /// The archive the tests check: `$SINGLETRACK_FMU`, or what `cargo xtask
+    #[test]
+    fn each_fmu_exports_its_own_functions_and_no_others() {
+        // The car's set is the driver's and Model Exchange's 10 functions:
+        // a binary with it is not the driver's, nor the driver's the car's.
+        let mut account = Account::default();
+        check_exports(&CAR.exports(), &DRIVER, "", &mut account);
+        let fault = account
+            .into_result()
+            .expect_err("the car's exports are refused");
+        assert!(fault[0].contains("also exports 10 symbol(s)"), "{fault:?}");
+        assert!(fault[0].contains("SingleTrackDriver"), "{fault:?}");
+        let mut account = Account::default();
+        check_exports(&DRIVER.exports(), &CAR, "", &mut account);
+        let fault = account
+            .into_result()
+            .expect_err("the driver's exports are refused");
+        assert!(
+            fault[0].contains("lacks fmi2CompletedIntegratorStep"),
+            "{fault:?}"
+        );
+        let mut account = Account::default();
+        check_exports(&DRIVER.exports(), &DRIVER, "", &mut account);
+        assert_eq!(
+            account.into_result().expect("the driver's own"),
+            [DRIVER.exports_fact()]
+        );
+    }
+
+    /// The FMI 2.0 archive of `fmu` the tests check: its variable
+    /// (`$SINGLETRACK_FMU`, `$SINGLETRACK_DRIVER_FMU`), or what `cargo xtask
     /// fmu` wrote.
-    fn packaged_archive() -> std::path::PathBuf {
-        match std::env::var_os(crate::packaged_fmu::FMU_VARIABLE) {
-            Some(path) => path.into(),
-            None => {
-                let workspace = crate::workspace::Workspace::locate().expect("the workspace");
-                crate::package::archive_path(&workspace).expect("the archive's path")
-            }
-        }
+    fn packaged_archive(fmu: &Fmu) -> std::path::PathBuf {
+        let workspace = crate::workspace::Workspace::locate().expect("the workspace");
+        crate::package::packaged_archives(&workspace, fmu).fmi2
     }
 
     #[test]
     fn every_packed_binary_passes_its_checks() {
-        let archive = packaged_archive();
+        for fmu in crate::fmus::ALL {
+            every_packed_binary_of(fmu);
+        }
+    }
+
+    fn every_packed_binary_of(fmu: &Fmu) {
+        let archive = packaged_archive(fmu);
         let names: Vec<String> = crate::package::list_archive(&archive)
             .unwrap_or_else(|e| panic!("{e} (run `cargo xtask fmu` first)"))
             .into_iter()
@@ -823,13 +843,13 @@ mod tests {
             let Some(folder) = platform.fmi2_folder else {
                 continue;
             };
-            let name = format!("binaries/{folder}/{}", platform.library_name());
+            let name = format!("binaries/{folder}/{}", platform.library_name(fmu));
             let bytes = crate::package::read_entry(&archive, &name)
                 .unwrap_or_else(|e| panic!("{e} (run `cargo xtask fmu` first)"));
-            let facts =
-                inspect(platform, &bytes).unwrap_or_else(|faults| panic!("{name}: {faults:#?}"));
+            let facts = inspect(platform, fmu, &bytes)
+                .unwrap_or_else(|faults| panic!("{name}: {faults:#?}"));
             assert!(
-                facts.iter().any(|fact| fact.contains(EXPORTS_FACT)),
+                facts.iter().any(|fact| fact.contains(&fmu.exports_fact())),
                 "{facts:?}"
             );
             packed += 1;
@@ -837,22 +857,17 @@ mod tests {
         assert_eq!(packed, 3, "linux64, win64 and darwin64");
     }
 
-    /// The FMI 3.0 archive the tests check: `$SINGLETRACK_FMU3`, or what
-    /// `cargo xtask fmu` wrote.
-    fn packaged_fmi3_archive() -> std::path::PathBuf {
-        match std::env::var_os(crate::packaged_fmu::FMU3_VARIABLE) {
-            Some(path) => path.into(),
-            None => {
-                let workspace = crate::workspace::Workspace::locate().expect("the workspace");
-                crate::package::fmi3_archive_path(&workspace).expect("the archive's path")
-            }
+    #[test]
+    fn the_fmi3_archive_holds_the_same_binaries_in_fmi3s_folders() {
+        for fmu in crate::fmus::ALL {
+            the_same_binaries_in_fmi3s_folders(fmu);
         }
     }
 
-    #[test]
-    fn the_fmi3_archive_holds_the_same_binaries_in_fmi3s_folders() {
-        let fmi2 = packaged_archive();
-        let fmi3 = packaged_fmi3_archive();
+    fn the_same_binaries_in_fmi3s_folders(fmu: &Fmu) {
+        let workspace = crate::workspace::Workspace::locate().expect("the workspace");
+        let crate::package::Archives { fmi2, fmi3 } =
+            crate::package::packaged_archives(&workspace, fmu);
         let names: Vec<String> = crate::package::list_archive(&fmi3)
             .unwrap_or_else(|e| panic!("{e} (run `cargo xtask fmu` first)"))
             .into_iter()
@@ -869,11 +884,11 @@ mod tests {
         let mut expected = Vec::new();
         for platform in crate::platforms::ALL.iter() {
             let fmi2_binary = platform.fmi2_folder.map(|folder| {
-                let name = format!("binaries/{folder}/{}", platform.library_name());
+                let name = format!("binaries/{folder}/{}", platform.library_name(fmu));
                 crate::package::read_entry(&fmi2, &name).expect("the FMI 2.0 binary")
             });
             for folder in platform.fmi3_folders() {
-                let name = format!("binaries/{folder}/{}", platform.library_name());
+                let name = format!("binaries/{folder}/{}", platform.library_name(fmu));
                 let bytes = crate::package::read_entry(&fmi3, &name)
                     .unwrap_or_else(|e| panic!("{e} (run `cargo xtask fmu` first)"));
                 let facts = match platform.format {
@@ -892,18 +907,18 @@ mod tests {
                             .and_then(|arch| arch.data(universal).ok())
                             .expect("the slice");
                         assert!(slice == bytes.as_slice(), "{name} is the darwin64 slice");
-                        inspect_thin_macho(platform, architecture, &bytes)
+                        inspect_thin_macho(platform, fmu, architecture, &bytes)
                     }
                     _ => {
                         if let Some(fmi2_binary) = &fmi2_binary {
                             assert!(*fmi2_binary == bytes, "{name} is the FMI 2.0 binary");
                         }
-                        inspect(platform, &bytes)
+                        inspect(platform, fmu, &bytes)
                     }
                 };
                 let facts = facts.unwrap_or_else(|faults| panic!("{name}: {faults:#?}"));
                 assert!(
-                    facts.iter().any(|fact| fact.contains(EXPORTS_FACT)),
+                    facts.iter().any(|fact| fact.contains(&fmu.exports_fact())),
                     "{name}: {facts:?}"
                 );
                 expected.push(name);
@@ -920,15 +935,15 @@ mod tests {
 
     #[test]
     fn a_binary_of_another_format_is_refused() {
-        let archive = packaged_archive();
+        let archive = packaged_archive(&CAR);
         let linux = crate::package::read_entry(&archive, "binaries/linux64/SingleTrack.so")
             .expect("the Linux binary (run `cargo xtask fmu` first)");
         let [_, windows, macos, aarch64] = &crate::platforms::ALL;
         for platform in [windows, macos, aarch64] {
-            let faults = inspect(platform, &linux).expect_err("the wrong format");
+            let faults = inspect(platform, &CAR, &linux).expect_err("the wrong format");
             assert!(!faults.is_empty());
         }
-        let faults = inspect(aarch64, &linux).expect_err("x86_64, not aarch64");
+        let faults = inspect(aarch64, &CAR, &linux).expect_err("x86_64, not aarch64");
         assert!(faults[0].contains("not Aarch64"), "{faults:?}");
     }
 

@@ -13,8 +13,13 @@
 //!   the linker.
 //! - The rustup targets of each, added when missing.
 //!
-//! Every binary is stripped (`CARGO_PROFILE_RELEASE_STRIP`), and the macOS
-//! one gets the neutral install name `@rpath/SingleTrack.dylib` and the
+//! Every FMU of the workspace ([`crate::fmus`]) is built for each target,
+//! one after the other into the same target directory, so that the
+//! dependencies they share are compiled once per target: `cargo rustc`,
+//! which makes the library a cdylib alone (see [`release_build`]), takes one
+//! package a run. Every binary is stripped (`CARGO_PROFILE_RELEASE_STRIP`),
+//! and the macOS one gets the neutral install name
+//! `@rpath/<model identifier>.dylib` and the
 //! oldest macOS versions of [`crate::platforms`]; since zig's Mach-O linker
 //! exports more than the FMI functions, the rest are taken out of each slice
 //! ([`crate::macho`]) before the two are joined.
@@ -22,14 +27,14 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use crate::binaries;
+use crate::fmus::Fmu;
 use crate::macho;
 use crate::package;
-use crate::platforms::{self, Build, MODEL_IDENTIFIER, Platform};
+use crate::platforms::{self, Build, Platform};
 use crate::process;
 use crate::python_env;
 use crate::system_packages::{self, Package};
-use crate::workspace::{FMU_PACKAGE, Workspace};
+use crate::workspace::Workspace;
 
 /// The linker of the Windows target.
 pub const MINGW_GCC: &str = "x86_64-w64-mingw32-gcc";
@@ -88,55 +93,83 @@ fn add_rust_targets(targets: &[&str]) -> Result<(), String> {
     )
 }
 
-/// Builds the library for each of `platforms` in release mode, one cargo
-/// (or cargo-zigbuild) run per Rust target, and returns where each
-/// platform's binary is.
-pub fn build(workspace: &Workspace, platforms: &[&Platform]) -> Result<Vec<PathBuf>, String> {
+/// Builds the library of each of `fmus` for each of `platforms` in release
+/// mode, one cargo (or cargo-zigbuild) run per Rust target and FMU, and
+/// returns where each binary is: by platform, then in the order of `fmus`.
+pub fn build(
+    workspace: &Workspace,
+    platforms: &[&Platform],
+    fmus: &[&Fmu],
+) -> Result<Vec<Vec<PathBuf>>, String> {
     let mut libraries = Vec::new();
     for platform in platforms {
-        let output = |triple: Option<&str>| {
-            workspace
-                .target_dir()
-                .join(Build::release_folder(triple))
-                .join(platform.cargo_output(FMU_PACKAGE))
-        };
-        let library = match platform.build {
-            Build::Zig { targets } => {
-                let mut slices = Vec::new();
-                for target in targets {
-                    let mut zigbuild = zigbuild(workspace);
-                    if let Some((major, minor)) = platform.oldest_macos(target) {
-                        zigbuild.env("MACOSX_DEPLOYMENT_TARGET", format!("{major}.{minor}"));
-                    }
-                    release_build(&mut zigbuild, &[target]);
-                    process::run(&mut zigbuild)
-                        .map_err(|error| format!("building for {target} failed: {error}"))?;
-                    slices.push(output(Some(platforms::rust_target(target))));
-                }
-                match slices.as_slice() {
-                    [one] => one.clone(),
-                    _ => join_universal(workspace, platform, &slices)?,
-                }
-            }
-            Build::MinGw { triple } => {
-                let mut cargo = workspace.cargo();
-                cargo.env(linker_variable(triple), MINGW_GCC);
-                release_build(&mut cargo, &[triple]);
-                process::run(&mut cargo)
-                    .map_err(|error| format!("building for {triple} failed: {error}"))?;
-                output(Some(triple))
-            }
-            Build::Host => {
-                let mut cargo = workspace.cargo();
-                release_build(&mut cargo, &[]);
-                process::run(&mut cargo)
-                    .map_err(|error| format!("building the FMU's library failed: {error}"))?;
-                output(None)
-            }
-        };
-        libraries.push(library);
+        let mut of_platform = Vec::new();
+        for fmu in fmus {
+            of_platform.push(build_one(workspace, platform, fmu)?);
+        }
+        libraries.push(of_platform);
     }
     Ok(libraries)
+}
+
+/// Builds the library of `fmu` for `platform` and returns its path.
+fn build_one(workspace: &Workspace, platform: &Platform, fmu: &Fmu) -> Result<PathBuf, String> {
+    let output = |triple: Option<&str>| {
+        workspace
+            .target_dir()
+            .join(Build::release_folder(triple))
+            .join(platform.cargo_output(fmu.package))
+    };
+    let failed = |what: &str, error: String| {
+        format!(
+            "building {} ({}) for {what} failed: {error}",
+            fmu.model_identifier, fmu.package
+        )
+    };
+    Ok(match platform.build {
+        Build::Zig { targets } => {
+            let mut slices = Vec::new();
+            for target in targets {
+                let mut zigbuild = zigbuild(workspace);
+                let oldest_macos = platform.oldest_macos(target);
+                if let Some((major, minor)) = oldest_macos {
+                    zigbuild.env("MACOSX_DEPLOYMENT_TARGET", format!("{major}.{minor}"));
+                }
+                release_build(&mut zigbuild, fmu, &[target]);
+                if oldest_macos.is_some() {
+                    // Passed to the final link of this crate alone: the
+                    // dependencies, shared by both FMUs, are not rebuilt.
+                    zigbuild.args([
+                        "--",
+                        "-C",
+                        &format!(
+                            "link-arg=-Wl,-install_name,@rpath/{}.dylib",
+                            fmu.model_identifier
+                        ),
+                    ]);
+                }
+                process::run(&mut zigbuild).map_err(|error| failed(target, error))?;
+                slices.push(output(Some(platforms::rust_target(target))));
+            }
+            match slices.as_slice() {
+                [one] => one.clone(),
+                _ => join_universal(workspace, platform, fmu, &slices)?,
+            }
+        }
+        Build::MinGw { triple } => {
+            let mut cargo = workspace.cargo();
+            cargo.env(linker_variable(triple), MINGW_GCC);
+            release_build(&mut cargo, fmu, &[triple]);
+            process::run(&mut cargo).map_err(|error| failed(triple, error))?;
+            output(Some(triple))
+        }
+        Build::Host => {
+            let mut cargo = workspace.cargo();
+            release_build(&mut cargo, fmu, &[]);
+            process::run(&mut cargo).map_err(|error| failed("this machine", error))?;
+            output(None)
+        }
+    })
 }
 
 /// Joins the Mach-O files `slices` into one universal binary in
@@ -144,12 +177,13 @@ pub fn build(workspace: &Workspace, platforms: &[&Platform]) -> Result<Vec<PathB
 fn join_universal(
     workspace: &Workspace,
     platform: &Platform,
+    fmu: &Fmu,
     slices: &[PathBuf],
 ) -> Result<PathBuf, String> {
     let mut files = Vec::new();
     for slice in slices {
         let mut bytes = package::read(slice)?;
-        let hidden = macho::keep_only_exports(&mut bytes, binaries::is_fmi_function)
+        let hidden = macho::keep_only_exports(&mut bytes, |name| fmu.exports_symbol(name))
             .map_err(|error| format!("{}: {error}", slice.display()))?;
         if !hidden.is_empty() {
             println!(
@@ -164,7 +198,7 @@ fn join_universal(
     let path = workspace
         .target_dir()
         .join("universal-apple-darwin/release")
-        .join(platform.cargo_output(FMU_PACKAGE));
+        .join(platform.cargo_output(fmu.package));
     package::write_file(&path, &joined)?;
     Ok(path)
 }
@@ -229,16 +263,10 @@ pub fn zigbuild(workspace: &Workspace) -> Command {
     if let Some(cargo) = std::env::var_os("CARGO") {
         command.env("CARGO", cargo);
     }
-    for triple in ["x86_64-apple-darwin", "aarch64-apple-darwin"] {
-        command.env(
-            rustflags_variable(triple),
-            format!("-C link-arg=-Wl,-install_name,@rpath/{MODEL_IDENTIFIER}.dylib"),
-        );
-    }
     command
 }
 
-/// `rustc --release --package singletrack --lib --crate-type cdylib
+/// `rustc --release --package <the FMU's> --lib --crate-type cdylib
 /// [--target ...]`, stripped.
 ///
 /// The crate is also an `rlib` (for its tests and benchmarks), and cargo
@@ -246,8 +274,8 @@ pub fn zigbuild(workspace: &Workspace) -> Command {
 /// built as a cdylib alone, it does: the whole program is optimised at once,
 /// and every symbol but the exported functions becomes internal, which a
 /// linker that ignores the list of symbols to export (zig's for macOS) needs.
-fn release_build(command: &mut Command, targets: &[&str]) {
-    command.args(["rustc", "--release", "--package", FMU_PACKAGE, "--lib"]);
+fn release_build(command: &mut Command, fmu: &Fmu, targets: &[&str]) {
+    command.args(["rustc", "--release", "--package", fmu.package, "--lib"]);
     command.args(["--crate-type", "cdylib"]);
     for target in targets {
         command.args(["--target", target]);
@@ -267,11 +295,6 @@ fn path_with(folder: &Path) -> std::ffi::OsString {
 /// `CARGO_TARGET_<TRIPLE>_LINKER`.
 pub fn linker_variable(triple: &str) -> String {
     format!("CARGO_TARGET_{}_LINKER", environment_name(triple))
-}
-
-/// `CARGO_TARGET_<TRIPLE>_RUSTFLAGS`.
-fn rustflags_variable(triple: &str) -> String {
-    format!("CARGO_TARGET_{}_RUSTFLAGS", environment_name(triple))
 }
 
 fn environment_name(triple: &str) -> String {
@@ -320,10 +343,6 @@ mod tests {
         assert_eq!(
             linker_variable("x86_64-pc-windows-gnu"),
             "CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER"
-        );
-        assert_eq!(
-            rustflags_variable("aarch64-apple-darwin"),
-            "CARGO_TARGET_AARCH64_APPLE_DARWIN_RUSTFLAGS"
         );
     }
 }

@@ -89,16 +89,26 @@ pub fn drive_default_experiment(archive: &Path, unpack_to: &Path) -> Result<(), 
 /// `fmi3GetVersion` (fmi3FunctionTypes.h).
 type GetVersion = unsafe extern "C" fn() -> *const std::ffi::c_char;
 
+/// The first `modelIdentifier` attribute of an FMI 3.0 model description:
+/// every interface element names the same one.
+fn fmi3_model_identifier(xml: &str) -> Option<String> {
+    let start = xml.find("modelIdentifier=\"")? + "modelIdentifier=\"".len();
+    let length = xml[start..].find('"')?;
+    Some(xml[start..start + length].to_string())
+}
+
 /// Loads the Linux x86_64 binary of the FMI 3.0 archive at `archive` and
-/// prints the FMI version it reports, which must be FMI 3.0's: the
-/// demonstration above drove the same binary through FMI 2.0.
+/// prints the FMI version it reports, which must be FMI 3.0's: the binary
+/// is the one the FMI 2.0 archive holds.
 pub fn show_fmi3_version(archive: &Path, unpack_to: &Path) -> Result<(), String> {
-    let name = format!(
-        "binaries/x86_64-linux/{}.so",
-        crate::platforms::MODEL_IDENTIFIER
-    );
+    let xml = crate::package::read_entry(archive, "modelDescription.xml")?;
+    let model_identifier = fmi3_model_identifier(&String::from_utf8_lossy(&xml)).ok_or(format!(
+        "the model description of {} names no modelIdentifier",
+        archive.display()
+    ))?;
+    let name = format!("binaries/x86_64-linux/{model_identifier}.so");
     let bytes = crate::package::read_entry(archive, &name)?;
-    let binary = unpack_to.join(format!("{}-fmi3.so", crate::platforms::MODEL_IDENTIFIER));
+    let binary = unpack_to.join(format!("{model_identifier}-fmi3.so"));
     replace_file(&binary, &bytes)?;
     // SAFETY: the library is the FMU's own binary, whose initialisers do
     // nothing but set up the Rust runtime; fmi3GetVersion has the signature

@@ -1,10 +1,12 @@
 //! Project automation for SingleTrack, run as `cargo xtask <task>` (the alias
 //! is in `.cargo/config.toml`).
 //!
-//! - `fmu` builds the FMU crate for every platform ([`platforms`],
-//!   [`cross_build`]), checks each binary ([`binaries`]) and packs
-//!   `SingleTrack.fmu` ([`package`]), with documentation generated from the
-//!   model description ([`docs`]).
+//! - `fmu` builds the crate of each FMU of the workspace ([`fmus`]: the car
+//!   and the driver) for every platform ([`platforms`], [`cross_build`]),
+//!   checks each binary ([`binaries`]) and packs `SingleTrack.fmu` and
+//!   `SingleTrackDriver.fmu` and their FMI 3.0 twins ([`package`]), with
+//!   documentation generated from docs/ and the model description
+//!   ([`docs`]), then writes the systems of the two ([`systems`]).
 //! - `platforms` runs the same checks on the binary of each platform that
 //!   runs here and compares the results ([`platform_check`]).
 //! - `test` installs what the tests need and runs every test of the project
@@ -26,6 +28,7 @@ mod docs;
 #[path = "../../src/fmi2/types.rs"]
 #[allow(dead_code)]
 mod fmi2_types;
+mod fmus;
 mod fuzz;
 mod macho;
 mod memcheck;
@@ -37,6 +40,7 @@ mod platforms;
 mod process;
 mod python_env;
 mod system_packages;
+mod systems;
 mod terminals;
 mod test_suite;
 mod workspace;
@@ -52,16 +56,19 @@ Usage: cargo xtask <task>
 
 Tasks:
   fmu [--host]
-          Build the FMU crate in release mode for every platform (Linux x86_64, Windows
-          x86_64, macOS x86_64 + arm64, Linux aarch64), check each binary, and write
+          Build the car's and the driver's crates in release mode for every platform
+          (Linux x86_64, Windows x86_64, macOS x86_64 + arm64, Linux aarch64), check each
+          binary, and write, for the car (and likewise SingleTrackDriver*.fmu for the driver)
           target/fmu/SingleTrack.fmu (FMI 2.0: modelDescription.xml, binaries/linux64,
           win64 and darwin64, documentation/index.html; the aarch64 binary, which has no
           FMI 2.0 folder, goes to target/fmu/binaries/aarch64-linux) and
           target/fmu/SingleTrack-fmi3.fmu (FMI 3.0: the model description translated
           from the same source, the same binaries in x86_64-linux, x86_64-windows,
           x86_64-darwin, aarch64-darwin and aarch64-linux, the documentation under FMI
-          3.0's title, terminalsAndIcons/), then run the default experiment of the first and check
-          that the second's binary reports FMI 3.0. Installs what is missing: rustup
+          3.0's title, terminalsAndIcons/); write the systems of the two,
+          target/system/LaneChange.ssp and Track.ssp (SSP 1.0) and LaneChange/ and Track/
+          (OSP's OspSystemStructure.xml beside both FMI 2.0 FMUs); then run the car's default
+          experiment and check that each FMI 3.0 binary reports FMI 3.0. Installs what is missing: rustup
           targets, MinGW-w64 (apt-get, as root), zig and cargo-zigbuild (pip, into
           target/build-tools).
           --host builds Linux x86_64 alone with plain cargo, for a quick edit-build-test loop
@@ -73,7 +80,8 @@ Tasks:
           the FMU for every platform, run memcheck and the platform checks (installing
           Wine, qemu-user and Debian's aarch64 glibc), prepare .venv (beside those), then
           run `cargo test --all-targets` for each package and pytest on tests/python with
-          SINGLETRACK_FMU and SINGLETRACK_FMU3 set to the packaged FMUs; the summary gives
+          SINGLETRACK_FMU, SINGLETRACK_FMU3, SINGLETRACK_DRIVER_FMU, SINGLETRACK_DRIVER_FMU3
+          set to the packaged FMUs and SINGLETRACK_SYSTEMS to target/system; the summary gives
           each step's time
   bench [--runs N]
           Run the criterion benchmarks (cargo bench), the packaged FMU natively,
@@ -127,9 +135,16 @@ fn main() -> ExitCode {
 
 fn run_fmu(selection: package::Selection) -> ExitCode {
     let packaged = Workspace::locate().and_then(|workspace| {
-        let archives = package::package_fmu(&workspace, selection)?;
-        demo::drive_default_experiment(&archives.fmi2, &workspace.unpacked_binaries())?;
-        demo::show_fmi3_version(&archives.fmi3, &workspace.unpacked_binaries())
+        let [car, driver] = package::package_fmu(&workspace, selection)?;
+        let written = systems::write_systems(&workspace, &car.fmi2, &driver.fmi2)?;
+        for path in written {
+            println!("system: {}", path.display());
+        }
+        demo::drive_default_experiment(&car.fmi2, &workspace.unpacked_binaries())?;
+        for archives in [&car, &driver] {
+            demo::show_fmi3_version(&archives.fmi3, &workspace.unpacked_binaries())?;
+        }
+        Ok(())
     });
     match packaged {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,10 +1,11 @@
-//! `cargo xtask fmu`: builds the FMU crate in release mode and packs the two
-//! FMU archives from the same binaries. The FMI 2.0 one holds exactly the
-//! model description (byte for byte), the shared libraries, the generated
-//! documentation and the icon `model.png`; the FMI 3.0 one the FMI 3.0 model
+//! `cargo xtask fmu`: builds the crate of each FMU of the workspace
+//! ([`crate::fmus`]) in release mode and packs its two archives from the
+//! same binaries. The FMI 2.0 one holds exactly the model description (byte
+//! for byte), the shared libraries, the generated documentation and, if the
+//! FMU has one, the icon `model.png`; the FMI 3.0 one the FMI 3.0 model
 //! description translated from it, the same libraries in FMI 3.0's platform
-//! folders, the documentation under FMI 3.0's title, and `terminalsAndIcons/`
-//! with the terminals and the icon.
+//! folders, the documentation under FMI 3.0's title, and (with an icon)
+//! `terminalsAndIcons/` with the terminals and the icon.
 
 use std::fs::{self, File};
 use std::io::{Read, Write};
@@ -17,18 +18,38 @@ use zip::{CompressionMethod, DateTime, ZipArchive, ZipWriter};
 use crate::binaries;
 use crate::cross_build;
 use crate::docs;
+use crate::fmus::{self, CAR, Fmu};
 use crate::model_description::{ModelDescription, fmi3_model_description};
 use crate::platforms::{self, Format, Platform};
 use crate::process;
 use crate::terminals;
 use crate::workspace::Workspace;
 
-/// Where [`package_fmu`] writes the archive, named after the model identifier
-/// of the workspace's model description.
+/// Where [`package_fmu`] writes the car's FMI 2.0 archive.
 pub fn archive_path(workspace: &Workspace) -> Result<PathBuf, String> {
-    let xml_path = workspace.model_description();
-    let description = parse_model_description(&xml_path, &read(&xml_path)?)?;
-    Ok(workspace.fmu_archive(model_identifier(&description)?))
+    Ok(workspace.fmu_archive(CAR.model_identifier))
+}
+
+/// The archives of `fmu` that the tests check: those its variables name
+/// (`$SINGLETRACK_FMU`, `$SINGLETRACK_DRIVER_FMU3`, ...), or where
+/// `cargo xtask fmu` writes them.
+#[cfg(test)]
+pub fn packaged_archives(workspace: &Workspace, fmu: &Fmu) -> Archives {
+    let path = |variable: &str, default: PathBuf| {
+        std::env::var_os(variable)
+            .map(PathBuf::from)
+            .unwrap_or(default)
+    };
+    Archives {
+        fmi2: path(
+            fmu.fmi2_variable,
+            workspace.fmu_archive(fmu.model_identifier),
+        ),
+        fmi3: path(
+            fmu.fmi3_variable,
+            workspace.fmu3_archive(fmu.model_identifier),
+        ),
+    }
 }
 
 /// One file of the archive.
@@ -61,83 +82,135 @@ impl Selection {
 /// The two archives `cargo xtask fmu` writes.
 #[derive(Clone, Debug)]
 pub struct Archives {
-    /// The FMI 2.0 FMU, `target/fmu/SingleTrack.fmu`.
+    /// The FMI 2.0 FMU, `target/fmu/SingleTrack.fmu` for the car.
     pub fmi2: PathBuf,
-    /// The FMI 3.0 FMU, `target/fmu/SingleTrack-fmi3.fmu`.
+    /// The FMI 3.0 FMU, `target/fmu/SingleTrack-fmi3.fmu` for the car.
     pub fmi3: PathBuf,
 }
 
-/// Where [`package_fmu`] writes the FMI 3.0 archive, for the tests that
-/// read it.
-#[cfg(test)]
-pub fn fmi3_archive_path(workspace: &Workspace) -> Result<PathBuf, String> {
-    let xml_path = workspace.model_description();
-    let description = parse_model_description(&xml_path, &read(&xml_path)?)?;
-    Ok(workspace.fmu3_archive(model_identifier(&description)?))
-}
-
-/// Builds the library for every platform of `selection`, checks each binary,
-/// writes both archives from the same binaries (and, beside the FMI 2.0 one,
-/// the binaries FMI 2.0 has no folder for), prints what they hold, and
-/// returns their paths.
-pub fn package_fmu(workspace: &Workspace, selection: Selection) -> Result<Archives, String> {
+/// Builds the library of every FMU of the workspace ([`fmus::ALL`]) for
+/// every platform of `selection`, checks each binary, writes the two
+/// archives of each FMU from the same binaries (and, beside the FMI 2.0
+/// ones, the binaries FMI 2.0 has no folder for), prints what they hold, and
+/// returns their paths in the order of [`fmus::ALL`].
+pub fn package_fmu(
+    workspace: &Workspace,
+    selection: Selection,
+) -> Result<[Archives; fmus::ALL.len()], String> {
     let platforms = selection.platforms()?;
     cross_build::install_tools(workspace, &platforms)?;
-    let libraries = cross_build::build(workspace, &platforms)?;
-    let xml_path = workspace.model_description();
-    let xml = read(&xml_path)?;
-    let description = parse_model_description(&xml_path, &xml)?;
-    let model_identifier = model_identifier(&description)?;
-    if model_identifier != platforms::MODEL_IDENTIFIER {
-        return Err(format!(
-            "modelIdentifier \"{model_identifier}\" is not {}, the name the platforms' binaries \
-             are linked under (xtask/src/platforms.rs)",
-            platforms::MODEL_IDENTIFIER
-        ));
+    // Read first, so that a broken model description fails before the builds.
+    let mut sources = Vec::new();
+    for fmu in fmus::ALL {
+        sources.push(Source::read(workspace, fmu)?);
     }
-    let xml = match generation_time(workspace)? {
-        Some(seconds) => with_generation_date(&xml, seconds)?,
-        None => {
-            println!(
-                "note: no SOURCE_DATE_EPOCH and no git commit: modelDescription.xml is packed \
-                 without generationDateAndTime"
-            );
-            xml
-        }
-    };
-    // Translated from the stamped source, so that both carry the same date.
-    let fmi3_xml = fmi3_model_description(&parse_model_description(&xml_path, &xml)?)
-        .map_err(|error| format!("the FMI 3.0 model description cannot be written: {error}"))?;
-    let documentation = docs::render(&description).into_bytes();
-    let fmi3_documentation = docs::render_fmi3(&description).into_bytes();
-    let mut fmi2 = vec![Entry::file("modelDescription.xml", xml)];
-    let mut fmi3 = vec![Entry::file("modelDescription.xml", fmi3_xml.into_bytes())];
+    let libraries = cross_build::build(workspace, &platforms, &fmus::ALL)?;
     let mut packed = Vec::new();
-    for (platform, library) in platforms.iter().zip(&libraries) {
+    for (index, (fmu, source)) in fmus::ALL.iter().zip(&sources).enumerate() {
+        let of_fmu: Vec<&PathBuf> = libraries
+            .iter()
+            .map(|of_platform| &of_platform[index])
+            .collect();
+        packed.push(pack(workspace, fmu, source, &platforms, &of_fmu)?);
+    }
+    packed
+        .try_into()
+        .map_err(|_| "one pair of archives per FMU".to_string())
+}
+
+/// The model description of an FMU as packed: the FMI 2.0 source stamped
+/// with the generation date, and its FMI 3.0 translation.
+struct Source {
+    description: ModelDescription,
+    fmi2_xml: Vec<u8>,
+    fmi3_xml: String,
+}
+
+impl Source {
+    fn read(workspace: &Workspace, fmu: &Fmu) -> Result<Source, String> {
+        let xml_path = workspace.fmu_model_description(fmu);
+        let xml = read(&xml_path)?;
+        let description = parse_model_description(&xml_path, &xml)?;
+        let model_identifier = model_identifier(&description)?;
+        if model_identifier != fmu.model_identifier {
+            return Err(format!(
+                "{}: modelIdentifier \"{model_identifier}\" is not {}, the name its binaries \
+                 are built and packed under (xtask/src/fmus.rs)",
+                xml_path.display(),
+                fmu.model_identifier
+            ));
+        }
+        let fmi2_xml = match generation_time(workspace)? {
+            Some(seconds) => with_generation_date(&xml, seconds)?,
+            None => {
+                println!(
+                    "note: no SOURCE_DATE_EPOCH and no git commit: {} is packed without \
+                     generationDateAndTime",
+                    xml_path.display()
+                );
+                xml
+            }
+        };
+        // Translated from the stamped source, so that both carry the same date.
+        let fmi3_xml = fmi3_model_description(&parse_model_description(&xml_path, &fmi2_xml)?)
+            .map_err(|error| {
+                format!(
+                    "the FMI 3.0 model description of {} cannot be written: {error}",
+                    fmu.model_identifier
+                )
+            })?;
+        Ok(Source {
+            description,
+            fmi2_xml,
+            fmi3_xml,
+        })
+    }
+}
+
+/// Checks the binaries `libraries` of `fmu` (one per platform of
+/// `platforms`), writes its two archives and prints what they hold.
+fn pack(
+    workspace: &Workspace,
+    fmu: &Fmu,
+    source: &Source,
+    platforms: &[&Platform],
+    libraries: &[&PathBuf],
+) -> Result<Archives, String> {
+    let description = &source.description;
+    let documentation = docs::render_page(fmu.page, description).into_bytes();
+    let fmi3_documentation = docs::render_page_fmi3(fmu.page, description).into_bytes();
+    let mut fmi2 = vec![Entry::file("modelDescription.xml", source.fmi2_xml.clone())];
+    let mut fmi3 = vec![Entry::file(
+        "modelDescription.xml",
+        source.fmi3_xml.clone().into_bytes(),
+    )];
+    let mut packed = Vec::new();
+    for (platform, library) in platforms.iter().zip(libraries) {
         let bytes = read(library)?;
-        let facts = binaries::inspect(platform, &bytes).map_err(|faults| {
+        let facts = binaries::inspect(platform, fmu, &bytes).map_err(|faults| {
             format!(
-                "the binary for {} is not fit to ship:\n  - {}",
+                "the {} binary for {} is not fit to ship:\n  - {}",
+                fmu.model_identifier,
                 platform.summary,
                 faults.join("\n  - ")
             )
         })?;
         let mut places = Vec::new();
-        for (folder, binary) in fmi3_binaries(platform, &bytes)? {
-            let name = format!("binaries/{folder}/{}", platform.library_name());
+        for (folder, binary) in fmi3_binaries(platform, fmu, &bytes)? {
+            let name = format!("binaries/{folder}/{}", platform.library_name(fmu));
             fmi3.push(Entry::binary(&name, binary));
             places.push(format!("{name} (FMI 3.0)"));
         }
         match platform.fmi2_folder {
             Some(folder) => {
-                let name = format!("binaries/{folder}/{}", platform.library_name());
+                let name = format!("binaries/{folder}/{}", platform.library_name(fmu));
                 fmi2.push(Entry::binary(&name, bytes));
                 places.insert(0, format!("{name} (FMI 2.0)"));
             }
             None => {
                 let path = workspace
                     .side_binaries(platform.tuple)
-                    .join(platform.library_name());
+                    .join(platform.library_name(fmu));
                 write_file(&path, &bytes)?;
                 places.push(format!("{} (FMI 2.0 has no folder for it)", path.display()));
             }
@@ -146,21 +219,23 @@ pub fn package_fmu(workspace: &Workspace, selection: Selection) -> Result<Archiv
     }
     fmi2.push(Entry::file("documentation/index.html", documentation));
     fmi3.push(Entry::file("documentation/index.html", fmi3_documentation));
-    fmi2.push(Entry::file("model.png", docs::MODEL_ICON.to_vec()));
-    fmi3.push(Entry::file(
-        terminals::XML_PATH,
-        terminals::terminals_and_icons(&description)?.into_bytes(),
-    ));
-    fmi3.push(Entry::file(terminals::ICON_PATH, docs::MODEL_ICON.to_vec()));
+    if let Some(icon) = fmu.icon {
+        fmi2.push(Entry::file("model.png", icon.to_vec()));
+        fmi3.push(Entry::file(
+            terminals::XML_PATH,
+            terminals::terminals_and_icons(description)?.into_bytes(),
+        ));
+        fmi3.push(Entry::file(terminals::ICON_PATH, icon.to_vec()));
+    }
     let archives = Archives {
-        fmi2: workspace.fmu_archive(model_identifier),
-        fmi3: workspace.fmu3_archive(model_identifier),
+        fmi2: workspace.fmu_archive(fmu.model_identifier),
+        fmi3: workspace.fmu3_archive(fmu.model_identifier),
     };
     write_archive(&archives.fmi2, &fmi2)?;
     write_archive(&archives.fmi3, &fmi3)?;
     print_contents(&archives.fmi2)?;
     print_contents(&archives.fmi3)?;
-    println!("platforms ({}):", packed.len());
+    println!("{} on {} platforms:", fmu.model_identifier, packed.len());
     for (platform, places, facts) in &packed {
         println!("  {}: {}", platform.summary, places.join(", "));
         for fact in facts {
@@ -171,7 +246,7 @@ pub fn package_fmu(workspace: &Workspace, selection: Selection) -> Result<Archiv
 }
 
 impl Entry {
-    fn file(name: &str, bytes: Vec<u8>) -> Entry {
+    pub fn file(name: &str, bytes: Vec<u8>) -> Entry {
         Entry {
             name: name.to_string(),
             bytes,
@@ -195,6 +270,7 @@ impl Entry {
 /// again as the thin binary it now is.
 pub fn fmi3_binaries(
     platform: &Platform,
+    fmu: &Fmu,
     bytes: &[u8],
 ) -> Result<Vec<(&'static str, Vec<u8>)>, String> {
     let Format::MachOUniversal { .. } = platform.format else {
@@ -217,7 +293,7 @@ pub fn fmi3_binaries(
         let slice = arch
             .data(bytes)
             .map_err(|error| format!("the {architecture:?} slice is out of the file: {error}"))?;
-        binaries::inspect_thin_macho(platform, architecture, slice).map_err(|faults| {
+        binaries::inspect_thin_macho(platform, fmu, architecture, slice).map_err(|faults| {
             format!(
                 "the {architecture:?} slice for binaries/{folder} is not fit to ship:\n  - {}",
                 faults.join("\n  - ")
@@ -508,27 +584,16 @@ mod tests {
         let _ = fs::remove_dir_all(folder);
     }
 
-    /// The archives the tests check: `$SINGLETRACK_FMU` and
-    /// `$SINGLETRACK_FMU3`, or what `cargo xtask fmu` wrote.
-    fn packaged_archives() -> Archives {
-        let workspace = Workspace::locate().expect("the workspace");
-        let path = |variable: &str, default: Result<PathBuf, String>| {
-            std::env::var_os(variable)
-                .map(PathBuf::from)
-                .unwrap_or_else(|| default.expect("the archive's path"))
-        };
-        Archives {
-            fmi2: path(crate::packaged_fmu::FMU_VARIABLE, archive_path(&workspace)),
-            fmi3: path(
-                crate::packaged_fmu::FMU3_VARIABLE,
-                fmi3_archive_path(&workspace),
-            ),
+    #[test]
+    fn the_fmi3_archive_describes_what_the_fmi2_archive_does() {
+        for fmu in fmus::ALL {
+            the_fmi3_archive_of(fmu);
         }
     }
 
-    #[test]
-    fn the_fmi3_archive_describes_what_the_fmi2_archive_does() {
-        let archives = packaged_archives();
+    fn the_fmi3_archive_of(fmu: &Fmu) {
+        let workspace = Workspace::locate().expect("the workspace");
+        let archives = packaged_archives(&workspace, fmu);
         let entry = |archive: &Path, name: &str| {
             read_entry(archive, name)
                 .unwrap_or_else(|e| panic!("{e} (run `cargo xtask fmu` first)"))
@@ -549,17 +614,31 @@ mod tests {
                 == fmi2.generation_date_and_time.is_some(),
             "both carry the generation date, or neither"
         );
-        assert_eq!(
-            entry(&archives.fmi3, terminals::XML_PATH),
-            terminals::terminals_and_icons(&fmi2)
-                .expect("the terminals' members exist")
-                .into_bytes()
-        );
-        assert!(entry(&archives.fmi3, terminals::ICON_PATH) == docs::MODEL_ICON);
+        if let Some(icon) = fmu.icon {
+            assert_eq!(
+                entry(&archives.fmi3, terminals::XML_PATH),
+                terminals::terminals_and_icons(&fmi2)
+                    .expect("the terminals' members exist")
+                    .into_bytes()
+            );
+            assert!(entry(&archives.fmi3, terminals::ICON_PATH) == icon);
+            assert!(entry(&archives.fmi2, "model.png") == icon);
+        }
         assert!(
             entry(&archives.fmi3, "documentation/index.html")
-                == docs::render_fmi3(&fmi2).into_bytes(),
+                == docs::render_page_fmi3(fmu.page, &fmi2).into_bytes(),
             "the FMI 3.0 archive's page is that of its source"
+        );
+        assert!(
+            entry(&archives.fmi2, "documentation/index.html")
+                == docs::render_page(fmu.page, &fmi2).into_bytes(),
+            "the FMI 2.0 archive's page is that of its model description"
+        );
+        let source = read(&workspace.fmu_model_description(fmu)).expect("the source");
+        assert!(
+            fmi2_xml.ends_with(&source[source.len() - 200..]),
+            "the FMI 2.0 model description is {} (stamped with its date)",
+            fmu.model_description
         );
         let names: Vec<String> = list_archive(&archives.fmi3)
             .expect("readable")
@@ -567,14 +646,12 @@ mod tests {
             .map(|(name, ..)| name)
             .filter(|name| !name.starts_with("binaries/"))
             .collect();
+        let mut expected = vec!["modelDescription.xml", "documentation/index.html"];
+        if fmu.icon.is_some() {
+            expected.extend([terminals::XML_PATH, terminals::ICON_PATH]);
+        }
         assert_eq!(
-            names,
-            [
-                "modelDescription.xml",
-                "documentation/index.html",
-                terminals::XML_PATH,
-                terminals::ICON_PATH
-            ],
+            names, expected,
             "and nothing else but binaries (model.png is FMI 2.0's icon)"
         );
     }

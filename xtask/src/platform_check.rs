@@ -184,16 +184,19 @@ fn prepare<'a>(
 ) -> Result<Run<'a>, String> {
     let folder = workspace.platforms_dir().join(platform.tuple);
     fs::create_dir_all(&folder).map_err(|e| format!("{}: {e}", folder.display()))?;
-    let library = folder.join(platform.library_name());
+    let library = folder.join(platform.library_name(&crate::fmus::CAR));
     let bytes = match platform.fmi2_folder {
         Some(fmi2_folder) => read_entry(
             archive,
-            &format!("binaries/{fmi2_folder}/{}", platform.library_name()),
+            &format!(
+                "binaries/{fmi2_folder}/{}",
+                platform.library_name(&crate::fmus::CAR)
+            ),
         )?,
         None => read(
             &workspace
                 .side_binaries(platform.tuple)
-                .join(platform.library_name()),
+                .join(platform.library_name(&crate::fmus::CAR)),
         )?,
     };
     write(&library, &bytes)?;

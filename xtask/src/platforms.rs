@@ -16,6 +16,8 @@
 
 use object::Architecture;
 
+use crate::fmus::Fmu;
+
 /// The oldest glibc the Linux binaries load on: that of RHEL 7 and of every
 /// distribution since (2.17 is also the oldest Rust's standard library supports).
 pub const OLDEST_GLIBC: (u32, u32) = (2, 17);
@@ -24,10 +26,6 @@ pub const OLDEST_MACOS_X86_64: (u32, u32) = (10, 13);
 /// The oldest macOS the arm64 slice loads on: 11 Big Sur, the first for Apple
 /// silicon.
 pub const OLDEST_MACOS_ARM64: (u32, u32) = (11, 0);
-
-/// The model identifier of the model description, which names the binaries
-/// (and is the macOS binary's install name, set when it is linked).
-pub const MODEL_IDENTIFIER: &str = "SingleTrack";
 
 /// One platform of the FMU.
 pub struct Platform {
@@ -143,9 +141,10 @@ impl Platform {
         }
     }
 
-    /// The binary's name in the archive, `SingleTrack.so` for example.
-    pub fn library_name(&self) -> String {
-        format!("{MODEL_IDENTIFIER}.{}", self.extension)
+    /// The binary of `fmu` in the archive, named after its model
+    /// identifier: `SingleTrack.so`, `SingleTrackDriver.dll`.
+    pub fn library_name(&self, fmu: &Fmu) -> String {
+        format!("{}.{}", fmu.model_identifier, self.extension)
     }
 
     /// The oldest macOS that the slice for the Rust target `target` must load
@@ -279,7 +278,10 @@ mod tests {
                 platform.summary
             );
             if let Some(folder) = platform.fmi2_folder {
-                let binary = format!("`binaries/{folder}/{}`", platform.library_name());
+                let binary = format!(
+                    "`binaries/{folder}/{}`",
+                    platform.library_name(&crate::fmus::CAR)
+                );
                 assert!(
                     specification.contains(&binary),
                     "docs/fmu.md lacks {binary}"

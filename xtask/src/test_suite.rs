@@ -12,16 +12,17 @@ use std::sync::mpsc;
 use std::thread;
 use std::time::{Duration, Instant};
 
+use crate::fmus;
 use crate::fuzz;
 use crate::memcheck;
 use crate::package;
 use crate::package::Archives;
-use crate::packaged_fmu::{FMU_VARIABLE, FMU3_VARIABLE};
 use crate::platform_check;
 use crate::process;
 use crate::python_env;
 use crate::system_packages;
-use crate::workspace::{FMU_PACKAGE, Workspace};
+use crate::systems;
+use crate::workspace::Workspace;
 
 /// pytest's exit status when it collected no tests.
 const PYTEST_NO_TESTS: i32 = 5;
@@ -38,7 +39,7 @@ pub fn run_every_test(workspace: &Workspace) -> bool {
     thread::scope(|scope| {
         // The Python lane, beside the Rust steps: the venv while cargo builds
         // the FMU, then pytest while cargo builds and runs the Rust tests.
-        let (fmu_ready, packaged) = mpsc::channel::<Option<Archives>>();
+        let (fmu_ready, packaged) = mpsc::channel::<Option<Packaged>>();
         let python_lane = scope.spawn(move || {
             let started = Instant::now();
             let venv = python_env::prepare(workspace);
@@ -54,13 +55,23 @@ pub fn run_every_test(workspace: &Workspace) -> bool {
             ((venv_took, venv), tests)
         });
 
-        let fmu = report.run(
-            "package the FMU",
+        let packaged = report.run(
+            "package the FMUs and write the systems",
             || package_and_locate(workspace),
-            |fmu| format!("{} and {}", fmu.fmi2.display(), fmu.fmi3.display()),
+            |packaged| {
+                format!(
+                    "{} and {}, {} and {}, {}",
+                    packaged.car.fmi2.display(),
+                    packaged.car.fmi3.display(),
+                    packaged.driver.fmi2.display(),
+                    packaged.driver.fmi3.display(),
+                    packaged.systems.display()
+                )
+            },
         );
+        let fmu = packaged.as_ref().map(|packaged| packaged.car.clone());
         // The lane only waits for this; it has nothing to do if it is gone.
-        let _ = fmu_ready.send(fmu.clone());
+        let _ = fmu_ready.send(packaged.clone());
 
         // The loop under valgrind is the test kit's `memcheck-loop`, which
         // the step builds first.
@@ -90,11 +101,11 @@ pub fn run_every_test(workspace: &Workspace) -> bool {
             None => report.skip("platforms", "needs the packaged FMU"),
         }
 
-        match (&fmu, have_libclang) {
-            (Some(fmu), true) => {
+        match (&packaged, have_libclang) {
+            (Some(packaged), true) => {
                 report.run(
                     "cargo test",
-                    || cargo_test(workspace, fmu),
+                    || cargo_test(workspace, packaged),
                     |()| "every Rust test passed".to_string(),
                 );
             }
@@ -134,17 +145,47 @@ pub fn run_every_test(workspace: &Workspace) -> bool {
     report.all_succeeded()
 }
 
-/// Packages both FMUs and returns their absolute paths, which the tests get
-/// whatever their working directory.
-fn package_and_locate(workspace: &Workspace) -> Result<Archives, String> {
-    let archives = package::package_fmu(workspace, package::Selection::All)?;
-    let absolute = |archive: &PathBuf| {
-        fs::canonicalize(archive)
-            .map_err(|error| format!("could not resolve {}: {error}", archive.display()))
+/// What the packaging step hands the tests: the archives of both FMUs and
+/// the folder of the systems, as absolute paths.
+#[derive(Clone)]
+struct Packaged {
+    car: Archives,
+    driver: Archives,
+    systems: PathBuf,
+}
+
+impl Packaged {
+    /// The variables through which the tests find what was packed.
+    fn variables(&self) -> Vec<(&'static str, &Path)> {
+        let mut variables = Vec::new();
+        for (fmu, archives) in [(&fmus::CAR, &self.car), (&fmus::DRIVER, &self.driver)] {
+            variables.push((fmu.fmi2_variable, archives.fmi2.as_path()));
+            variables.push((fmu.fmi3_variable, archives.fmi3.as_path()));
+        }
+        variables.push((systems::SYSTEMS_VARIABLE, self.systems.as_path()));
+        variables
+    }
+}
+
+/// Packages the FMUs, writes the systems, and returns their absolute paths,
+/// which the tests get whatever their working directory.
+fn package_and_locate(workspace: &Workspace) -> Result<Packaged, String> {
+    let [car, driver] = package::package_fmu(workspace, package::Selection::All)?;
+    systems::write_systems(workspace, &car.fmi2, &driver.fmi2)?;
+    let absolute = |path: &PathBuf| {
+        fs::canonicalize(path)
+            .map_err(|error| format!("could not resolve {}: {error}", path.display()))
     };
-    Ok(Archives {
-        fmi2: absolute(&archives.fmi2)?,
-        fmi3: absolute(&archives.fmi3)?,
+    let archives = |archives: &Archives| -> Result<Archives, String> {
+        Ok(Archives {
+            fmi2: absolute(&archives.fmi2)?,
+            fmi3: absolute(&archives.fmi3)?,
+        })
+    };
+    Ok(Packaged {
+        car: archives(&car)?,
+        driver: archives(&driver)?,
+        systems: absolute(&workspace.systems_dir())?,
     })
 }
 
@@ -152,13 +193,19 @@ fn package_and_locate(workspace: &Workspace) -> Result<Archives, String> {
 /// crate's dev-dependencies (the fmi crate's zip with every codec) would
 /// change the xtask's features, and `cargo xtask` would then rebuild it.
 /// `model-description` is the reader of modelDescription.xml they share.
-fn cargo_test(workspace: &Workspace, fmu: &Archives) -> Result<(), String> {
-    for package in [FMU_PACKAGE, "model-description", "xtask", "fmu-test-kit"] {
+fn cargo_test(workspace: &Workspace, packaged: &Packaged) -> Result<(), String> {
+    let packages = [
+        fmus::CAR.package,
+        fmus::DRIVER.package,
+        "fmu-boundary",
+        "model-description",
+        "xtask",
+        "fmu-test-kit",
+    ];
+    for package in packages {
         let mut cargo = workspace.cargo();
-        cargo
-            .args(["test", "--package", package, "--all-targets"])
-            .env(FMU_VARIABLE, &fmu.fmi2)
-            .env(FMU3_VARIABLE, &fmu.fmi3);
+        cargo.args(["test", "--package", package, "--all-targets"]);
+        cargo.envs(packaged.variables());
         process::run(&mut cargo)?;
     }
     Ok(())
@@ -169,7 +216,7 @@ fn cargo_test(workspace: &Workspace, fmu: &Archives) -> Result<(), String> {
 /// steps print theirs. It fails on any skipped test and when fewer tests pass
 /// than `tests/python/expected_test_count` says (conftest.py counts them), as
 /// pytest itself exits 0 on both.
-fn pytest(workspace: &Workspace, python: &Path, fmu: &Archives) -> Result<(), String> {
+fn pytest(workspace: &Workspace, python: &Path, packaged: &Packaged) -> Result<(), String> {
     let log_path = workspace.pytest_log();
     let expected_count = workspace.python_tests().join("expected_test_count");
     let mut pytest = Command::new(python);
@@ -188,8 +235,7 @@ fn pytest(workspace: &Workspace, python: &Path, fmu: &Archives) -> Result<(), St
         .arg("--expected-test-count")
         .arg(&expected_count)
         .current_dir(workspace.root())
-        .env(FMU_VARIABLE, &fmu.fmi2)
-        .env(FMU3_VARIABLE, &fmu.fmi3);
+        .envs(packaged.variables());
     let status = process::run_into_log(&mut pytest, &log_path)?;
     match status.code() {
         Some(0) => Ok(()),

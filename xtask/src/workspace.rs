@@ -8,8 +8,8 @@ use std::env;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// The package whose cdylib is the FMU's binary.
-pub const FMU_PACKAGE: &str = "singletrack";
+/// The package whose cdylib is the car FMU's binary.
+pub const FMU_PACKAGE: &str = crate::fmus::CAR.package;
 
 /// The workspace and the directories cargo builds into.
 pub struct Workspace {
@@ -64,11 +64,20 @@ impl Workspace {
         &self.target_dir
     }
 
-    /// The interface's single source of truth, copied into the FMU as is.
+    /// The car's interface's single source of truth, copied into the FMU as is.
     pub fn model_description(&self) -> PathBuf {
-        self.root
-            .join("modelDescription")
-            .join("modelDescription.xml")
+        self.fmu_model_description(&crate::fmus::CAR)
+    }
+
+    /// The model description of `fmu`, copied into its FMI 2.0 archive as is.
+    pub fn fmu_model_description(&self, fmu: &crate::fmus::Fmu) -> PathBuf {
+        self.root.join(fmu.model_description)
+    }
+
+    /// Where `cargo xtask fmu` writes the systems of the car and the
+    /// driver: `target/system/`.
+    pub fn systems_dir(&self) -> PathBuf {
+        self.target_dir.join("system")
     }
 
     /// Where the packaged FMU goes, named after its model identifier.

@@ -48,6 +48,12 @@ pub const SOURCES: [Source; 2] = [
     },
 ];
 
+/// The driver's page: its specification alone.
+pub const DRIVER_SOURCES: [Source; 1] = [Source {
+    path: "docs/driver.md",
+    text: include_str!("../../../docs/driver.md"),
+}];
+
 /// A part of the page computed from the model description, placed where the
 /// Markdown has `<!-- generated: NAME -->`. `None` says that the model
 /// description has nothing of the kind, and leaves out the marker's section.
@@ -84,12 +90,14 @@ pub fn render(
     sources: &[Source],
     blocks: &[Block],
     images: &[Image],
+    link_variables: bool,
     description: &ModelDescription,
 ) -> Result<Page, String> {
     let mut context = Context {
         sources,
         blocks,
         images,
+        link_variables,
         description,
         markers: HashMap::new(),
         ids: HashSet::new(),
@@ -152,6 +160,7 @@ struct Context<'page> {
     sources: &'page [Source],
     blocks: &'page [Block],
     images: &'page [Image],
+    link_variables: bool,
     description: &'page ModelDescription,
     markers: HashMap<&'static str, usize>,
     ids: HashSet<String>,
@@ -198,6 +207,9 @@ struct FileRenderer<'run, 'page> {
     section: Option<Open>,
     /// How many links the walk is inside: code in a link is not linked again.
     link_depth: usize,
+    /// For each link the walk is inside, whether it was left out (a link to
+    /// a file of docs/ that is not on the page): its text stays.
+    left_out: Vec<bool>,
 }
 
 impl<'run, 'page> FileRenderer<'run, 'page> {
@@ -215,6 +227,7 @@ impl<'run, 'page> FileRenderer<'run, 'page> {
             part_sections: (String::new(), Vec::new()),
             section: None,
             link_depth: 0,
+            left_out: Vec::new(),
         }
     }
 
@@ -516,7 +529,7 @@ impl<'run, 'page> FileRenderer<'run, 'page> {
     ) -> Result<Event<'static>, String> {
         let line = self.line(range);
         Ok(match event {
-            Event::Code(name) if self.link_depth == 0 => {
+            Event::Code(name) if self.link_depth == 0 && self.context.link_variables => {
                 match self
                     .context
                     .description
@@ -548,19 +561,48 @@ impl<'run, 'page> FileRenderer<'run, 'page> {
                 id,
             }) => {
                 self.link_depth += 1;
-                Event::Start(Tag::Link {
-                    link_type,
-                    dest_url: CowStr::from(self.link_target(&dest_url, line)?),
-                    title,
-                    id,
-                })
+                let left_out = self.is_off_the_page(&dest_url);
+                self.left_out.push(left_out);
+                if left_out {
+                    Event::Text(CowStr::from(""))
+                } else {
+                    Event::Start(Tag::Link {
+                        link_type,
+                        dest_url: CowStr::from(self.link_target(&dest_url, line)?),
+                        title,
+                        id,
+                    })
+                }
             }
             Event::End(TagEnd::Link) => {
                 self.link_depth -= 1;
-                Event::End(TagEnd::Link)
+                if self.left_out.pop().unwrap_or(false) {
+                    Event::Text(CowStr::from(""))
+                } else {
+                    Event::End(TagEnd::Link)
+                }
             }
             event => event,
         })
+    }
+
+    /// Whether `target` is a Markdown file of docs/ that is not on this page
+    /// (the driver's page links to the car's model.md): such a link is left
+    /// out and its text kept, as the page inside an FMU has no repository
+    /// beside it.
+    fn is_off_the_page(&self, target: &str) -> bool {
+        let file = target.split_once('#').map_or(target, |(file, _)| file);
+        let file = resolve(self.source.path, file);
+        let is_doc = SOURCES
+            .iter()
+            .chain(&DRIVER_SOURCES)
+            .any(|source| source.path == file);
+        is_doc
+            && !self
+                .context
+                .sources
+                .iter()
+                .any(|source| source.path == file)
     }
 
     /// A link's target on the page: `model.md#x` becomes `#x`.

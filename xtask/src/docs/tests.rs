@@ -675,7 +675,7 @@ fn render_test_file(text: &'static str, blocks: &[Block]) -> Result<markdown::Pa
         path: "docs/test.md",
         text,
     }];
-    markdown::render(&sources, blocks, &super::IMAGES, &description)
+    markdown::render(&sources, blocks, &super::IMAGES, true, &description)
 }
 
 fn shown(_: &ModelDescription) -> Option<String> {
@@ -693,6 +693,7 @@ fn the_projects_docs_place_every_block_once() {
         &markdown::SOURCES,
         &super::BLOCKS,
         &super::IMAGES,
+        true,
         &description,
     );
     assert!(page.is_ok(), "{}", page.err().unwrap_or_default());
@@ -796,7 +797,7 @@ fn what_the_page_cannot_show_is_refused() {
             "leads out of the page",
         ),
         (
-            "# Title\n\nSee [the physics](model.md).\n",
+            "# Title\n\nSee [this file](test.md), not a heading of it.\n",
             "leads out of the page",
         ),
         (
@@ -937,4 +938,40 @@ fn the_fmi3_capabilities_are_those_of_the_translation() {
         !table.contains("canGetAndSetFMUstate"),
         "FMI 2.0's spelling"
     );
+}
+
+#[test]
+fn the_drivers_page_is_docs_driver_md_with_its_links_to_the_cars_docs_as_text() {
+    let (_, description) = project_model_description();
+    let page = super::render_page(&super::DRIVER_PAGE, &description);
+    assert!(
+        page.contains("Stanley with feedforward"),
+        "docs/driver.md's text"
+    );
+    assert!(
+        !page.contains("href=\"model.md"),
+        "no link out of the archive"
+    );
+    assert!(
+        !page.contains("href=\"fmu.md"),
+        "no link out of the archive"
+    );
+    assert!(page.contains("model.md"), "the link's text stays");
+    assert!(
+        page.contains("<code>docs/driver.md</code>"),
+        "the footer names the source"
+    );
+    assert!(!page.contains("<code>docs/model.md</code>"), "and no other");
+    assert!(
+        !page.contains("href=\"#variable-"),
+        "no links to variable tables the page lacks"
+    );
+}
+
+#[test]
+fn a_link_to_a_file_that_is_not_a_doc_still_leads_out_of_the_page() {
+    let problem = render_test_file("# T\n\nSee [the notes](notes.md).\n", &[])
+        .err()
+        .expect("refused");
+    assert!(problem.contains("leads out of the page"), "{problem}");
 }
