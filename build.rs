@@ -26,7 +26,10 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use model_description::{ANNOTATION_TOOL, ModelDescription, ScalarVariable, SimpleType, number};
+use model_description::codegen::{
+    capitalised, is_identifier, markdown_text, option_f64, positions_table, rust_f64,
+};
+use model_description::{ANNOTATION_TOOL, ModelDescription, ScalarVariable, SimpleType};
 
 const DESCRIPTION: &str = "modelDescription/modelDescription.xml";
 
@@ -170,16 +173,6 @@ fn main() {
     }
 }
 
-/// A `DefaultExperiment` attribute as a number, if it is given.
-fn experiment(md: &ModelDescription, key: &str) -> Result<Option<f64>, String> {
-    let attributes = md.default_experiment.as_deref().unwrap_or_default();
-    attributes
-        .iter()
-        .find(|(name, _)| name == key)
-        .map(|(_, text)| number(text).map_err(|error| format!("DefaultExperiment {key}{error}")))
-        .transpose()
-}
-
 /// The `Enumeration` type of `TypeDefinitions` named `name`, if there is one.
 fn enumeration<'a>(md: &'a ModelDescription, name: &str) -> Option<&'a SimpleType> {
     md.simple_type(name).filter(|t| t.kind == "Enumeration")
@@ -218,15 +211,15 @@ fn check(md: &ModelDescription) -> Result<(), String> {
         ));
     }
     for key in ["tolerance", "stepSize"] {
-        if experiment(md, key)?.is_none() {
+        if md.experiment_number(key)?.is_none() {
             return Err(format!("DefaultExperiment needs a {key}"));
         }
     }
-    experiment(md, "startTime")?;
-    experiment(md, "stopTime")?;
+    md.experiment_number("startTime")?;
+    md.experiment_number("stopTime")?;
     check_derivatives(md)?;
-    check_outputs_are_listed(md)?;
-    check_value_references_fit_the_position_table(md)?;
+    md.check_outputs_are_listed()?;
+    md.check_value_references_fit(LARGEST_TABLED_REFERENCE)?;
     if let Some(variable) = md.variables.iter().find(|v| v.kind == "Enumeration") {
         return Err(format!(
             "variable {} is an Enumeration, which libcosim ignores (a master could not set it); \
@@ -263,63 +256,6 @@ fn check(md: &ModelDescription) -> Result<(), String> {
         }
     }
     Ok(())
-}
-
-/// Every output, and no other variable, is an unknown of `ModelStructure/Outputs`:
-/// a variable added to `ModelVariables` shifts no index, but an entry written
-/// with the wrong one names another variable.
-fn check_outputs_are_listed(md: &ModelDescription) -> Result<(), String> {
-    let listed: Vec<&str> = md
-        .variables_of(&md.outputs)
-        .map(|v| v.name.as_str())
-        .collect();
-    if let Some(v) = md
-        .variables
-        .iter()
-        .find(|v| v.causality == "output" && !listed.contains(&v.name.as_str()))
-    {
-        return Err(format!(
-            "the output {} is not in ModelStructure/Outputs: add <Unknown index=\"{}\"/> with its dependencies",
-            v.name,
-            md.variables
-                .iter()
-                .position(|w| w.name == v.name)
-                .map_or(0, |i| i + 1)
-        ));
-    }
-    if let Some(v) = md
-        .variables_of(&md.outputs)
-        .find(|v| v.causality != "output")
-    {
-        return Err(format!(
-            "ModelStructure/Outputs lists {}, which is a {}, not an output: check the index",
-            v.name, v.causality
-        ));
-    }
-    Ok(())
-}
-
-/// `Variable::find` looks value references up in a table as long as the
-/// largest; it stays small if they do.
-fn check_value_references_fit_the_position_table(md: &ModelDescription) -> Result<(), String> {
-    match md
-        .variables
-        .iter()
-        .find(|v| v.value_reference > LARGEST_TABLED_REFERENCE)
-    {
-        Some(v) => Err(format!(
-            "variable {} has value reference {}; the lookup table of value references ends at \
-             {LARGEST_TABLED_REFERENCE}: give it a smaller one",
-            v.name, v.value_reference
-        )),
-        None => Ok(()),
-    }
-}
-
-/// Whether `text` can be a Rust name as it stands: a letter, then letters, digits and `_`.
-fn is_identifier(text: &str) -> bool {
-    text.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
-        && text.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
 }
 
 /// A variable that a model struct holds becomes a field of the same name:
@@ -564,44 +500,10 @@ fn state_of_derivative(name: &str) -> &str {
         .unwrap_or(name)
 }
 
-fn rust_f64(value: f64) -> String {
-    format!("{value:?}_f64")
-}
-
-fn option_f64(value: Option<f64>) -> String {
-    value.map_or("None".into(), |v| format!("Some({})", rust_f64(v)))
-}
-
 /// A variable's `nominal` (its own or its declared type's), 1 where neither gives one.
 fn nominal(md: &ModelDescription, variable: &ScalarVariable) -> String {
     let attributes = md.effective_attributes(variable);
     rust_f64(attributes.nominal_number().unwrap_or(1.0))
-}
-
-/// `POSITIONS`, the position in `VARIABLES` (sorted by value reference) of
-/// each value reference up to the largest, `NO_VARIABLE` where none is.
-fn generate_positions(w: &mut String, variables: &[&ScalarVariable]) {
-    let largest = variables
-        .iter()
-        .map(|v| v.value_reference)
-        .max()
-        .unwrap_or(0);
-    let mut positions = vec!["NO_VARIABLE".to_string(); largest as usize + 1];
-    for (position, v) in variables.iter().enumerate() {
-        positions[v.value_reference as usize] = position.to_string();
-    }
-    writeln!(
-        w,
-        "/// The position in [`VARIABLES`] of each value reference up to the largest, [`NO_VARIABLE`] where there is none."
-    )
-    .unwrap();
-    writeln!(
-        w,
-        "const POSITIONS: [u16; {}] = [{}];\n",
-        positions.len(),
-        positions.join(", ")
-    )
-    .unwrap();
 }
 
 fn generate(md: &ModelDescription) -> String {
@@ -644,7 +546,7 @@ fn generate(md: &ModelDescription) -> String {
             .map(|v| v.value_reference.to_string())
             .collect(),
     );
-    let checked = |key| experiment(md, key).expect("checked");
+    let checked = |key| md.experiment_number(key).expect("checked");
     let mut out = format!(
         "// Generated by build.rs from {DESCRIPTION}. Do not edit.
 
@@ -731,7 +633,7 @@ pub const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {{ start_tim
         .unwrap();
     }
     writeln!(w, "];\n").unwrap();
-    generate_positions(w, &variables);
+    w.push_str(&positions_table(&variables));
 
     generate_start_values(w, &variables);
     generate_accessors(w, &variables);
@@ -899,23 +801,6 @@ fn field_doc(md: &ModelDescription, v: &ScalarVariable) -> Vec<String> {
     vec![summary, String::new(), declared]
 }
 
-/// Text that rustdoc shows as it is written: a description such as
-/// `v*i_g*i_t/R` is no emphasis, `[m]` no link.
-fn markdown_text(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '\\' | '`' | '*' | '[' | ']' | '<' | '>' => {
-                out.push('\\');
-                out.push(c);
-            }
-            '\n' | '\r' | '\t' => out.push(' '),
-            _ => out.push(c),
-        }
-    }
-    out
-}
-
 /// `map` and `zip`, as [`MODEL_STRUCTS`] asks: each Real field `f` of the
 /// field (of the fields of both), each Integer field that of `self`.
 fn generate_field_methods(w: &mut String, model_struct: &ModelStruct, fields: &[&ScalarVariable]) {
@@ -989,14 +874,6 @@ fn generate_state_vector(w: &mut String, states: &[&str]) {
         writeln!(w, "            {state}: y[{position}],").unwrap();
     }
     writeln!(w, "        }}\n    }}\n}}").unwrap();
-}
-
-fn capitalised(word: &str) -> String {
-    let mut chars = word.chars();
-    match chars.next() {
-        Some(first) => first.to_uppercase().chain(chars).collect(),
-        None => String::new(),
-    }
 }
 
 /// The Rust expression of a variable's start value, typed for its field.

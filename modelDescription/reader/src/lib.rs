@@ -18,6 +18,7 @@
 //! With it, [`fmi3::fmi3_model_description`] writes the FMI 3.0 model
 //! description from this FMI 2.0 one.
 
+pub mod codegen;
 pub mod fmi3;
 
 use std::collections::{HashMap, HashSet};
