@@ -10,18 +10,9 @@
 
 use crate::model::{Inputs, Outputs, Parameters, State, TyreModel};
 
-/// An FMI value reference.
-pub type ValueReference = u32;
-
-/// The type of a variable; each FMI face names it in its standard's words
-/// (`Real` and `Float64`, `Integer` and `Int32`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Kind {
-    Real,
-    Integer,
-    Boolean,
-    String,
-}
+/// The type of a variable, which each FMI face names in its standard's
+/// words, and a value reference: the same for every FMU of the workspace.
+pub use fmu_boundary::{Kind, ValueReference};
 
 /// The causality of a variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -13,7 +13,6 @@
 //! [`interface`] is generated from the model description and binds the
 //! variables of the XML to the fields of the model's structs.
 
-pub mod boundary;
 pub mod core;
 pub mod fmi2;
 pub mod fmi3;

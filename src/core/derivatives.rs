@@ -18,9 +18,7 @@
 //! derivative, and the parameters enter the model as constants.
 
 use crate::core::instance::{Instance, OK, refuse};
-use crate::core::log::Log;
-use crate::core::phase::InterfaceKind;
-use crate::core::status::Outcome;
+use crate::core::{InterfaceKind, Log, Outcome};
 use crate::interface::{Kind, Role, ValueReference, Variable, Variables};
 use crate::model::{self, Inputs, State, StateVector};
 
@@ -174,7 +172,7 @@ fn zero_direction() -> Variables {
 
 #[cfg(test)]
 mod tests {
-    use crate::core::phase::InterfaceKind;
+    use crate::core::InterfaceKind;
     use crate::core::test_logger::test_instance;
     use crate::interface::vr;
 

@@ -8,10 +8,8 @@
 
 use std::fmt::Display;
 
-use crate::core::log::{Function, Log};
-use crate::core::phase::{InterfaceKind, Phase};
 use crate::core::snapshot::FmuStates;
-use crate::core::status::{Outcome, Refusal, Success};
+use crate::core::{Function, InterfaceKind, Log, Outcome, Phase, Refusal, Success};
 use crate::interface::{
     Causality, DEFAULT_EXPERIMENT, EVENT_INDICATOR_VARIABLES, GUID, Kind, Role, STATE_DERIVATIVES,
     VARIABLES, ValueReference, Variability, Variable,
@@ -626,9 +624,8 @@ fn communication_point_tolerance(time: f64, step: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::log::LogKind;
-    use crate::core::status::Severity;
     use crate::core::test_logger::test_instance;
+    use crate::core::{LogKind, Severity};
     use crate::interface::vr;
 
     // Ranges from modelDescription.xml: delta in [-0.5, 0.5] rad, m >= 1 kg,

@@ -7,20 +7,21 @@
 //! checks its standard's state machine against the instance's [`Phase`],
 //! calls one method here, and maps the [`Success`] or [`Refusal`] to its
 //! status codes. Arrows run one way: face → core → simulation → model.
+//!
+//! What any FMU's instance has in common with this one (its phases, the
+//! outcome of a call, the logger it is given) is `fmu_boundary`'s, re-exported
+//! here; [`hosted`] is how the boundary sees this instance.
 
 pub mod derivatives;
+pub mod hosted;
 pub mod instance;
-pub mod log;
 pub mod model_exchange;
-pub mod phase;
 pub mod snapshot;
-pub mod status;
 #[cfg(test)]
 mod test_logger;
 
+pub use fmu_boundary::{
+    Function, Handle, InterfaceKind, Log, LogKind, Outcome, Phase, Refusal, Severity, Success,
+};
 pub use instance::{Experiment, FmuState, Instance, MIN_TOLERANCE};
-pub use log::{Function, Log, LogKind};
 pub use model_exchange::EventInfo;
-pub use phase::{InterfaceKind, Phase};
-pub use snapshot::Handle;
-pub use status::{Outcome, Refusal, Severity, Success};

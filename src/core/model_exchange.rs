@@ -13,9 +13,7 @@
 //! tail first or forwards again.
 
 use crate::core::instance::{Instance, OK, refuse};
-use crate::core::log::Log;
-use crate::core::phase::Phase;
-use crate::core::status::Outcome;
+use crate::core::{Log, Outcome, Phase};
 use crate::interface::{
     CONTINUOUS_STATES, NUMBER_OF_EVENT_INDICATORS, STATE_DERIVATIVES, ValueReference, Variable,
 };
@@ -190,7 +188,7 @@ fn state_vector(x: &[f64], name: &str) -> Outcome<StateVector> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::phase::InterfaceKind;
+    use crate::core::InterfaceKind;
     use crate::core::test_logger::test_instance;
 
     #[test]

@@ -21,18 +21,13 @@
 use std::ffi::c_void;
 
 use crate::core::instance::{Experiment, FmuState, Instance, MIN_TOLERANCE, OK};
-use crate::core::log::Log;
-use crate::core::phase::Phase;
-use crate::core::status::{Outcome, Refusal};
+use crate::core::{Handle, Log, Outcome, Phase, Refusal};
 use crate::interface::{GUID, Kind, Role, VARIABLES, Variables};
 use crate::model::{Heading, Motion};
 
 const MAGIC: &[u8; 4] = b"STFS";
 /// 3: the phase is the core's (`Phase::to_byte`), no longer FMI 2.0's state.
 const FORMAT_VERSION: u16 = 3;
-
-/// An FMU state as the importer holds it: the address of a stored [`FmuState`].
-pub type Handle = *mut c_void;
 
 /// The FMU states one instance has handed out and not yet freed.
 #[derive(Debug, Default)]
@@ -480,7 +475,7 @@ mod tests {
 #[cfg(test)]
 mod instance_tests {
     use super::*;
-    use crate::core::phase::InterfaceKind;
+    use crate::core::InterfaceKind;
     use crate::core::test_logger::test_instance;
 
     #[test]

@@ -3,8 +3,7 @@
 use std::cell::RefCell;
 
 use crate::core::instance::Instance;
-use crate::core::log::{Function, Log, LogKind};
-use crate::core::phase::{InterfaceKind, Phase};
+use crate::core::{Function, InterfaceKind, Log, LogKind, Phase};
 use crate::interface::{GUID, Kind};
 
 /// Every message, wanted or not, with its kind.

@@ -1,42 +1,30 @@
 //! The exported FMI 2.0 functions of both interfaces: a thin C shim.
 //!
 //! The functions on an instance are generated from one table
-//! (`instance_functions!` (in [`crate::boundary::guard`])): each row gives the C
+//! (`fmu_boundary::instance_functions!`): each row gives the C
 //! signature, the standard's [`Call`] for the state machine, and the one call
 //! into [`crate::core`] it makes. The safety contract is written once, in
-//! [`crate::boundary::with_instance`], for both FMI versions.
+//! `fmu_boundary::with_instance`, for both FMI versions and every FMU.
 
 #![allow(non_snake_case)]
 
 use std::ffi::c_char;
 use std::panic::catch_unwind;
 
-use crate::boundary::logging::Environment;
-use crate::boundary::pointers::{check_pointer, slice, slice_mut, text, write_out};
-use crate::boundary::{Returned, fmu_states, set_debug_logging};
+use fmu_boundary::logging::Environment;
+use fmu_boundary::pointers::{check_pointer, slice, slice_mut, text, write_out};
+use fmu_boundary::{fmu_states, set_debug_logging};
+
 use crate::core::{Instance, InterfaceKind, Log, Outcome, Refusal, Success};
 use crate::fmi2::logger::{Callback, Logger};
 use crate::fmi2::state_machine::Call;
 use crate::fmi2::types::*;
 use crate::interface::Kind;
 
-use fmi2Status::{fmi2Discard, fmi2Error, fmi2OK, fmi2Warning};
-
 /// What an `fmi2Component` points to.
 type Component = Instance<Logger>;
 
 const OK: Outcome = Ok(Success::Ok);
-
-impl From<Returned> for fmi2Status {
-    fn from(returned: Returned) -> Self {
-        match returned {
-            Returned::Ok => fmi2OK,
-            Returned::Warning => fmi2Warning,
-            Returned::Discard => fmi2Discard,
-            Returned::Error => fmi2Error,
-        }
-    }
-}
 
 fn boolean(b: fmi2Boolean) -> bool {
     b != fmi2False
@@ -117,7 +105,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
             }
         };
         match Component::instantiate(interface, &guid, logger) {
-            Ok(instance) => crate::boundary::adopt(instance),
+            Ok(instance) => fmu_boundary::adopt(instance),
             Err((logger, refusal)) => {
                 logger.error(&format!("fmi2Instantiate: {refusal}"));
                 std::ptr::null_mut()
@@ -135,11 +123,11 @@ pub unsafe extern "C" fn fmi2Instantiate(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     // SAFETY: as this function's contract says.
-    unsafe { crate::boundary::free::<Callback>(c) }
+    unsafe { fmu_boundary::free::<Component>(c) }
 }
 
-crate::boundary::instance_functions! {
-    instance: fmi2Component, status: fmi2Status, logger: Logger, call: Call;
+fmu_boundary::instance_functions! {
+    instance: fmi2Component, instance_type: Component, status: fmi2Status, call: Call;
 
     /// `fmi2SetDebugLogging`: `categories` holds `nCategories` C strings.
     fn fmi2SetDebugLogging(
@@ -416,6 +404,7 @@ crate::boundary::instance_functions! {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fmi2Status::{fmi2Discard, fmi2Error, fmi2OK};
 
     fn instantiate(fmu_type: fmi2Type) -> fmi2Component {
         let functions = fmi2CallbackFunctions {

@@ -1,13 +1,12 @@
-//! FMI 2.0's own: its C types, its state machine, its logger, and the
-//! exported functions of both interfaces, Co-Simulation and Model Exchange,
-//! in one binary.
+//! FMI 2.0's face of the car: the exported functions of both interfaces,
+//! Co-Simulation and Model Exchange, in one binary.
 //!
 //! A call from an importer enters [`exports`], which finds the instance among
-//! the live instances of [`crate::boundary`], checks the [`state_machine`] of
-//! its interface, and makes one call on the [`crate::core`] instance.
-//! Messages reach the importer through its [`logger`].
+//! the live instances of `fmu_boundary`, checks the [`state_machine`] of its
+//! interface, and makes one call on the [`crate::core`] instance. Messages
+//! reach the importer through its [`logger`]. The C types, the state machine
+//! and the logger are any FMU's, `fmu_boundary::fmi2`'s, re-exported here.
 
 pub mod exports;
-pub mod logger;
-pub mod state_machine;
-pub mod types;
+
+pub use fmu_boundary::fmi2::{logger, state_machine, types};

@@ -3,7 +3,7 @@
 //! message that says why: a thin C shim.
 //!
 //! The functions on an instance are generated from one table
-//! (`instance_functions!`, in [`crate::boundary::guard`]), as in FMI 2.0:
+//! (`fmu_boundary::instance_functions!`), as in FMI 2.0:
 //! each row gives the C signature, the standard's [`Call`] for the state
 //! machine, and the one call into [`crate::core`] it makes.
 
@@ -12,9 +12,10 @@
 use std::ffi::c_char;
 use std::panic::catch_unwind;
 
-use crate::boundary::logging::Environment;
-use crate::boundary::pointers::{check_pointer, slice, slice_mut, text, write_out};
-use crate::boundary::{Returned, fmu_states, set_debug_logging};
+use fmu_boundary::logging::Environment;
+use fmu_boundary::pointers::{check_pointer, slice, slice_mut, text, write_out};
+use fmu_boundary::{fmu_states, set_debug_logging};
+
 use crate::core::{Instance, InterfaceKind, Log, Outcome, Refusal, Success};
 use crate::fmi3::logger::{Callback, Logger};
 use crate::fmi3::state_machine::Call;
@@ -24,20 +25,7 @@ use crate::interface::{
     ValueReference, Variable,
 };
 
-use fmi3Status::{fmi3Discard, fmi3Error, fmi3OK, fmi3Warning};
-
 const OK: Outcome = Ok(Success::Ok);
-
-impl From<Returned> for fmi3Status {
-    fn from(returned: Returned) -> Self {
-        match returned {
-            Returned::Ok => fmi3OK,
-            Returned::Warning => fmi3Warning,
-            Returned::Discard => fmi3Discard,
-            Returned::Error => fmi3Error,
-        }
-    }
-}
 
 fn boolean(b: fmi3Boolean) -> bool {
     b != fmi3False
@@ -201,7 +189,7 @@ unsafe fn instantiate(
             return std::ptr::null_mut();
         }
         match Instance::instantiate(interface, &token, logger) {
-            Ok(instance) => crate::boundary::adopt(instance),
+            Ok(instance) => fmu_boundary::adopt(instance),
             Err((logger, refusal)) => {
                 logger.error(&format!("{function}: {refusal}"));
                 std::ptr::null_mut()
@@ -342,14 +330,14 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3FreeInstance(instance: fmi3Instance) {
     // SAFETY: as this function's contract says.
-    unsafe { crate::boundary::free::<Callback>(instance) }
+    unsafe { fmu_boundary::free::<Instance<Logger>>(instance) }
 }
 
 /// Rows for the get and set functions of a type this FMU has no variables of.
 macro_rules! no_variables_of {
     ($($get:ident, $set:ident: $type:ty, $name:literal;)*) => {
-        crate::boundary::instance_functions! {
-            instance: fmi3Instance, status: fmi3Status, logger: Logger, call: Call;
+        fmu_boundary::instance_functions! {
+            instance: fmi3Instance, instance_type: Instance<Logger>, status: fmi3Status, call: Call;
             $(
                 #[doc = concat!("`fmi3Get", $name, "`: this FMU has no ", $name, " variables.")]
                 fn $get(
@@ -392,8 +380,8 @@ no_variables_of! {
 /// Rows for the clock functions: this FMU has no clocks.
 macro_rules! no_clocks {
     ($($name:ident = $call:literal ($($argument:ident: $type:ty),*);)*) => {
-        crate::boundary::instance_functions! {
-            instance: fmi3Instance, status: fmi3Status, logger: Logger, call: Call;
+        fmu_boundary::instance_functions! {
+            instance: fmi3Instance, instance_type: Instance<Logger>, status: fmi3Status, call: Call;
             $(
                 #[doc = concat!("`fmi3", $call, "`: this FMU has no clocks.")]
                 fn $name($($argument: $type),*) = Clock($call)
@@ -427,8 +415,8 @@ no_clocks! {
         _resolutions: *const fmi3UInt64);
 }
 
-crate::boundary::instance_functions! {
-    instance: fmi3Instance, status: fmi3Status, logger: Logger, call: Call;
+fmu_boundary::instance_functions! {
+    instance: fmi3Instance, instance_type: Instance<Logger>, status: fmi3Status, call: Call;
 
     /// `fmi3SetDebugLogging`: `categories` holds `nCategories` C strings.
     fn fmi3SetDebugLogging(
@@ -902,6 +890,7 @@ fn check_lengths(n: usize, name: &str, expected: usize, expected_name: &str) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fmi3Status::{fmi3Error, fmi3OK};
     use crate::fmi2::exports as fmi2;
 
     fn instantiate_co_simulation() -> fmi3Instance {

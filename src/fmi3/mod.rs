@@ -1,14 +1,13 @@
-//! FMI 3.0's own: its C types, its state machine, its logger, and the
-//! exported functions of Model Exchange and Co-Simulation, in the same binary
-//! as FMI 2.0's.
+//! FMI 3.0's face of the car: the exported functions of Model Exchange and
+//! Co-Simulation, in the same binary as FMI 2.0's.
 //!
 //! A call from an importer enters [`exports`], which finds the instance among
-//! the live FMI 3.0 instances of [`crate::boundary`], checks the
-//! [`state_machine`] of its interface, and makes one call on the
-//! [`crate::core`] instance. Messages reach the importer through its
-//! [`logger`].
+//! the live FMI 3.0 instances of `fmu_boundary`, checks the [`state_machine`]
+//! of its interface, and makes one call on the [`crate::core`] instance.
+//! Messages reach the importer through its [`logger`]. The C types, the
+//! state machine and the logger are any FMU's, `fmu_boundary::fmi3`'s,
+//! re-exported here.
 
 pub mod exports;
-pub mod logger;
-pub mod state_machine;
-pub mod types;
+
+pub use fmu_boundary::fmi3::{logger, state_machine, types};

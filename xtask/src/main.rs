@@ -23,7 +23,7 @@ mod docs;
 // The FMI 2.0 C types, from the one file that writes them, without building
 // the model that the FMU crate is around them.
 // The loops here use only some of them.
-#[path = "../../src/fmi2/types.rs"]
+#[path = "../../boundary/src/fmi2/types.rs"]
 #[allow(dead_code)]
 mod fmi2_types;
 mod fuzz;

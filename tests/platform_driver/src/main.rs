@@ -45,12 +45,12 @@
 #![allow(non_camel_case_types, non_snake_case, non_upper_case_globals)]
 
 // The FMI 2.0 C types, from the one file that writes them.
-#[path = "../../../src/fmi2/types.rs"]
+#[path = "../../../boundary/src/fmi2/types.rs"]
 #[allow(dead_code)]
 mod fmi2_types;
 
 // The FMI 3.0 C types, likewise.
-#[path = "../../../src/fmi3/types.rs"]
+#[path = "../../../boundary/src/fmi3/types.rs"]
 #[allow(dead_code)]
 mod fmi3_types;
 

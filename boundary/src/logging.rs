@@ -6,9 +6,8 @@
 
 use std::ffi::{CStr, CString, c_void};
 
-use crate::boundary::live_instances::Version;
-use crate::core::{Log, LogKind, Phase, Severity};
-use crate::interface::Kind;
+use crate::variable::Kind;
+use crate::{Log, LogKind, Phase, Severity};
 
 /// The `<LogCategories>` of the model description.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -133,8 +132,6 @@ pub struct Environment(pub *mut c_void);
 /// The importer's logger callback of one FMI version, and the names its
 /// standard gives what the messages speak of.
 pub trait Callback {
-    /// The face whose instances log through this callback.
-    const VERSION: Version;
     /// The prefix of the standard's function names (`fmi2`, `fmi3`).
     const PREFIX: &'static str;
     /// The standard's function, without the prefix, that sets the tolerance,

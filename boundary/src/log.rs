@@ -2,8 +2,8 @@
 //! provides, which knows the importer's callback, what it wants to hear, and
 //! the names its standard gives the phases, functions and types.
 
-use crate::core::phase::Phase;
-use crate::interface::Kind;
+use crate::phase::Phase;
+use crate::variable::Kind;
 
 /// The kinds of message the instance sends.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

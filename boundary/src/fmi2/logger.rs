@@ -7,10 +7,9 @@ use std::ffi::{CStr, CString, c_int};
 
 use super::state_machine::MachineState;
 use super::types::{fmi2CallbackLogger, fmi2Status};
-use crate::boundary::Version;
-use crate::boundary::logging::{self, Category, Environment, Level, to_c_string};
-use crate::core::Phase;
-use crate::interface::Kind;
+use crate::Phase;
+use crate::logging::{self, Category, Environment, Level, to_c_string};
+use crate::variable::Kind;
 
 /// An FMI 2.0 instance's logger.
 pub type Logger = logging::Logger<Callback>;
@@ -33,7 +32,6 @@ impl Callback {
 }
 
 impl logging::Callback for Callback {
-    const VERSION: Version = Version::Fmi2;
     const PREFIX: &'static str = "fmi2";
     const SETUP_FUNCTION: &'static str = "SetupExperiment";
     const IDENTITY_ARGUMENT: &'static str = "fmuGUID";

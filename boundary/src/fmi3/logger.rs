@@ -5,10 +5,9 @@ use std::ffi::CStr;
 
 use super::state_machine::state_name;
 use super::types::{fmi3LogMessageCallback, fmi3Status};
-use crate::boundary::Version;
-use crate::boundary::logging::{self, Category, Environment, Level};
-use crate::core::Phase;
-use crate::interface::Kind;
+use crate::Phase;
+use crate::logging::{self, Category, Environment, Level};
+use crate::variable::Kind;
 
 /// An FMI 3.0 instance's logger.
 pub type Logger = logging::Logger<Callback>;
@@ -18,7 +17,6 @@ pub type Logger = logging::Logger<Callback>;
 pub struct Callback(pub fmi3LogMessageCallback);
 
 impl logging::Callback for Callback {
-    const VERSION: Version = Version::Fmi3;
     const PREFIX: &'static str = "fmi3";
     const SETUP_FUNCTION: &'static str = "EnterInitializationMode";
     const IDENTITY_ARGUMENT: &'static str = "instantiationToken";

@@ -4,8 +4,8 @@
 
 use std::fmt;
 
-use crate::boundary::MachineCall;
-use crate::core::{InterfaceKind, Phase};
+use crate::MachineCall;
+use crate::{InterfaceKind, Phase};
 
 /// The states an instance of `interface` can be in.
 fn states_of(interface: InterfaceKind) -> MachineStates {

@@ -5,7 +5,8 @@
 use std::borrow::Cow;
 use std::ffi::{CStr, c_char};
 
-use crate::core::{Handle, Outcome, Success};
+use crate::fmu_states::Handle;
+use crate::status::{Outcome, Success};
 
 /// A slice of `n` elements at `pointer`, which may be null only when `n` is 0.
 ///

@@ -7,18 +7,19 @@
 use std::ffi::{c_char, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use crate::boundary::live_instances;
-use crate::boundary::logging::{Callback, Level, Logger};
-use crate::boundary::pointers::texts;
-use crate::core::{Instance, InterfaceKind, Log, Outcome, Phase, Refusal, Success};
+use crate::hosted::Hosted;
+use crate::live_instances;
+use crate::logging::{Callback, Level, Logger};
+use crate::pointers::texts;
+use crate::{InterfaceKind, Log, Outcome, Phase, Refusal, Success};
 
 /// `SetDebugLogging` of either version: `categories` holds `n` C strings,
 /// and none means all categories.
 ///
 /// # Safety
 /// A non-null `categories` points to `n` pointers, each null or NUL-terminated.
-pub unsafe fn set_debug_logging<C: Callback>(
-    instance: &mut Instance<Logger<C>>,
+pub unsafe fn set_debug_logging<I: Hosted>(
+    instance: &mut I,
     on: bool,
     n: usize,
     categories: *const *const c_char,
@@ -80,28 +81,29 @@ pub enum Returned {
     Error,
 }
 
-/// Runs `body` on the instance at `c` if `c` is a live instance of the face
-/// of the callback `C` and its state allows `call`. A call the state forbids for which
-/// `changes_nothing` holds is accepted as a no-op instead of refused.
+/// Runs `body` on the instance at `c` if `c` is a live instance of type `I`
+/// (so of its face and FMU) and its state allows `call`. A call the state
+/// forbids for which `changes_nothing` holds is accepted as a no-op instead
+/// of refused.
 ///
 /// # Safety
 /// No other call on the same instance runs at the same time (an importer
 /// calls one instance from one thread at a time: FMI 2.0, 2.1.4; FMI 3.0,
 /// 2.2.3).
-pub unsafe fn with_instance<C: Callback, M: MachineCall>(
+pub unsafe fn with_instance<I: Hosted, M: MachineCall>(
     c: *mut c_void,
     call: M,
-    changes_nothing: impl FnOnce(&Instance<Logger<C>>) -> bool,
-    body: impl FnOnce(&mut Instance<Logger<C>>) -> Outcome,
+    changes_nothing: impl FnOnce(&I) -> bool,
+    body: impl FnOnce(&mut I) -> Outcome,
 ) -> Returned {
     // Not found: nothing to log to, since the logger belongs to the instance.
-    if !live_instances::contains(c, C::VERSION) {
+    if !live_instances::contains::<I>(c) {
         return Returned::Error;
     }
-    // SAFETY: `c` is the address of a live Box<Instance<Logger<C>>> (found
-    // above among the instances of C's face), and the caller guarantees that
-    // nothing else uses it now.
-    let instance = unsafe { &mut *c.cast::<Instance<Logger<C>>>() };
+    // SAFETY: `c` is the address of a live Box<I> (found above among the
+    // instances of type I), and the caller guarantees that nothing else uses
+    // it now.
+    let instance = unsafe { &mut *c.cast::<I>() };
     if let Err(message) = call.check(instance.interface(), instance.phase()) {
         let exempt = catch_unwind(AssertUnwindSafe(|| changes_nothing(instance)));
         if matches!(exempt, Ok(true)) {
@@ -140,25 +142,25 @@ fn report<C: Callback>(logger: &Logger<C>, call: impl MachineCall, refusal: &Ref
 }
 
 /// Hands a new instance to the importer: its address, recorded among the
-/// live instances of its face.
-pub fn adopt<C: Callback>(instance: Instance<Logger<C>>) -> *mut c_void {
+/// live instances of its type.
+pub fn adopt<I: Hosted>(instance: I) -> *mut c_void {
     let address: *mut c_void = Box::into_raw(Box::new(instance)).cast();
-    live_instances::insert(address, C::VERSION);
+    live_instances::insert::<I>(address);
     address
 }
 
 /// Frees the instance at `c`, with the FMU states the importer did not. A
-/// pointer that is no live instance of the face of the callback `C` is left alone.
+/// pointer that is no live instance of type `I` is left alone.
 ///
 /// # Safety
 /// No other call on the same instance runs at the same time.
-pub unsafe fn free<C: Callback>(c: *mut c_void) {
-    if !live_instances::remove(c, C::VERSION) {
+pub unsafe fn free<I: Hosted>(c: *mut c_void) {
+    if !live_instances::remove::<I>(c) {
         return;
     }
-    // SAFETY: `c` was a live instance of C's face, a Box<Instance<Logger<C>>>
-    // leaked by `adopt`, and is one no more: it is freed once.
-    let instance = unsafe { Box::from_raw(c.cast::<Instance<Logger<C>>>()) };
+    // SAFETY: `c` was a live instance of type I, a Box<I> leaked by `adopt`,
+    // and is one no more: it is freed once.
+    let instance = unsafe { Box::from_raw(c.cast::<I>()) };
     // A panicking logger must not unwind into the importer.
     let _ = catch_unwind(AssertUnwindSafe(|| instance.logger().event("freed")));
 }
@@ -170,22 +172,30 @@ pub unsafe fn free<C: Callback>(c: *mut c_void) {
 /// fn fmiXName(arguments after the instance) = Call[(its arguments)] [unless |instance| no-op test] => |instance| body;
 /// ```
 ///
-/// after a header that names the face's instance pointer, status, logger
-/// and call types. The body converts the C arguments with the checked
-/// helpers of [`crate::boundary::pointers`] and makes one call into the core;
-/// it returns an [`Outcome`].
+/// after a header that names the face's instance pointer, the [`Hosted`]
+/// type it points to, the status and the state machine's call type:
+///
+/// ```text
+/// instance: fmi2Component, instance_type: Instance<Logger>, status: fmi2Status, call: Call;
+/// ```
+///
+/// The body converts the C arguments with the checked helpers of
+/// [`crate::pointers`] and makes one call into the FMU's core; it returns an
+/// [`Outcome`]. The functions are exported by the crate that invokes the
+/// macro, never by this one.
+#[macro_export]
 macro_rules! instance_functions {
     // The test for a call that changes nothing: none unless the row has one.
-    (@changes_nothing $logger:ty) => { |_: &$crate::core::Instance<$logger>| false };
-    (@changes_nothing $logger:ty, |$instance:ident| $exempt:expr) => {
-        |$instance: &$crate::core::Instance<$logger>| {
+    (@changes_nothing $instance_type:ty) => { |_: &$instance_type| false };
+    (@changes_nothing $instance_type:ty, |$instance:ident| $exempt:expr) => {
+        |$instance: &$instance_type| {
             // SAFETY: the pointers are as this function's contract says;
             // the helpers check null and alignment before they read.
             unsafe { $exempt }
         }
     };
     (
-        instance: $pointer:ty, status: $status:ty, logger: $logger:ty, call: $call:ident;
+        instance: $pointer:ty, instance_type: $instance_type:ty, status: $status:ty, call: $call:ident;
         $(
             $(#[$attribute:meta])*
             fn $name:ident($($argument:ident: $type:ty),* $(,)?) = $variant:ident $(($($call_argument:tt)*))?
@@ -203,11 +213,11 @@ macro_rules! instance_functions {
         /// same time.
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $name(instance: $pointer, $($argument: $type),*) -> $status {
-            let changes_nothing = $crate::boundary::instance_functions!(
-                @changes_nothing $logger $(, |$exempt_instance| $exempt)?
+            let changes_nothing = $crate::instance_functions!(
+                @changes_nothing $instance_type $(, |$exempt_instance| $exempt)?
             );
             #[allow(unused_unsafe)]
-            let body = |$instance: &mut $crate::core::Instance<$logger>| -> $crate::core::Outcome {
+            let body = |$instance: &mut $instance_type| -> $crate::Outcome {
                 // SAFETY: the pointers are as this function's contract says;
                 // the helpers check null and alignment before they read or write.
                 unsafe { $body }
@@ -215,7 +225,7 @@ macro_rules! instance_functions {
             // SAFETY: the importer calls one instance from one thread at a
             // time, as this function's contract says.
             let returned = unsafe {
-                $crate::boundary::with_instance(
+                $crate::with_instance::<$instance_type, _>(
                     instance,
                     $call::$variant $(($($call_argument)*))?,
                     changes_nothing,
@@ -226,5 +236,3 @@ macro_rules! instance_functions {
         }
     )*};
 }
-
-pub(crate) use instance_functions;

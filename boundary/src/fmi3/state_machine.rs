@@ -10,8 +10,8 @@
 //! configuration modes, *Clock Activation Mode*, *Intermediate Update Mode*
 //! and Co-Simulation's *Event Mode* are never entered.
 
-use crate::boundary::MachineCall;
-use crate::core::{InterfaceKind, Phase};
+use crate::MachineCall;
+use crate::{InterfaceKind, Phase};
 
 /// The standard's name of the state an instance in `phase` is in.
 pub fn state_name(phase: Phase) -> &'static str {

@@ -1,14 +1,21 @@
 //! The FMU-state functions of either version, whose C signatures agree: a
 //! handle is looked up among the instance's own states, never read through.
 
-use crate::boundary::pointers::{free_handle, slice, slice_mut, update_handle, write_out};
-use crate::core::{Handle, Instance, Log, Outcome, Success};
+use std::ffi::c_void;
+
+use crate::hosted::Hosted;
+use crate::pointers::{free_handle, slice, slice_mut, update_handle, write_out};
+use crate::status::{Outcome, Success};
+
+/// An FMU state as the importer holds it (`fmi2FMUstate`, `fmi3FMUState`):
+/// the address of a state the instance keeps.
+pub type Handle = *mut c_void;
 
 /// `GetFMUState`: copies the instance into `*target`, reusing the state already there.
 ///
 /// # Safety
 /// A non-null `target` points to a readable and writable handle.
-pub unsafe fn get<L: Log>(instance: &mut Instance<L>, target: *mut Handle) -> Outcome {
+pub unsafe fn get<I: Hosted>(instance: &mut I, target: *mut Handle) -> Outcome {
     // SAFETY: as this function's contract says.
     unsafe { update_handle(target, |handle| instance.get_fmu_state(handle)) }
 }
@@ -17,7 +24,7 @@ pub unsafe fn get<L: Log>(instance: &mut Instance<L>, target: *mut Handle) -> Ou
 ///
 /// # Safety
 /// A non-null `target` points to a readable and writable handle.
-pub unsafe fn free<L: Log>(instance: &mut Instance<L>, target: *mut Handle) -> Outcome {
+pub unsafe fn free<I: Hosted>(instance: &mut I, target: *mut Handle) -> Outcome {
     // SAFETY: as this function's contract says.
     unsafe { free_handle(target, |handle| instance.free_fmu_state(handle)) }
 }
@@ -26,8 +33,8 @@ pub unsafe fn free<L: Log>(instance: &mut Instance<L>, target: *mut Handle) -> O
 ///
 /// # Safety
 /// A non-null `size` points to a writable `usize`.
-pub unsafe fn serialized_size<L: Log>(
-    instance: &Instance<L>,
+pub unsafe fn serialized_size<I: Hosted>(
+    instance: &I,
     handle: Handle,
     size: *mut usize,
 ) -> Outcome {
@@ -41,8 +48,8 @@ pub unsafe fn serialized_size<L: Log>(
 ///
 /// # Safety
 /// A non-null `bytes` points to `size` writable bytes.
-pub unsafe fn serialize<L: Log>(
-    instance: &Instance<L>,
+pub unsafe fn serialize<I: Hosted>(
+    instance: &I,
     handle: Handle,
     bytes: *mut u8,
     size: usize,
@@ -58,8 +65,8 @@ pub unsafe fn serialize<L: Log>(
 /// # Safety
 /// A non-null `bytes` points to `size` readable bytes; a non-null `target`
 /// to a readable and writable handle.
-pub unsafe fn deserialize<L: Log>(
-    instance: &mut Instance<L>,
+pub unsafe fn deserialize<I: Hosted>(
+    instance: &mut I,
     bytes: *const u8,
     size: usize,
     target: *mut Handle,
