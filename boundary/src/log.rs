@@ -8,7 +8,8 @@ use crate::variable::Kind;
 /// The kinds of message the instance sends.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LogKind {
-    /// A step in the instance's life: instantiated, initialized, the car stopped.
+    /// A step in the instance's life: instantiated, initialized, an event
+    /// of the model (the car stopped).
     Event,
     /// Solver statistics and the like.
     Detail,

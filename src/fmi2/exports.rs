@@ -9,14 +9,14 @@
 #![allow(non_snake_case)]
 
 use std::ffi::c_char;
-use std::panic::catch_unwind;
 
-use fmu_boundary::logging::Environment;
-use fmu_boundary::pointers::{check_pointer, slice, slice_mut, text, write_out};
+use fmu_boundary::fmi2::instantiate::instantiate;
+use fmu_boundary::fmi2::{boolean, flag};
+use fmu_boundary::pointers::{check_pointer, slice, slice_mut, write_out};
 use fmu_boundary::{fmu_states, set_debug_logging};
 
-use crate::core::{Instance, InterfaceKind, Log, Outcome, Refusal, Success};
-use crate::fmi2::logger::{Callback, Logger};
+use crate::core::{Instance, Outcome, Refusal, Success};
+use crate::fmi2::logger::Logger;
 use crate::fmi2::state_machine::Call;
 use crate::fmi2::types::*;
 use crate::interface::Kind;
@@ -25,14 +25,6 @@ use crate::interface::Kind;
 type Component = Instance<Logger>;
 
 const OK: Outcome = Ok(Success::Ok);
-
-fn boolean(b: fmi2Boolean) -> bool {
-    b != fmi2False
-}
-
-fn flag(b: bool) -> fmi2Boolean {
-    if b { fmi2True } else { fmi2False }
-}
 
 /// A status kind that no status function of this FMU reports.
 fn not_available(kind: fmi2StatusKind) -> Outcome {
@@ -70,49 +62,17 @@ pub unsafe extern "C" fn fmi2Instantiate(
     _visible: fmi2Boolean,
     loggingOn: fmi2Boolean,
 ) -> fmi2Component {
-    let instantiate = || {
-        if functions.is_null() || !functions.is_aligned() {
-            return std::ptr::null_mut();
-        }
-        // SAFETY: non-null and aligned; the importer passes its callback functions.
-        let functions = unsafe { *functions };
-        // SAFETY: the strings are null or NUL-terminated.
-        let (name, guid) = unsafe { (text(instanceName), text(fmuGUID)) };
-        let callback = functions
-            .logger
-            .map(|function| Callback::new(function, name.as_deref().unwrap_or("")));
-        let logger = Logger::new(
-            callback,
-            Environment(functions.componentEnvironment),
-            boolean(loggingOn),
-        );
-        let (Some(name), Some(guid)) = (name, guid) else {
-            logger.error("fmi2Instantiate: instanceName and fmuGUID must not be null");
-            return std::ptr::null_mut();
-        };
-        if name.is_empty() {
-            logger.error("fmi2Instantiate: instanceName must not be empty");
-            return std::ptr::null_mut();
-        }
-        let interface = match fmuType {
-            t if t == fmi2ModelExchange => InterfaceKind::ModelExchange,
-            t if t == fmi2CoSimulation => InterfaceKind::CoSimulation,
-            other => {
-                logger.error(&format!(
-                    "fmi2Instantiate: fmuType = {other} is no FMI 2.0 interface; use fmi2ModelExchange ({fmi2ModelExchange}) or fmi2CoSimulation ({fmi2CoSimulation})"
-                ));
-                return std::ptr::null_mut();
-            }
-        };
-        match Component::instantiate(interface, &guid, logger) {
-            Ok(instance) => fmu_boundary::adopt(instance),
-            Err((logger, refusal)) => {
-                logger.error(&format!("fmi2Instantiate: {refusal}"));
-                std::ptr::null_mut()
-            }
-        }
-    };
-    catch_unwind(instantiate).unwrap_or(std::ptr::null_mut())
+    // SAFETY: the pointers are null or valid, as this function's contract says.
+    unsafe {
+        instantiate(
+            instanceName,
+            fmuType,
+            fmuGUID,
+            functions,
+            loggingOn,
+            Component::instantiate,
+        )
+    }
 }
 
 /// `fmi2FreeInstance`, which also frees the FMU states the importer did not.

@@ -10,14 +10,14 @@
 #![allow(non_snake_case)]
 
 use std::ffi::c_char;
-use std::panic::catch_unwind;
 
-use fmu_boundary::logging::Environment;
-use fmu_boundary::pointers::{check_pointer, slice, slice_mut, text, write_out};
+use fmu_boundary::fmi3::instantiate::{Request, co_simulation_refusal, instantiate};
+use fmu_boundary::fmi3::{boolean, flag};
+use fmu_boundary::pointers::{check_pointer, slice, slice_mut, write_out};
 use fmu_boundary::{fmu_states, set_debug_logging};
 
-use crate::core::{Instance, InterfaceKind, Log, Outcome, Refusal, Success};
-use crate::fmi3::logger::{Callback, Logger};
+use crate::core::{Instance, InterfaceKind, Outcome, Refusal, Success};
+use crate::fmi3::logger::Logger;
 use crate::fmi3::state_machine::Call;
 use crate::fmi3::types::*;
 use crate::interface::{
@@ -26,14 +26,6 @@ use crate::interface::{
 };
 
 const OK: Outcome = Ok(Success::Ok);
-
-fn boolean(b: fmi3Boolean) -> bool {
-    b != fmi3False
-}
-
-fn flag(b: bool) -> fmi3Boolean {
-    if b { fmi3True } else { fmi3False }
-}
 
 /// Which variables a get or set function reads or writes: FMI 3.0 reads
 /// and writes Enumerations with the Int64 functions only, and this FMU has
@@ -142,63 +134,6 @@ pub extern "C" fn fmi3GetVersion() -> *const c_char {
     VERSION.as_ptr()
 }
 
-/// Which instantiation function was called, and whether its own arguments
-/// already ask for what this FMU does not provide.
-struct Request {
-    function: &'static str,
-    interface: InterfaceKind,
-    refusal: Option<&'static str>,
-}
-
-/// The instance of the request's interface that the arguments describe, or null.
-///
-/// # Safety
-/// The strings are null or NUL-terminated.
-unsafe fn instantiate(
-    Request {
-        function,
-        interface,
-        refusal,
-    }: Request,
-    instance_name: fmi3String,
-    instantiation_token: fmi3String,
-    logging_on: fmi3Boolean,
-    environment: fmi3InstanceEnvironment,
-    log_message: Option<fmi3LogMessageCallback>,
-) -> fmi3Instance {
-    let instantiate = || {
-        let logger = Logger::new(
-            log_message.map(Callback),
-            Environment(environment),
-            boolean(logging_on),
-        );
-        // SAFETY: the strings are null or NUL-terminated, as this function's contract says.
-        let (name, token) = unsafe { (text(instance_name), text(instantiation_token)) };
-        let (Some(name), Some(token)) = (name, token) else {
-            logger.error(&format!(
-                "{function}: instanceName and instantiationToken must not be null"
-            ));
-            return std::ptr::null_mut();
-        };
-        if name.is_empty() {
-            logger.error(&format!("{function}: instanceName must not be empty"));
-            return std::ptr::null_mut();
-        }
-        if let Some(refusal) = refusal {
-            logger.error(&format!("{function}: {refusal}"));
-            return std::ptr::null_mut();
-        }
-        match Instance::instantiate(interface, &token, logger) {
-            Ok(instance) => fmu_boundary::adopt(instance),
-            Err((logger, refusal)) => {
-                logger.error(&format!("{function}: {refusal}"));
-                std::ptr::null_mut()
-            }
-        }
-    };
-    catch_unwind(instantiate).unwrap_or(std::ptr::null_mut())
-}
-
 /// `fmi3InstantiateModelExchange`: null when the arguments do not describe
 /// an instance of this FMU.
 ///
@@ -227,6 +162,7 @@ pub unsafe extern "C" fn fmi3InstantiateModelExchange(
             loggingOn,
             instanceEnvironment,
             logMessage,
+            Instance::instantiate,
         )
     }
 }
@@ -253,20 +189,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     logMessage: Option<fmi3LogMessageCallback>,
     _intermediateUpdate: Option<fmi3IntermediateUpdateCallback>,
 ) -> fmi3Instance {
-    let refusal = if boolean(eventModeUsed) {
-        Some(
-            "eventModeUsed = true, but this FMU's Co-Simulation has no event mode \
-             (hasEventMode=\"false\"): its mode switches are handled inside fmi3DoStep; \
-             instantiate with eventModeUsed = false",
-        )
-    } else if nRequiredIntermediateVariables > 0 {
-        Some(
-            "intermediate variables were required, but this FMU provides no intermediate \
-             update (providesIntermediateUpdate=\"false\"); pass none",
-        )
-    } else {
-        None
-    };
+    let refusal = co_simulation_refusal(eventModeUsed, nRequiredIntermediateVariables);
     // SAFETY: the strings are null or NUL-terminated, as this function's contract says.
     unsafe {
         instantiate(
@@ -280,6 +203,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
             loggingOn,
             instanceEnvironment,
             logMessage,
+            Instance::instantiate,
         )
     }
 }
@@ -318,6 +242,7 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
             loggingOn,
             instanceEnvironment,
             logMessage,
+            Instance::instantiate,
         )
     }
 }
@@ -890,8 +815,8 @@ fn check_lengths(n: usize, name: &str, expected: usize, expected_name: &str) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fmi3Status::{fmi3Error, fmi3OK};
     use crate::fmi2::exports as fmi2;
+    use fmi3Status::{fmi3Error, fmi3OK};
 
     fn instantiate_co_simulation() -> fmi3Instance {
         let token = std::ffi::CString::new(crate::interface::GUID).unwrap();

@@ -1,13 +1,25 @@
 //! FMI 2.0's own, for any FMU: its C types, its state machines of
-//! Co-Simulation and Model Exchange, and its logger callback. An FMU's
-//! exported `fmi2*` functions are written with these.
+//! Co-Simulation and Model Exchange, its logger callback and the checks of
+//! `fmi2Instantiate`. An FMU's exported `fmi2*` functions are written with
+//! these.
 
+pub mod instantiate;
 pub mod logger;
 pub mod state_machine;
 pub mod types;
 
 use crate::Returned;
-use types::fmi2Status;
+use types::{fmi2Boolean, fmi2False, fmi2Status, fmi2True};
+
+/// An importer's `fmi2Boolean`: any value but `fmi2False` is true.
+pub fn boolean(b: fmi2Boolean) -> bool {
+    b != fmi2False
+}
+
+/// A Rust `bool` as the importer reads it.
+pub fn flag(b: bool) -> fmi2Boolean {
+    if b { fmi2True } else { fmi2False }
+}
 
 /// What a guarded call came to, as the importer reads it.
 impl From<Returned> for fmi2Status {

@@ -4,8 +4,7 @@
 
 use std::fmt;
 
-use crate::MachineCall;
-use crate::{InterfaceKind, Phase};
+use crate::{InterfaceKind, MachineCall, Phase};
 
 /// The states an instance of `interface` can be in.
 fn states_of(interface: InterfaceKind) -> MachineStates {
@@ -57,7 +56,7 @@ impl MachineState {
     }
 
     /// The standard's state for the instance's phase. `StepFailed` is never
-    /// one: `fmi2DoStep` never returns `fmi2Discard`.
+    /// one: `fmi2DoStep` of the workspace's FMUs never returns `fmi2Discard`.
     pub fn of(phase: Phase) -> MachineState {
         match phase {
             Phase::Instantiated => Instantiated,

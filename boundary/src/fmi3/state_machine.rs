@@ -5,13 +5,12 @@
 //! The core's phases are FMI 3.0's states one for one, but for the error
 //! phase: a function that returns `fmi3Error` puts the instance into
 //! *Terminated* (2.3.1), where values and FMU states can still be read and
-//! the instance reset. This FMU has no structural parameters, clocks or
-//! Scheduled Execution, and its Co-Simulation has no event mode, so the
-//! configuration modes, *Clock Activation Mode*, *Intermediate Update Mode*
-//! and Co-Simulation's *Event Mode* are never entered.
+//! the instance reset. The workspace's FMUs have no structural parameters,
+//! clocks or Scheduled Execution, and their Co-Simulation has no event mode,
+//! so the configuration modes, *Clock Activation Mode*, *Intermediate Update
+//! Mode* and Co-Simulation's *Event Mode* are never entered.
 
-use crate::MachineCall;
-use crate::{InterfaceKind, Phase};
+use crate::{InterfaceKind, MachineCall, Phase};
 
 /// The standard's name of the state an instance in `phase` is in.
 pub fn state_name(phase: Phase) -> &'static str {
@@ -177,11 +176,11 @@ impl Call {
             }
             GetNominalsOfContinuousStates => INITIALIZED,
             GetNumberOfEventIndicators | GetNumberOfContinuousStates => ANY,
-            // From Co-Simulation's Event Mode, which this FMU does not enter.
+            // From Co-Simulation's Event Mode, which these FMUs do not enter.
             EnterStepMode => NEVER,
             GetOutputDerivatives => Phases::of(&[StepMode, Terminated, Error]),
             DoStep => Phases::of(&[StepMode]),
-            // Scheduled Execution only, which this FMU does not provide.
+            // Scheduled Execution only, which these FMUs do not provide.
             ActivateModelPartition => NEVER,
         }
     }

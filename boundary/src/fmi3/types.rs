@@ -1,5 +1,5 @@
 //! The C types of FMI 3.0 (`fmi3PlatformTypes.h`, `fmi3FunctionTypes.h`),
-//! as far as this FMU's exported functions use them.
+//! as far as the exported functions of the workspace's FMUs use them.
 
 #![allow(non_camel_case_types, non_snake_case, non_upper_case_globals)]
 
