@@ -354,3 +354,26 @@ fn a_renamed_or_mistyped_variable_fails_naming_it() {
     let error = system(&SCENARIOS[0], &car, &driver).err().expect("refused");
     assert!(error.contains("driver.gear_start"), "{error}");
 }
+
+/// The driver's model description, as packed.
+const DRIVER_XML: &str = include_str!("../../../modelDescription/SingleTrackDriver.xml");
+
+#[test]
+fn the_systems_of_the_packed_model_descriptions_bind_every_parameter_of_docs_driver_md() {
+    let (car, driver) = descriptions(DRIVER_XML);
+    for scenario in &SCENARIOS {
+        let system = system(scenario, &car, &driver).expect("a system");
+        let osp = elements(&system.osp());
+        let driver_at = osp
+            .iter()
+            .position(|e| e.0 == "Simulator" && attribute(e, "name") == Some("driver"))
+            .expect("the driver");
+        // docs/driver.md: the parameters have the value references 100 to 129.
+        let driver_values = osp[driver_at..]
+            .iter()
+            .filter(|e| e.0 == "InitialValue")
+            .count();
+        assert_eq!(driver_values, 30, "{}", scenario.name);
+        elements(&system.ssd());
+    }
+}
