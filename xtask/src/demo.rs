@@ -142,3 +142,225 @@ pub fn show_fmi3_version(archive: &Path, unpack_to: &Path) -> Result<(), String>
     );
     Ok(())
 }
+
+/// Runs the system `scenario` of the packed car and driver (their FMI 2.0
+/// Linux x86_64 binaries) in a plain fixed-step master, the systems'
+/// communication step and connections, and prints the car's path and the
+/// driver's commands once a second and the largest distance of the front
+/// axle from the course.
+///
+/// The master is Jacobi's, as libcosim's fixed-step algorithm: at each
+/// communication point every connected output is read, then every input
+/// set, then both FMUs step.
+pub fn drive_system(
+    car_archive: &Path,
+    driver_archive: &Path,
+    scenario: &crate::systems::Scenario,
+    unpack_to: &Path,
+) -> Result<(), String> {
+    use crate::systems::{CONNECTIONS, Component, STEP_SIZE, System};
+
+    let car = PackagedFmu::load(car_archive, unpack_to)?;
+    let driver = PackagedFmu::load(driver_archive, unpack_to)?;
+    let fmus = [&car, &driver];
+    let system = System::new(
+        scenario,
+        [
+            Component {
+                name: crate::systems::CAR,
+                file: car_archive.display().to_string(),
+                description: &car.description,
+            },
+            Component {
+                name: crate::systems::DRIVER,
+                file: driver_archive.display().to_string(),
+                description: &driver.description,
+            },
+        ],
+    )?;
+    let index = |name: &str| usize::from(name == crate::systems::DRIVER);
+    let number = |text: &str| {
+        text.parse::<f64>()
+            .map_err(|_| format!("the system's value {text} is no number"))
+    };
+    let step = number(STEP_SIZE)?;
+    let stop = number(system.scenario().stop_time)?;
+    // Each connection as (from FMU, its value reference, to FMU, its value
+    // reference, whether an Integer).
+    let mut links = Vec::new();
+    for (from, output, to, input) in CONNECTIONS {
+        let (from, to) = (index(from), index(to));
+        let is_integer = fmus[from]
+            .description
+            .variables
+            .iter()
+            .any(|variable| variable.name == output && variable.kind == "Integer");
+        links.push((
+            from,
+            fmus[from].value_reference(output)?,
+            to,
+            fmus[to].value_reference(input)?,
+            is_integer,
+        ));
+    }
+    let shown = [
+        (0, "x"),
+        (0, "y"),
+        (0, "v"),
+        (1, "delta"),
+        (1, "phi"),
+        (1, "F_B"),
+        (1, "e_lat"),
+    ];
+    let shown_references: Vec<(usize, u32)> = shown
+        .iter()
+        .map(|(at, name)| Ok((*at, fmus[*at].value_reference(name)?)))
+        .collect::<Result<_, String>>()?;
+    let gear = driver.value_reference("gear")?;
+    let e_lat = driver.value_reference("e_lat")?;
+
+    // SAFETY: each function is declared with its signature in the FMI 2.0
+    // headers, and none is called after `car` and `driver` are dropped at
+    // the end; the value arrays hold as many elements as the calls say.
+    unsafe {
+        let mut instances = Vec::new();
+        for fmu in fmus {
+            instances.push(fmu.instantiate_silently(c"xtask")?);
+        }
+        let run = || -> Result<(), String> {
+            for (at, fmu) in fmus.iter().enumerate() {
+                let c = instances[at];
+                let set_real: SetReal = fmu.function("fmi2SetReal")?;
+                let set_integer: SetInteger = fmu.function("fmi2SetInteger")?;
+                for (name, kind, value) in system.values(at) {
+                    let reference = fmu.value_reference(name)?;
+                    let status = match kind {
+                        "Integer" => {
+                            let value: fmi2Integer = value
+                                .parse()
+                                .map_err(|_| format!("{name} = {value} is no Integer"))?;
+                            set_integer(c, &reference, 1, &value)
+                        }
+                        _ => set_real(c, &reference, 1, &number(value)?),
+                    };
+                    check(status, &format!("setting {name} = {value}"))?;
+                }
+                let setup: SetupExperiment = fmu.function("fmi2SetupExperiment")?;
+                let enter: Lifecycle = fmu.function("fmi2EnterInitializationMode")?;
+                let exit: Lifecycle = fmu.function("fmi2ExitInitializationMode")?;
+                check(
+                    setup(c, fmi2False, 0.0, 0.0, fmi2True, stop),
+                    "fmi2SetupExperiment",
+                )?;
+                check(enter(c), "fmi2EnterInitializationMode")?;
+                check(exit(c), "fmi2ExitInitializationMode")?;
+            }
+            let get_reals: Vec<GetReal> = fmus
+                .iter()
+                .map(|fmu| fmu.function("fmi2GetReal"))
+                .collect::<Result<_, _>>()?;
+            let get_integers: Vec<GetInteger> = fmus
+                .iter()
+                .map(|fmu| fmu.function("fmi2GetInteger"))
+                .collect::<Result<_, _>>()?;
+            let set_reals: Vec<SetReal> = fmus
+                .iter()
+                .map(|fmu| fmu.function("fmi2SetReal"))
+                .collect::<Result<_, _>>()?;
+            let set_integers: Vec<SetInteger> = fmus
+                .iter()
+                .map(|fmu| fmu.function("fmi2SetInteger"))
+                .collect::<Result<_, _>>()?;
+            let do_steps: Vec<DoStep> = fmus
+                .iter()
+                .map(|fmu| fmu.function("fmi2DoStep"))
+                .collect::<Result<_, _>>()?;
+            println!(
+                "\nthe system {}, 0 s to {stop} s in communication steps of {step} s:",
+                system.scenario().name
+            );
+            println!(
+                "{:>6} {}{:>6}",
+                "t [s]",
+                shown.map(|(_, n)| format!("{n:>11}")).join(""),
+                "gear"
+            );
+            let steps = (stop / step).round() as u64;
+            let per_second = (1.0 / step).round().max(1.0) as u64;
+            let mut largest_e_lat: f64 = 0.0;
+            for k in 0..=steps {
+                let t = k as f64 * step;
+                let mut e = 0.0;
+                check(get_reals[1](instances[1], &e_lat, 1, &mut e), "fmi2GetReal")?;
+                largest_e_lat = largest_e_lat.max(e.abs());
+                if k % per_second == 0 || k == steps {
+                    let mut row = String::new();
+                    for (at, reference) in &shown_references {
+                        let mut value = 0.0;
+                        check(
+                            get_reals[*at](instances[*at], reference, 1, &mut value),
+                            "fmi2GetReal",
+                        )?;
+                        row.push_str(&format!("{value:>11.4}"));
+                    }
+                    let mut selected = 0;
+                    check(
+                        get_integers[1](instances[1], &gear, 1, &mut selected),
+                        "fmi2GetInteger",
+                    )?;
+                    println!("{t:>6.2} {row}{selected:>6}");
+                }
+                if k == steps {
+                    break;
+                }
+                let mut reals = Vec::new();
+                let mut integers = Vec::new();
+                for (from, output, _, _, is_integer) in &links {
+                    if *is_integer {
+                        let mut value = 0;
+                        check(
+                            get_integers[*from](instances[*from], output, 1, &mut value),
+                            "fmi2GetInteger",
+                        )?;
+                        integers.push(value);
+                    } else {
+                        let mut value = 0.0;
+                        check(
+                            get_reals[*from](instances[*from], output, 1, &mut value),
+                            "fmi2GetReal",
+                        )?;
+                        reals.push(value);
+                    }
+                }
+                let (mut reals, mut integers) = (reals.into_iter(), integers.into_iter());
+                for (_, _, to, input, is_integer) in &links {
+                    let status = if *is_integer {
+                        let value = integers.next().unwrap_or_default();
+                        set_integers[*to](instances[*to], input, 1, &value)
+                    } else {
+                        let value = reals.next().unwrap_or_default();
+                        set_reals[*to](instances[*to], input, 1, &value)
+                    };
+                    check(status, "setting a connected input")?;
+                }
+                for (at, do_step) in do_steps.iter().enumerate() {
+                    check(do_step(instances[at], t, step, fmi2True), "fmi2DoStep")?;
+                }
+            }
+            println!(
+                "the front axle was at most {largest_e_lat:.3} m from the course's centre line"
+            );
+            for (at, fmu) in fmus.iter().enumerate() {
+                let terminate: Lifecycle = fmu.function("fmi2Terminate")?;
+                check(terminate(instances[at]), "fmi2Terminate")?;
+            }
+            Ok(())
+        };
+        let result = run();
+        for (at, fmu) in fmus.iter().enumerate() {
+            let free: FreeInstance = fmu.function("fmi2FreeInstance")?;
+            free(instances[at]);
+        }
+        result
+    }
+}

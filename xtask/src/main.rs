@@ -68,7 +68,8 @@ Tasks:
           3.0's title, terminalsAndIcons/); write the systems of the two,
           target/system/LaneChange.ssp and Track.ssp (SSP 1.0) and LaneChange/ and Track/
           (OSP's OspSystemStructure.xml beside both FMI 2.0 FMUs); then run the car's default
-          experiment and check that each FMI 3.0 binary reports FMI 3.0. Installs what is missing: rustup
+          experiment and the lane change of the two in a plain fixed-step master, and
+          check that each FMI 3.0 binary reports FMI 3.0. Installs what is missing: rustup
           targets, MinGW-w64 (apt-get, as root), zig and cargo-zigbuild (pip, into
           target/build-tools).
           --host builds Linux x86_64 alone with plain cargo, for a quick edit-build-test loop
@@ -141,6 +142,12 @@ fn run_fmu(selection: package::Selection) -> ExitCode {
             println!("system: {}", path.display());
         }
         demo::drive_default_experiment(&car.fmi2, &workspace.unpacked_binaries())?;
+        demo::drive_system(
+            &car.fmi2,
+            &driver.fmi2,
+            &systems::SCENARIOS[0],
+            &workspace.unpacked_binaries(),
+        )?;
         for archives in [&car, &driver] {
             demo::show_fmi3_version(&archives.fmi3, &workspace.unpacked_binaries())?;
         }

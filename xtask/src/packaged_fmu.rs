@@ -38,6 +38,12 @@ pub type GetReal =
     unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut f64) -> fmi2Status;
 pub type SetReal =
     unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const f64) -> fmi2Status;
+pub type GetInteger = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *mut fmi2Integer,
+) -> fmi2Status;
 pub type SetInteger = unsafe extern "C" fn(
     fmi2Component,
     *const fmi2ValueReference,

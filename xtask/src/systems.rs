@@ -328,6 +328,20 @@ impl<'a> System<'a> {
         })
     }
 
+    /// The scenario the system runs.
+    pub fn scenario(&self) -> &Scenario {
+        self.scenario
+    }
+
+    /// The values the system sets on the component at `index` (0 the car,
+    /// 1 the driver) before its initialisation: name, type (`Real`,
+    /// `Integer`) and the value's text.
+    pub fn values(&self, index: usize) -> impl Iterator<Item = (&str, &str, &str)> {
+        self.parameters[index]
+            .iter()
+            .map(|binding| (binding.name.as_str(), binding.kind, binding.value.as_str()))
+    }
+
     /// `SystemStructure.ssd`.
     pub fn ssd(&self) -> String {
         let scenario = self.scenario;
@@ -496,43 +510,37 @@ fn variable<'a>(component: &Component<'a>, name: &str) -> Result<&'a ScalarVaria
 
 /// The connector of `variable`: its kind, its type and a Real's unit.
 fn connector(component: &Component, variable: &ScalarVariable) -> Result<Connector, String> {
-    let unit = component.description.effective_attributes(variable).unit;
-    match variable.kind.as_str() {
-        "Real" => Ok(Connector {
-            name: variable.name.clone(),
-            kind: if variable.causality == "output" {
-                "output"
-            } else {
-                "input"
-            },
-            type_name: "Real".to_string(),
-            unit: Some(unit.ok_or(format!(
-                "{}.{} has no unit in {}: a connector's unit lets a master check the connection",
-                component.name, variable.name, component.file
-            ))?),
-        }),
-        "Integer" => Ok(Connector {
-            name: variable.name.clone(),
-            kind: if variable.causality == "output" {
-                "output"
-            } else {
-                "input"
-            },
-            type_name: "Integer".to_string(),
-            unit: None,
-        }),
-        other => Err(format!(
-            "{}.{} is a{} {other}; the systems connect Reals and Integers only (libcosim \
-             cannot set an Enumeration)",
-            component.name,
-            variable.name,
-            if other.starts_with(['A', 'E', 'I', 'O', 'U']) {
-                "n"
-            } else {
-                ""
-            }
-        )),
-    }
+    let unit = match variable.kind.as_str() {
+        "Real" => Some(
+            component
+                .description
+                .effective_attributes(variable)
+                .unit
+                .ok_or(format!(
+                    "{}.{} has no unit in {}: a connector's unit lets a master check the \
+                     connection",
+                    component.name, variable.name, component.file
+                ))?,
+        ),
+        "Integer" => None,
+        other => {
+            return Err(format!(
+                "{}.{} is of type {other}; the systems connect Reals and Integers only \
+                 (libcosim cannot set an Enumeration)",
+                component.name, variable.name
+            ));
+        }
+    };
+    Ok(Connector {
+        name: variable.name.clone(),
+        kind: if variable.causality == "output" {
+            "output"
+        } else {
+            "input"
+        },
+        type_name: variable.kind.clone(),
+        unit,
+    })
 }
 
 /// The base unit of `unit` in the model description of `component`.
