@@ -175,7 +175,9 @@ fn check(md: &ModelDescription) -> Result<(), String> {
 fn check_no_feedthrough(md: &ModelDescription) -> Result<(), String> {
     for unknown in &md.outputs {
         if unknown.dependencies.as_ref().is_none_or(|d| !d.is_empty()) {
-            let name = md.variable_at(unknown.index).map_or("?", |v| v.name.as_str());
+            let name = md
+                .variable_at(unknown.index)
+                .map_or("?", |v| v.name.as_str());
             return Err(format!(
                 "the output {name} has dependencies in ModelStructure/Outputs; the driver's \
                  outputs change only in DoStep, so each needs dependencies=\"\""
@@ -190,7 +192,10 @@ fn check_no_feedthrough(md: &ModelDescription) -> Result<(), String> {
 /// like a Rust field.
 fn check_variable(variable: &ScalarVariable) -> Result<(), String> {
     let name = &variable.name;
-    if !STRUCTS.iter().any(|(_, causality, _)| *causality == variable.causality) {
+    if !STRUCTS
+        .iter()
+        .any(|(_, causality, _)| *causality == variable.causality)
+    {
         return Err(format!(
             "variable {name} has causality=\"{}\"; the driver has inputs, outputs and parameters \
              only",
@@ -237,27 +242,44 @@ fn generate(md: &ModelDescription) -> String {
 pub const GUID: &str = {guid:?};
 /// The model identifier: the name of the binary and the archive.
 pub const MODEL_IDENTIFIER: &str = {identifier:?};
+/// The value reference of FMI 3.0's independent variable `{time}`, which the FMI 3.0 model description adds: the time of the last communication point.
+pub const FMI3_TIME: ValueReference = {time_reference};
 /// The `<DefaultExperiment>` of the model description.
 pub const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {{ start_time: {start}, stop_time: {stop}, step_size: {step} }};
 
 ",
         guid = md.guid,
         identifier = md.co_simulation.as_ref().expect("checked").model_identifier,
+        time = model_description::fmi3::TIME.name,
+        time_reference = model_description::fmi3::TIME.value_reference,
         start = rust_f64(experiment("startTime").unwrap_or(0.0)),
         stop = option_f64(experiment("stopTime")),
         step = rust_f64(experiment("stepSize").expect("checked")),
     );
     let w = &mut out;
     writeln!(w, "/// Value references, named like the variables.").unwrap();
-    writeln!(w, "#[allow(non_upper_case_globals, dead_code)]\npub mod vr {{").unwrap();
+    writeln!(
+        w,
+        "#[allow(non_upper_case_globals, dead_code)]\npub mod vr {{"
+    )
+    .unwrap();
     for v in &variables {
         writeln!(w, "    /// `{}`", v.name).unwrap();
         writeln!(w, "    pub const {}: u32 = {};", v.name, v.value_reference).unwrap();
     }
     writeln!(w, "}}\n").unwrap();
 
-    writeln!(w, "/// Every variable of the model description, sorted by value reference.").unwrap();
-    writeln!(w, "pub static VARIABLES: [Variable; {}] = [", variables.len()).unwrap();
+    writeln!(
+        w,
+        "/// Every variable of the model description, sorted by value reference."
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "pub static VARIABLES: [Variable; {}] = [",
+        variables.len()
+    )
+    .unwrap();
     for v in &variables {
         let attributes = md.effective_attributes(v);
         writeln!(
@@ -287,7 +309,7 @@ pub const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {{ start_tim
         if causality != "output" {
             generate_default(w, name, &fields);
         }
-        generate_accessors(w, name, causality != "output", &fields);
+        generate_accessors(w, name, &fields);
     }
     out
 }
@@ -342,7 +364,10 @@ fn generate_default(w: &mut String, name: &str, fields: &[&ScalarVariable]) {
     writeln!(w, "    /// The start values of the model description.").unwrap();
     writeln!(w, "    fn default() -> Self {{\n        Self {{").unwrap();
     for v in fields {
-        let start = v.start.as_deref().expect("the reader checks inputs and parameters have one");
+        let start = v
+            .start
+            .as_deref()
+            .expect("the reader checks inputs and parameters have one");
         let value = match v.kind.as_str() {
             "Real" => rust_f64(v.start_number().expect("the reader checks it is a number")),
             _ => format!("{}_i32", start.trim()),
@@ -352,9 +377,9 @@ fn generate_default(w: &mut String, name: &str, fields: &[&ScalarVariable]) {
     writeln!(w, "        }}\n    }}\n}}\n").unwrap();
 }
 
-/// `real` and `integer`, the field of a value reference read, and for the
-/// structs the importer sets, `real_mut` and `integer_mut`.
-fn generate_accessors(w: &mut String, name: &str, settable: bool, fields: &[&ScalarVariable]) {
+/// `real` and `integer`, the field of a value reference read, and
+/// `real_mut` and `integer_mut`, to set it (or restore it from an FMU state).
+fn generate_accessors(w: &mut String, name: &str, fields: &[&ScalarVariable]) {
     writeln!(w, "impl {name} {{").unwrap();
     for (kind, rust_type, suffix) in [("Real", "f64", "real"), ("Integer", "i32", "integer")] {
         let of_kind: Vec<&&ScalarVariable> = fields.iter().filter(|v| v.kind == kind).collect();
@@ -376,15 +401,17 @@ fn generate_accessors(w: &mut String, name: &str, settable: bool, fields: &[&Sca
         )
         .unwrap();
         arms(w, "");
-        if settable {
-            writeln!(w, "    /// The {kind} field with this value reference, to set it.").unwrap();
-            writeln!(
-                w,
-                "    #[allow(clippy::match_single_binding)]\n    pub fn {suffix}_mut(&mut self, vr: u32) -> Option<&mut {rust_type}> {{\n        match vr {{"
-            )
-            .unwrap();
-            arms(w, "&mut ");
-        }
+        writeln!(
+            w,
+            "    /// The {kind} field with this value reference, to set it."
+        )
+        .unwrap();
+        writeln!(
+            w,
+            "    #[allow(clippy::match_single_binding)]\n    pub fn {suffix}_mut(&mut self, vr: u32) -> Option<&mut {rust_type}> {{\n        match vr {{"
+        )
+        .unwrap();
+        arms(w, "&mut ");
     }
     writeln!(w, "}}\n").unwrap();
 }

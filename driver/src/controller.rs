@@ -333,7 +333,12 @@ mod tests {
         };
         let (mut state, initial_outputs) = initial(&p, &course, &inputs);
         assert_eq!(
-            (initial_outputs.delta, initial_outputs.phi, initial_outputs.F_B, initial_outputs.gear),
+            (
+                initial_outputs.delta,
+                initial_outputs.phi,
+                initial_outputs.F_B,
+                initial_outputs.gear
+            ),
             (0.0, 0.0, 0.0, 4)
         );
         assert!((initial_outputs.s - (50.0 + 1.19016)).abs() < 1e-12);
@@ -362,7 +367,10 @@ mod tests {
         };
         let (mut state, outputs) = initial(&p, &course, &before);
         assert!((outputs.s - (lap - 1.5)).abs() < 1e-3, "{}", outputs.s);
-        let after = Inputs { x: 0.5 - p.l_f, ..before };
+        let after = Inputs {
+            x: 0.5 - p.l_f,
+            ..before
+        };
         let (outputs, _) = step(&p, &course, &mut state, &after, 0.1);
         assert_eq!(state.laps, 1);
         assert!((outputs.s - (lap + 0.5)).abs() < 1e-9, "{}", outputs.s);

@@ -123,7 +123,9 @@ impl LaneChange {
             let slope = self.f(x).1;
             libm::sqrt(1.0 + slope * slope)
         };
-        half * (5.0 * speed(middle - half * node) + 8.0 * speed(middle) + 5.0 * speed(middle + half * node))
+        half * (5.0 * speed(middle - half * node)
+            + 8.0 * speed(middle)
+            + 5.0 * speed(middle + half * node))
             / 9.0
     }
 
@@ -475,11 +477,14 @@ impl Course {
     /// the distance is from the end segment extended straight and the
     /// heading is the end's.
     pub fn project(&self, x: f64, y: f64) -> Projection {
-        let mut best = (f64::INFINITY, Projection {
-            s: 0.0,
-            e: 0.0,
-            theta: self.samples.first().map_or(0.0, |sample| sample.theta),
-        });
+        let mut best = (
+            f64::INFINITY,
+            Projection {
+                s: 0.0,
+                e: 0.0,
+                theta: self.samples.first().map_or(0.0, |sample| sample.theta),
+            },
+        );
         for pair in self.samples.windows(2) {
             let (a, b) = (pair[0], pair[1]);
             let (dx, dy) = (b.x - a.x, b.y - a.y);
@@ -492,11 +497,14 @@ impl Course {
             let (foot_x, foot_y) = (a.x + t * dx, a.y + t * dy);
             let distance = (x - foot_x) * (x - foot_x) + (y - foot_y) * (y - foot_y);
             if distance < best.0 {
-                best = (distance, Projection {
-                    s: a.s + t * (b.s - a.s),
-                    e: d_x * (y - foot_y) - d_y * (x - foot_x),
-                    theta: a.theta + t * (b.theta - a.theta),
-                });
+                best = (
+                    distance,
+                    Projection {
+                        s: a.s + t * (b.s - a.s),
+                        e: d_x * (y - foot_y) - d_y * (x - foot_x),
+                        theta: a.theta + t * (b.theta - a.theta),
+                    },
+                );
             }
         }
         best.1
@@ -566,12 +574,20 @@ mod tests {
         for pair in samples[..samples.len() - 1].windows(2) {
             let chord = (pair[1].x - pair[0].x).hypot(pair[1].y - pair[0].y);
             assert!((pair[1].s - pair[0].s - DS).abs() < 1e-9);
-            assert!(chord <= DS + 1e-6 && chord > DS - 1e-6, "{chord} at {:?}", pair[0]);
+            assert!(
+                chord <= DS + 1e-6 && chord > DS - 1e-6,
+                "{chord} at {:?}",
+                pair[0]
+            );
         }
         // The length exceeds the 250 m in x: by the integral of
         // sqrt(1 + f'^2) - 1, about (pi^2/16) (y_3^2/40 + (y_3 - y_5)^2/35).
         let stretch = PI * PI / 16.0 * (3.5875_f64.powi(2) / 40.0 + 3.4125_f64.powi(2) / 35.0);
-        assert!((last.s - 250.0 - stretch).abs() < 0.01 * stretch, "{}", last.s);
+        assert!(
+            (last.s - 250.0 - stretch).abs() < 0.01 * stretch,
+            "{}",
+            last.s
+        );
     }
 
     #[test]
@@ -582,7 +598,10 @@ mod tests {
         assert!((track.lap_length() - 781.28).abs() < 0.005);
         let samples = track.samples();
         let (first, last) = (samples[0], *samples.last().unwrap());
-        assert!((last.x - first.x).hypot(last.y - first.y) < 1e-9, "{last:?}");
+        assert!(
+            (last.x - first.x).hypot(last.y - first.y) < 1e-9,
+            "{last:?}"
+        );
         assert!((last.theta - 2.0 * PI).abs() < 1e-12);
         assert!((last.s - track.lap_length()).abs() < 1e-9);
         assert_eq!(samples.len(), 7814, "0 .. 781.2 every 0.1 m, and the end");
@@ -593,13 +612,14 @@ mod tests {
         let samples = track().samples();
         let at = |s: f64| samples[(s / DS).round() as usize];
         // The pieces begin at 0, 200, 200 + 15 pi, 280 + 15 pi, 280 + 45 pi,
-        // 390 + 45 pi, 390 + 95 pi, 420 + 95 pi.
+        // 390 + 45 pi, 390 + 95 pi, 420 + 95 pi; the lap ends at 420 + 115 pi.
         let checks = [
             (100.0, 0.0),
             (210.0, 1.0 / 30.0),
             (200.0, 1.0 / 30.0),
             (300.0, 0.0),
-            (280.0 + 45.0 * PI + 10.0, 1.0 / 60.0),
+            (280.0 + 15.0 * PI + 10.0, 1.0 / 60.0),
+            (280.0 + 45.0 * PI + 10.0, 0.0),
             (500.0, 0.0),
             (390.0 + 95.0 * PI - 10.0, 1.0 / 100.0),
             (420.0 + 95.0 * PI + 10.0, 1.0 / 40.0),
@@ -615,13 +635,21 @@ mod tests {
 
     #[test]
     fn radii_that_do_not_fit_the_straights_are_refused_naming_both() {
-        let mut parameters = Parameters::default();
-        parameters.course = 2;
-        parameters.L_2 = 20.0;
-        parameters.R_3 = 200.0;
+        let parameters = Parameters {
+            course: 2,
+            L_2: 20.0,
+            R_3: 200.0,
+            ..Parameters::default()
+        };
         let error = Course::of(&parameters).expect_err("L_3 < 0");
-        assert!(error.contains("L_3 = L_1 + R_1 - R_2 - R_3 + R_4 = 10 m"), "{error}");
-        assert!(error.contains("L_4 = R_1 + L_2 + R_2 - R_3 - R_4 = -130 m"), "{error}");
+        assert!(
+            error.contains("L_3 = L_1 + R_1 - R_2 - R_3 + R_4 = 10 m"),
+            "{error}"
+        );
+        assert!(
+            error.contains("L_4 = R_1 + L_2 + R_2 - R_3 - R_4 = -130 m"),
+            "{error}"
+        );
     }
 
     #[test]
@@ -632,7 +660,10 @@ mod tests {
         };
         let course = Course::of(&parameters).unwrap();
         let p = course.project(50.0, 2.0);
-        assert!((p.s - 50.0).abs() < 1e-12 && (p.e - 2.0).abs() < 1e-12, "{p:?}");
+        assert!(
+            (p.s - 50.0).abs() < 1e-12 && (p.e - 2.0).abs() < 1e-12,
+            "{p:?}"
+        );
         assert_eq!(p.theta, 0.0);
         let p = course.project(50.0, -1.5);
         assert!((p.e + 1.5).abs() < 1e-12, "{p:?}");
@@ -643,7 +674,9 @@ mod tests {
         // The chord of the polyline lies inside the circle by at most
         // R (1 - cos(DS / 2R)) = 4.2e-5 m.
         assert!((p.e - 5.0).abs() < 5e-5, "{p:?}");
-        assert!((p.s - (200.0 + 30.0 * angle)).abs() < 1e-3, "{p:?}");
+        // The foot on a chord lies off the radius through the point by at
+        // most (R - r) DS / 2R = 8.3e-3 m.
+        assert!((p.s - (200.0 + 30.0 * angle)).abs() < 8.4e-3, "{p:?}");
         assert!((p.theta - angle).abs() < 1e-3, "{p:?}");
     }
 
@@ -676,8 +709,8 @@ mod tests {
         assert!((course.speed_at(200.0) - v_curve).abs() < 1e-9);
         assert!((course.speed_at(210.0) - v_curve).abs() < 1e-9);
         let braking = (22.2222_f64.powi(2) - 135.0) / 8.0;
-        assert!((braking - 44.8498).abs() < 1e-3);
-        for s in [160.0, 180.0, 199.0] {
+        assert!((braking - 44.8533).abs() < 1e-4);
+        for s in [160.0_f64, 180.0, 199.0] {
             let expected = (135.0 + 8.0 * (200.0 - s)).sqrt();
             assert!((course.speed_at(s) - expected).abs() < 1e-9, "s = {s}");
         }

@@ -105,7 +105,9 @@ impl Variables {
 
     /// The stored Integer (parameter or input) with this value reference.
     pub fn integer(&self, vr: ValueReference) -> Option<i32> {
-        self.parameters.integer(vr).or_else(|| self.inputs.integer(vr))
+        self.parameters
+            .integer(vr)
+            .or_else(|| self.inputs.integer(vr))
     }
 
     /// The stored Integer with this value reference, to set it.
@@ -142,21 +144,36 @@ mod tests {
     /// docs/driver.md, "Variables": the value references and the defaults.
     #[test]
     fn value_references_and_defaults_are_those_of_the_specification() {
+        assert_eq!([vr::x, vr::y, vr::psi, vr::v, vr::w_mot], [1, 2, 3, 4, 5]);
         assert_eq!(
-            [vr::x, vr::y, vr::psi, vr::v, vr::w_mot],
-            [1, 2, 3, 4, 5]
-        );
-        assert_eq!(
-            [vr::delta, vr::phi, vr::F_B, vr::gear, vr::s, vr::e_lat, vr::e_psi, vr::v_target],
+            [
+                vr::delta,
+                vr::phi,
+                vr::F_B,
+                vr::gear,
+                vr::s,
+                vr::e_lat,
+                vr::e_psi,
+                vr::v_target
+            ],
             [10, 11, 12, 13, 14, 15, 16, 17]
         );
-        assert_eq!([vr::course, vr::x_end, vr::R_1, vr::L_2], [100, 123, 124, 129]);
+        assert_eq!(
+            [vr::course, vr::x_end, vr::R_1, vr::L_2],
+            [100, 123, 124, 129]
+        );
         let p = Parameters::default();
         assert_eq!((p.course, p.gear_start), (1, 4));
         assert_eq!((p.v_ref, p.a_y_max, p.a_brake), (22.2222, 4.5, 4.0));
         assert_eq!((p.k_stanley, p.k_soft, p.t_preview), (3.0, 1.0, 0.15));
-        assert_eq!((p.steering_rate, p.delta_max, p.kp, p.ki), (0.5, 0.5, 0.3, 0.05));
-        assert_eq!((p.F_B_max, p.w_up, p.w_down, p.t_shift), (8000.0, 450.0, 200.0, 1.0));
+        assert_eq!(
+            (p.steering_rate, p.delta_max, p.kp, p.ki),
+            (0.5, 0.5, 0.3, 0.05)
+        );
+        assert_eq!(
+            (p.F_B_max, p.w_up, p.w_down, p.t_shift),
+            (8000.0, 450.0, 200.0, 1.0)
+        );
         assert_eq!((p.l_f, p.wheelbase, p.K_us), (1.19016, 2.565, 1.38765e-3));
         assert_eq!((p.w_car, p.lane_offset, p.into), (1.75, 3.5, 5.0));
         assert_eq!((p.x_start, p.x_end), (-50.0, 200.0));
@@ -172,7 +189,10 @@ mod tests {
     #[test]
     fn every_stored_variable_has_an_accessor_with_its_start_value() {
         let mut variables = Variables::default();
-        for v in VARIABLES.iter().filter(|v| v.causality != Causality::Output) {
+        for v in VARIABLES
+            .iter()
+            .filter(|v| v.causality != Causality::Output)
+        {
             let vr = v.value_reference;
             match v.kind {
                 Kind::Real => {

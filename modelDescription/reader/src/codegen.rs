@@ -184,7 +184,10 @@ mod tests {
         let md = ModelDescription::parse(SOURCE).expect("valid");
         assert_eq!(md.check_value_references_fit(7), Ok(()));
         let error = md.check_value_references_fit(6).expect_err("u is 7");
-        assert!(error.contains("variable u has value reference 7"), "{error}");
+        assert!(
+            error.contains("variable u has value reference 7"),
+            "{error}"
+        );
     }
 
     #[test]
