@@ -20,7 +20,10 @@
 //!   of the other face, is refused without being dereferenced;
 //! - [`logging`]: the log categories of the model descriptions and what the
 //!   importer asked to hear;
-//! - [`fmu_states`]: the FMU-state functions, whose C signatures agree;
+//! - [`fmu_states`]: the states an instance keeps for the importer, and the
+//!   FMU-state functions, whose C signatures agree;
+//! - [`serialized`]: the frame of a serialized FMU state, its checksum, and
+//!   the writer and reader of its payload;
 //! - [`guard`]: the safety contract of a call on an instance, written once:
 //!   look-up, state-machine check, caught panics, refusals logged, and the
 //!   [`instance_functions!`] table that generates the exported functions of
@@ -43,10 +46,11 @@ pub mod log;
 pub mod logging;
 pub mod phase;
 pub mod pointers;
+pub mod serialized;
 pub mod status;
 pub mod variable;
 
-pub use fmu_states::Handle;
+pub use fmu_states::{FmuStates, Handle};
 pub use guard::{MachineCall, Returned, adopt, free, set_debug_logging, with_instance};
 pub use hosted::Hosted;
 pub use log::{Function, Log, LogKind};

@@ -8,7 +8,6 @@
 
 use std::fmt::Display;
 
-use crate::core::snapshot::FmuStates;
 use crate::core::{Function, InterfaceKind, Log, Outcome, Phase, Refusal, Success};
 use crate::interface::{
     Causality, DEFAULT_EXPERIMENT, EVENT_INDICATOR_VARIABLES, GUID, Kind, Role, STATE_DERIVATIVES,
@@ -16,6 +15,7 @@ use crate::interface::{
 };
 use crate::model::{Evaluation, Motion};
 use crate::simulation::Simulation;
+use fmu_boundary::FmuStates;
 
 pub(super) const OK: Outcome = Ok(Success::Ok);
 
@@ -77,7 +77,7 @@ pub struct Instance<L> {
     pub(super) logger: L,
     pub(super) current: FmuState,
     /// The FMU states handed out to the importer and not yet freed.
-    pub(super) states: FmuStates,
+    pub(super) states: FmuStates<FmuState>,
 }
 
 /// How a value given for a variable will be stored.
