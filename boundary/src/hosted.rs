@@ -59,3 +59,77 @@ pub trait Hosted: 'static {
     /// unless the bytes are a state this instance can be in.
     fn deserialize_fmu_state(&mut self, bytes: &[u8], handle: Handle) -> Outcome<Handle>;
 }
+
+/// Implements [`Hosted`] for an FMU's `Instance<Logger<C>>`, for the
+/// logger of either face, each method forwarding to the instance's inherent
+/// method of the same name and signature:
+///
+/// ```text
+/// fmu_boundary::hosted_by_inherent_methods!(Instance);
+/// ```
+///
+/// An FMU's core keeps its methods generic over any logger (its unit tests
+/// use one of their own) and gets the trait for the faces' loggers from this
+/// one line.
+#[macro_export]
+macro_rules! hosted_by_inherent_methods {
+    ($instance:ident) => {
+        impl<C: $crate::logging::Callback + 'static> $crate::Hosted
+            for $instance<$crate::logging::Logger<C>>
+        {
+            type Callback = C;
+
+            fn interface(&self) -> $crate::InterfaceKind {
+                $instance::interface(self)
+            }
+
+            fn phase(&self) -> $crate::Phase {
+                $instance::phase(self)
+            }
+
+            fn logger(&self) -> &$crate::logging::Logger<C> {
+                $instance::logger(self)
+            }
+
+            fn logger_mut(&mut self) -> &mut $crate::logging::Logger<C> {
+                $instance::logger_mut(self)
+            }
+
+            fn enter_error_phase(&mut self) {
+                $instance::enter_error_phase(self);
+            }
+
+            fn get_fmu_state(&mut self, handle: $crate::Handle) -> $crate::Outcome<$crate::Handle> {
+                $instance::get_fmu_state(self, handle)
+            }
+
+            fn set_fmu_state(&mut self, handle: $crate::Handle) -> $crate::Outcome {
+                $instance::set_fmu_state(self, handle)
+            }
+
+            fn free_fmu_state(&mut self, handle: $crate::Handle) -> $crate::Outcome {
+                $instance::free_fmu_state(self, handle)
+            }
+
+            fn serialized_fmu_state_size(&self, handle: $crate::Handle) -> $crate::Outcome<usize> {
+                $instance::serialized_fmu_state_size(self, handle)
+            }
+
+            fn serialize_fmu_state(
+                &self,
+                handle: $crate::Handle,
+                out: &mut [u8],
+            ) -> $crate::Outcome {
+                $instance::serialize_fmu_state(self, handle, out)
+            }
+
+            fn deserialize_fmu_state(
+                &mut self,
+                bytes: &[u8],
+                handle: $crate::Handle,
+            ) -> $crate::Outcome<$crate::Handle> {
+                $instance::deserialize_fmu_state(self, bytes, handle)
+            }
+        }
+    };
+}

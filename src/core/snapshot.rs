@@ -19,12 +19,12 @@
 //! every part, so truncated, corrupted or foreign bytes are refused, and a
 //! state that passes the checksum still has to hold admissible values.
 
+use fmu_boundary::serialized::{Frame, Reader};
+
 use crate::core::instance::{Experiment, FmuState, Instance, MIN_TOLERANCE, OK};
 use crate::core::{Handle, Log, Outcome, Phase, Refusal};
 use crate::interface::{GUID, Kind, Role, VARIABLES, Variables};
 use crate::model::{Heading, Motion};
-
-use fmu_boundary::serialized::{Frame, Reader};
 
 /// The frame of this FMU's serialized states.
 fn frame() -> Frame {
