@@ -8,6 +8,8 @@
 
 use std::fmt::Display;
 
+use fmu_boundary::FmuStates;
+
 use crate::core::{Function, InterfaceKind, Log, Outcome, Phase, Refusal, Success};
 use crate::interface::{
     Causality, DEFAULT_EXPERIMENT, EVENT_INDICATOR_VARIABLES, GUID, Kind, Role, STATE_DERIVATIVES,
@@ -15,7 +17,6 @@ use crate::interface::{
 };
 use crate::model::{Evaluation, Motion};
 use crate::simulation::Simulation;
-use fmu_boundary::FmuStates;
 
 pub(super) const OK: Outcome = Ok(Success::Ok);
 
