@@ -8,7 +8,8 @@
 
 use std::fmt::Display;
 
-use crate::core::snapshot::FmuStates;
+use fmu_boundary::FmuStates;
+
 use crate::core::{Function, InterfaceKind, Log, Outcome, Phase, Refusal, Success};
 use crate::interface::{
     Causality, DEFAULT_EXPERIMENT, EVENT_INDICATOR_VARIABLES, GUID, Kind, Role, STATE_DERIVATIVES,
@@ -77,7 +78,7 @@ pub struct Instance<L> {
     pub(super) logger: L,
     pub(super) current: FmuState,
     /// The FMU states handed out to the importer and not yet freed.
-    pub(super) states: FmuStates,
+    pub(super) states: FmuStates<FmuState>,
 }
 
 /// How a value given for a variable will be stored.
