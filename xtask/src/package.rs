@@ -235,7 +235,11 @@ fn pack(
     write_archive(&archives.fmi3, &fmi3)?;
     print_contents(&archives.fmi2)?;
     print_contents(&archives.fmi3)?;
-    println!("{} on {} platforms:", fmu.model_identifier, packed.len());
+    let count = match packed.len() {
+        1 => "1 platform".to_string(),
+        count => format!("{count} platforms"),
+    };
+    println!("{} for {count}:", fmu.model_identifier);
     for (platform, places, facts) in &packed {
         println!("  {}: {}", platform.summary, places.join(", "));
         for fact in facts {

@@ -164,12 +164,14 @@ impl Platform {
             .map(|(_, oldest)| *oldest)
     }
 
-    /// The file cargo writes for the crate `package` (`lib<package>.so`,
-    /// `<package>.dll`, `lib<package>.dylib`).
+    /// The file cargo writes for the library of the package `package`,
+    /// named after the library, whose name is the package's with `_` for
+    /// `-`: `lib<library>.so`, `<library>.dll`, `lib<library>.dylib`.
     pub fn cargo_output(&self, package: &str) -> String {
+        let library = package.replace('-', "_");
         match self.extension {
-            "dll" => format!("{package}.dll"),
-            extension => format!("lib{package}.{extension}"),
+            "dll" => format!("{library}.dll"),
+            extension => format!("lib{library}.{extension}"),
         }
     }
 }
@@ -317,6 +319,22 @@ mod tests {
         assert_eq!(
             LINUX_AARCH64.build.rust_targets(),
             ["aarch64-unknown-linux-gnu"]
+        );
+    }
+
+    #[test]
+    fn cargo_names_a_library_after_the_package_with_underscores() {
+        assert_eq!(
+            LINUX_X86_64.cargo_output("singletrack-driver"),
+            "libsingletrack_driver.so"
+        );
+        assert_eq!(
+            WINDOWS_X86_64.cargo_output("singletrack-driver"),
+            "singletrack_driver.dll"
+        );
+        assert_eq!(
+            MACOS_UNIVERSAL.cargo_output("singletrack"),
+            "libsingletrack.dylib"
         );
     }
 
