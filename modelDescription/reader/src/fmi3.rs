@@ -934,6 +934,49 @@ mod tests {
         );
     }
 
+    /// The driver's model description: Co-Simulation only, its Integers
+    /// `Int32` (libcosim sets no Enumeration), its outputs free of
+    /// dependencies.
+    #[test]
+    fn the_drivers_description_translates_to_co_simulation_with_int32_integers() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../SingleTrackDriver.xml");
+        let xml = std::fs::read_to_string(path).expect("the driver's description is readable");
+        let fmi2 = ModelDescription::parse(&xml).expect("it parses");
+        assert!(fmi2.model_exchange.is_none());
+        let fmi3 = translated(&fmi2);
+        assert!(fmi3.iter().all(|e| e.name != "ModelExchange"));
+        let root = &fmi3[0];
+        assert_eq!(
+            root.get("instantiationToken"),
+            Some("{70c49fe2-ed34-408d-b6b6-f508a488608c}")
+        );
+        let co_simulation = fmi3
+            .iter()
+            .find(|e| e.name == "CoSimulation")
+            .expect("CoSimulation");
+        for (key, value) in [
+            ("modelIdentifier", "SingleTrackDriver"),
+            ("hasEventMode", "false"),
+            ("canHandleVariableCommunicationStepSize", "true"),
+            ("canGetAndSetFMUState", "true"),
+            ("canSerializeFMUState", "true"),
+            ("providesDirectionalDerivatives", "false"),
+            ("providesAdjointDerivatives", "false"),
+        ] {
+            assert_eq!(co_simulation.get(key), Some(value), "{key}");
+        }
+        let int32: Vec<Option<&str>> = fmi3
+            .iter()
+            .filter(|e| e.name == "Int32")
+            .map(|e| e.get("name"))
+            .collect();
+        assert_eq!(int32, [Some("gear"), Some("course"), Some("gear_start")]);
+        assert!(fmi3.iter().all(|e| e.name != "Enumeration"));
+        let outputs: Vec<&Element> = fmi3.iter().filter(|e| e.name == "Output").collect();
+        assert_eq!(outputs.len(), 8);
+        assert!(outputs.iter().all(|e| e.get("dependencies") == Some("")));
+    }
+
     /// A small FMI 2.0 model description to change in the tests below.
     const SOURCE: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="M" guid="{1}">
