@@ -219,4 +219,73 @@ mod tests {
         assert_eq!(range(vr::gear_start), (Kind::Integer, Some(1.0), Some(5.0)));
         assert_eq!(range(vr::gear), (Kind::Integer, Some(1.0), Some(5.0)));
     }
+
+    /// One row of docs/driver.md's tables of variables: name, value
+    /// reference, unit (`(Integer)` for an Integer) and start value, if the
+    /// table gives one.
+    fn specified_variables() -> Vec<(String, u32, String, Option<f64>)> {
+        let specification = include_str!("../../docs/driver.md");
+        let mut rows = Vec::new();
+        let mut header: Vec<String> = Vec::new();
+        for line in specification.lines().filter(|l| l.starts_with("| ")) {
+            let cells: Vec<String> = line
+                .trim_matches('|')
+                .split('|')
+                .map(|cell| cell.trim().to_owned())
+                .collect();
+            if cells[0] == "name" {
+                header = cells;
+                continue;
+            }
+            let column = |name: &str| header.iter().position(|h| h == name).map(|i| &cells[i]);
+            let (Some(vr), Some(unit)) = (column("vr"), column("unit")) else {
+                continue;
+            };
+            let unit = unit.split(' ').next().unwrap_or_default().to_owned();
+            let start = column("start").or_else(|| column("default"));
+            if let Some((first, last)) = vr.split_once(" .. ") {
+                // `R_1 .. R_4 | 124 .. 127 | 30, 60, 100, 40`
+                let (first, last): (u32, u32) = (first.parse().unwrap(), last.parse().unwrap());
+                let stem = cells[0].split('_').next().unwrap();
+                let starts: Vec<f64> = start
+                    .unwrap()
+                    .split(", ")
+                    .map(|s| s.parse().unwrap())
+                    .collect();
+                for (i, vr) in (first..=last).enumerate() {
+                    let name = format!("{stem}_{}", i + 1);
+                    rows.push((name, vr, unit.clone(), Some(starts[i])));
+                }
+            } else if let Ok(vr) = vr.parse() {
+                let start = start.map(|s| s.parse().unwrap());
+                rows.push((cells[0].clone(), vr, unit, start));
+            }
+        }
+        rows
+    }
+
+    /// The model description is docs/driver.md's tables: every variable with
+    /// its value reference, unit, type and start value, and no other.
+    #[test]
+    fn the_variables_are_those_of_the_specification_with_their_units() {
+        let xml = include_str!("../../modelDescription/SingleTrackDriver.xml");
+        let md = model_description::ModelDescription::parse(xml).unwrap();
+        let specified = specified_variables();
+        assert_eq!(specified.len(), VARIABLES.len());
+        for (name, vr, unit, start) in specified {
+            let variable = Variable::find(vr).unwrap_or_else(|| panic!("{name}: no variable {vr}"));
+            assert_eq!(variable.name, name);
+            let source = md.variables.iter().find(|v| v.name == name).unwrap();
+            if unit == "(Integer)" {
+                assert_eq!(variable.kind, Kind::Integer, "{name}");
+            } else {
+                assert_eq!(variable.kind, Kind::Real, "{name}");
+                let declared = md.effective_attributes(source).unit;
+                assert_eq!(declared.as_deref(), Some(unit.as_str()), "{name}");
+            }
+            if variable.causality != Causality::Output {
+                assert_eq!(variable.start, start, "{name}");
+            }
+        }
+    }
 }

@@ -384,3 +384,66 @@ fn on_the_straight_the_driver_only_accelerates() {
     assert_eq!(instance.current.controller.integral, 0.0);
     assert_eq!(instance.course().samples().len(), samples);
 }
+
+/// A logger that wants nothing: an importer with debug logging off.
+#[derive(Debug)]
+struct Quiet;
+
+impl Log for Quiet {
+    fn wants(&self, _kind: LogKind) -> bool {
+        false
+    }
+
+    fn log(&self, _kind: LogKind, _message: &str) {}
+
+    fn phase_name(&self, _phase: Phase) -> &'static str {
+        "a phase"
+    }
+
+    fn prefix(&self) -> &'static str {
+        ""
+    }
+
+    fn setup_function(&self) -> &'static str {
+        "setup"
+    }
+
+    fn identity_argument(&self) -> &'static str {
+        "token"
+    }
+
+    fn type_name(&self, _kind: Kind) -> &'static str {
+        "type"
+    }
+}
+
+/// The samples are allocated at ExitInitializationMode; setting the inputs,
+/// stepping (gear shifts included) and reading the outputs allocate nothing.
+#[test]
+fn a_step_allocates_nothing() {
+    use crate::counting_allocator::allocations;
+    let mut instance = Instance::instantiate(InterfaceKind::CoSimulation, GUID, Quiet)
+        .map_err(|(_, refusal)| refusal)
+        .unwrap();
+    instance.set_integer(&[vr::course], &[2]).unwrap();
+    instance.enter_initialization_mode().unwrap();
+    instance.exit_initialization_mode().unwrap();
+    let mut outputs = [0.0; 4];
+    let mut gear = [0];
+    let before = allocations();
+    let mut time = 0.0;
+    for k in 0..300 {
+        let x = f64::from(k) * 0.2;
+        instance
+            .set_real(&[vr::x, vr::y, vr::v, vr::w_mot], &[x, 0.1, 20.0, 500.0])
+            .unwrap();
+        instance.do_step(time, 0.01).unwrap();
+        time += 0.01;
+        instance
+            .get_real(&[vr::delta, vr::phi, vr::F_B, vr::s], &mut outputs)
+            .unwrap();
+        instance.get_integer(&[vr::gear], &mut gear).unwrap();
+    }
+    assert_eq!(allocations(), before);
+    assert_eq!(gear, [5], "a shift was made");
+}
