@@ -195,7 +195,7 @@ macro_rules! instance_functions {
         }
     };
     (
-        instance: $pointer:ty, instance_type: $instance_type:ty, status: $status:ty, call: $call:ident;
+        instance: $pointer:ty, instance_type: $instance_type:ty, status: $status:ty, call: $call:ty;
         $(
             $(#[$attribute:meta])*
             fn $name:ident($($argument:ident: $type:ty),* $(,)?) = $variant:ident $(($($call_argument:tt)*))?
@@ -227,7 +227,7 @@ macro_rules! instance_functions {
             let returned = unsafe {
                 $crate::with_instance::<$instance_type, _>(
                     instance,
-                    $call::$variant $(($($call_argument)*))?,
+                    <$call>::$variant $(($($call_argument)*))?,
                     changes_nothing,
                     body,
                 )

@@ -4,156 +4,37 @@
 //! (`fmu_boundary::instance_functions!`): each row gives the C
 //! signature, the standard's [`Call`] for the state machine, and the one call
 //! into [`crate::core`] it makes. The safety contract is written once, in
-//! `fmu_boundary::with_instance`, for both FMI versions and every FMU.
+//! `fmu_boundary::with_instance`, for both FMI versions and every FMU. The
+//! rows every FMU of the workspace shares are
+//! `fmu_boundary::fmi2_functions_of_every_fmu!`'s; here are the car's own.
 
 #![allow(non_snake_case)]
 
-use std::ffi::c_char;
-
-use fmu_boundary::fmi2::instantiate::instantiate;
-use fmu_boundary::fmi2::{boolean, flag};
+use fmu_boundary::fmi2::flag;
 use fmu_boundary::pointers::{check_pointer, slice, slice_mut, write_out};
-use fmu_boundary::{fmu_states, set_debug_logging};
 
-use crate::core::{Instance, Outcome, Refusal, Success};
+use crate::core::{Instance, Outcome, Success};
 use crate::fmi2::logger::Logger;
 use crate::fmi2::state_machine::Call;
 use crate::fmi2::types::*;
-use crate::interface::Kind;
 
 /// What an `fmi2Component` points to.
 type Component = Instance<Logger>;
 
 const OK: Outcome = Ok(Success::Ok);
 
-/// A status kind that no status function of this FMU reports.
-fn not_available(kind: fmi2StatusKind) -> Outcome {
-    Err(Refusal::discard(format!(
-        "status kind {kind} is not available; this FMU never returns fmi2Pending or fmi2Discard from fmi2DoStep"
-    )))
-}
+// ---------------------------------------------------------------------------
+// The functions whose body every FMU of the workspace shares: the functions
+// without an instance, the common ones but fmi2SetInteger and
+// fmi2GetDirectionalDerivative, and Co-Simulation's.
+
+fmu_boundary::fmi2_functions_of_every_fmu!(instance_type: Component);
 
 // ---------------------------------------------------------------------------
-// Functions without an instance
-
-/// `fmi2GetTypesPlatform`.
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
-    TYPES_PLATFORM.as_ptr()
-}
-
-/// `fmi2GetVersion`.
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetVersion() -> *const c_char {
-    VERSION.as_ptr()
-}
-
-/// `fmi2Instantiate`: null when the arguments do not describe an instance of this FMU.
-///
-/// # Safety
-/// Every pointer is null or valid as the standard describes.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2Instantiate(
-    instanceName: fmi2String,
-    fmuType: fmi2Type,
-    fmuGUID: fmi2String,
-    _fmuResourceLocation: fmi2String,
-    functions: *const fmi2CallbackFunctions,
-    _visible: fmi2Boolean,
-    loggingOn: fmi2Boolean,
-) -> fmi2Component {
-    // SAFETY: the pointers are null or valid, as this function's contract says.
-    unsafe {
-        instantiate(
-            instanceName,
-            fmuType,
-            fmuGUID,
-            functions,
-            loggingOn,
-            Component::instantiate,
-        )
-    }
-}
-
-/// `fmi2FreeInstance`, which also frees the FMU states the importer did not.
-/// A pointer that is no live instance is left alone.
-///
-/// # Safety
-/// `c` is any pointer; no other call on the same instance runs at the same time.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-    // SAFETY: as this function's contract says.
-    unsafe { fmu_boundary::free::<Component>(c) }
-}
+// The car's own
 
 fmu_boundary::instance_functions! {
     instance: fmi2Component, instance_type: Component, status: fmi2Status, call: Call;
-
-    /// `fmi2SetDebugLogging`: `categories` holds `nCategories` C strings.
-    fn fmi2SetDebugLogging(
-        loggingOn: fmi2Boolean,
-        nCategories: usize,
-        categories: *const fmi2String,
-    ) = SetDebugLogging
-        => |instance| set_debug_logging(instance, boolean(loggingOn), nCategories, categories);
-
-    // Initialisation, termination, reset
-
-    /// `fmi2SetupExperiment`.
-    fn fmi2SetupExperiment(
-        toleranceDefined: fmi2Boolean,
-        tolerance: fmi2Real,
-        startTime: fmi2Real,
-        stopTimeDefined: fmi2Boolean,
-        stopTime: fmi2Real,
-    ) = SetupExperiment => |instance| instance.setup_experiment(
-        boolean(toleranceDefined).then_some(tolerance),
-        startTime,
-        boolean(stopTimeDefined).then_some(stopTime),
-    );
-
-    /// `fmi2EnterInitializationMode`.
-    fn fmi2EnterInitializationMode() = EnterInitializationMode
-        => |instance| instance.enter_initialization_mode();
-
-    /// `fmi2ExitInitializationMode`.
-    fn fmi2ExitInitializationMode() = ExitInitializationMode
-        => |instance| instance.exit_initialization_mode();
-
-    /// `fmi2Terminate`.
-    fn fmi2Terminate() = Terminate => |instance| instance.terminate();
-
-    /// `fmi2Reset`.
-    fn fmi2Reset() = Reset => |instance| instance.reset();
-
-    // Getting and setting variable values
-
-    /// `fmi2GetReal`.
-    fn fmi2GetReal(vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) = GetReal
-        => |instance| instance.get_real(slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?);
-
-    /// `fmi2GetInteger`.
-    fn fmi2GetInteger(vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer)
-        = GetInteger
-        => |instance| instance.get_integer(slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?);
-
-    /// `fmi2GetBoolean`: this FMU has no Boolean variables.
-    fn fmi2GetBoolean(vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean)
-        = GetBoolean => |instance| {
-        slice_mut(value, nvr, "value")?;
-        instance.refuse_unknown_kind(slice(vr, nvr, "vr")?, Kind::Boolean)
-    };
-
-    /// `fmi2GetString`: this FMU has no String variables.
-    fn fmi2GetString(vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2String)
-        = GetString => |instance| {
-        slice_mut(value, nvr, "value")?;
-        instance.refuse_unknown_kind(slice(vr, nvr, "vr")?, Kind::String)
-    };
-
-    /// `fmi2SetReal`.
-    fn fmi2SetReal(vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) = SetReal
-        => |instance| instance.set_real(slice(vr, nvr, "vr")?, slice(value, nvr, "value")?);
 
     /// `fmi2SetInteger`. An unchanged discrete input in continuous-time mode
     /// is accepted (docs/fmu.md).
@@ -164,51 +45,6 @@ fmu_boundary::instance_functions! {
             _ => false,
         }
         => |instance| instance.set_integer(slice(vr, nvr, "vr")?, slice(value, nvr, "value")?);
-
-    /// `fmi2SetBoolean`: this FMU has no Boolean variables.
-    fn fmi2SetBoolean(vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean)
-        = SetBoolean => |instance| {
-        slice(value, nvr, "value")?;
-        instance.refuse_unknown_kind(slice(vr, nvr, "vr")?, Kind::Boolean)
-    };
-
-    /// `fmi2SetString`: this FMU has no String variables.
-    fn fmi2SetString(vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2String)
-        = SetString => |instance| {
-        slice(value, nvr, "value")?;
-        instance.refuse_unknown_kind(slice(vr, nvr, "vr")?, Kind::String)
-    };
-
-    // FMU states: a handle is looked up among the instance's own, not read.
-
-    /// `fmi2GetFMUstate`: copies the instance into `*FMUstate`, reusing the
-    /// state already there.
-    fn fmi2GetFMUstate(FMUstate: *mut fmi2FMUstate) = GetFMUstate
-        => |instance| fmu_states::get(instance, FMUstate);
-
-    /// `fmi2SetFMUstate`: restores time, state, inputs, parameters and phase.
-    fn fmi2SetFMUstate(FMUstate: fmi2FMUstate) = SetFMUstate => |instance| instance.set_fmu_state(FMUstate);
-
-    /// `fmi2FreeFMUstate`: frees `*FMUstate` and sets it to null.
-    fn fmi2FreeFMUstate(FMUstate: *mut fmi2FMUstate) = FreeFMUstate
-        => |instance| fmu_states::free(instance, FMUstate);
-
-    /// `fmi2SerializedFMUstateSize`.
-    fn fmi2SerializedFMUstateSize(FMUstate: fmi2FMUstate, size: *mut usize) = SerializedFMUstateSize
-        => |instance| fmu_states::serialized_size(instance, FMUstate, size);
-
-    /// `fmi2SerializeFMUstate`.
-    fn fmi2SerializeFMUstate(FMUstate: fmi2FMUstate, serializedState: *mut fmi2Byte, size: usize)
-        = SerializeFMUstate
-        => |instance| fmu_states::serialize(instance, FMUstate, serializedState.cast(), size);
-
-    /// `fmi2DeSerializeFMUstate`: into the state at `*FMUstate`, or a new one.
-    fn fmi2DeSerializeFMUstate(
-        serializedState: *const fmi2Byte,
-        size: usize,
-        FMUstate: *mut fmi2FMUstate,
-    ) = DeSerializeFMUstate
-        => |instance| fmu_states::deserialize(instance, serializedState.cast(), size, FMUstate);
 
     // Derivatives
 
@@ -226,74 +62,6 @@ fmu_boundary::instance_functions! {
         slice(dvKnown, nKnown, "dvKnown")?,
         slice_mut(dvUnknown, nUnknown, "dvUnknown")?,
     );
-
-    /// `fmi2SetRealInputDerivatives`: not supported (`canInterpolateInputs="false"`).
-    fn fmi2SetRealInputDerivatives(
-        _vr: *const fmi2ValueReference,
-        _nvr: usize,
-        _order: *const fmi2Integer,
-        _value: *const fmi2Real,
-    ) = SetRealInputDerivatives => |_instance| Err(Refusal::error(
-        "this FMU holds inputs constant over a step and cannot interpolate them \
-         (canInterpolateInputs=\"false\")",
-    ));
-
-    /// `fmi2GetRealOutputDerivatives`: not supported (`maxOutputDerivativeOrder="0"`).
-    fn fmi2GetRealOutputDerivatives(
-        _vr: *const fmi2ValueReference,
-        _nvr: usize,
-        _order: *const fmi2Integer,
-        _value: *mut fmi2Real,
-    ) = GetRealOutputDerivatives => |_instance| Err(Refusal::error(
-        "this FMU provides no output derivatives (maxOutputDerivativeOrder=\"0\")",
-    ));
-
-    // Co-Simulation: stepping and status
-
-    /// `fmi2DoStep`.
-    fn fmi2DoStep(
-        currentCommunicationPoint: fmi2Real,
-        communicationStepSize: fmi2Real,
-        _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
-    ) = DoStep => |instance| instance.do_step(currentCommunicationPoint, communicationStepSize);
-
-    /// `fmi2CancelStep`: there is never a pending step to cancel.
-    fn fmi2CancelStep() = CancelStep => |_instance| OK;
-
-    /// `fmi2GetStatus`: no step is ever pending, so no status kind applies.
-    fn fmi2GetStatus(s: fmi2StatusKind, _value: *mut fmi2Status) = GetStatus
-        => |_instance| not_available(s);
-
-    /// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime` is the FMU's time.
-    fn fmi2GetRealStatus(s: fmi2StatusKind, value: *mut fmi2Real) = GetRealStatus
-        => |instance| {
-        if s == fmi2LastSuccessfulTime {
-            write_out(value, instance.last_successful_time(), "value")?;
-            OK
-        } else {
-            not_available(s)
-        }
-    };
-
-    /// `fmi2GetIntegerStatus`: no integer status kind exists.
-    fn fmi2GetIntegerStatus(s: fmi2StatusKind, _value: *mut fmi2Integer) = GetIntegerStatus
-        => |_instance| not_available(s);
-
-    /// `fmi2GetBooleanStatus`: `fmi2Terminated` is always false (the model
-    /// never asks to stop).
-    fn fmi2GetBooleanStatus(s: fmi2StatusKind, value: *mut fmi2Boolean) = GetBooleanStatus
-        => |_instance| {
-        if s == fmi2Terminated {
-            write_out(value, fmi2False, "value")?;
-            OK
-        } else {
-            not_available(s)
-        }
-    };
-
-    /// `fmi2GetStringStatus`: `fmi2PendingStatus` applies only to pending steps.
-    fn fmi2GetStringStatus(s: fmi2StatusKind, _value: *mut fmi2String) = GetStringStatus
-        => |_instance| not_available(s);
 
     // Model Exchange
 

@@ -5,16 +5,15 @@
 //! The functions on an instance are generated from one table
 //! (`fmu_boundary::instance_functions!`), as in FMI 2.0:
 //! each row gives the C signature, the standard's [`Call`] for the state
-//! machine, and the one call into [`crate::core`] it makes.
+//! machine, and the one call into [`crate::core`] it makes. The rows every
+//! FMU of the workspace shares are `fmu_boundary::fmi3_functions_of_every_fmu!`'s;
+//! here are the car's own.
 
 #![allow(non_snake_case)]
 
-use std::ffi::c_char;
-
+use fmu_boundary::fmi3::flag;
 use fmu_boundary::fmi3::instantiate::{Request, co_simulation_refusal, instantiate};
-use fmu_boundary::fmi3::{boolean, flag};
 use fmu_boundary::pointers::{check_pointer, slice, slice_mut, write_out};
-use fmu_boundary::{fmu_states, set_debug_logging};
 
 use crate::core::{Instance, InterfaceKind, Outcome, Refusal, Success};
 use crate::fmi3::logger::Logger;
@@ -37,8 +36,8 @@ enum Of {
 }
 
 /// The value references of a get or set call, checked against `nValues`
-/// (every variable of this FMU is a scalar, so there is one value each) and
-/// against what the function reads or writes.
+/// (`fmu_boundary::fmi3::scalars`) and against what the function reads or
+/// writes.
 ///
 /// # Safety
 /// A non-null `vrs` points to `nvr` value references.
@@ -48,14 +47,8 @@ unsafe fn scalars<'a>(
     n_values: usize,
     of: Of,
 ) -> Outcome<&'a [ValueReference]> {
-    if n_values != nvr {
-        return Err(Refusal::error(format!(
-            "nValues = {n_values} for {nvr} value references; every variable of this FMU \
-             is a scalar, so nValues must be {nvr}"
-        )));
-    }
     // SAFETY: as this function's contract says.
-    let vrs = unsafe { slice(vrs, nvr, "valueReferences") }?;
+    let vrs = unsafe { fmu_boundary::fmi3::scalars(vrs, nvr, n_values) }?;
     for &vr in vrs {
         let is_enumeration = ENUMERATION_VARIABLES.contains(&vr);
         if is_enumeration == (of == Of::Enumerations) {
@@ -76,6 +69,19 @@ unsafe fn scalars<'a>(
         }));
     }
     Ok(vrs)
+}
+
+/// The value references of a call of a type this FMU has no variables of.
+///
+/// # Safety
+/// A non-null `vrs` points to `nvr` value references.
+unsafe fn other_scalars<'a>(
+    vrs: *const fmi3ValueReference,
+    nvr: usize,
+    n_values: usize,
+) -> Outcome<&'a [ValueReference]> {
+    // SAFETY: as this function's contract says.
+    unsafe { scalars(vrs, nvr, n_values, Of::Others) }
 }
 
 /// The names of the Enumeration variables, for messages.
@@ -120,19 +126,8 @@ fn enumeration_codes(vrs: &[ValueReference], values: &[i64]) -> Outcome<Vec<i32>
         .collect()
 }
 
-/// A capability this FMU does not provide, and the attribute that says so.
-fn not_provided(what: &str) -> Outcome {
-    Err(Refusal::error(format!("this FMU {what}")))
-}
-
 // ---------------------------------------------------------------------------
 // Functions without an instance
-
-/// `fmi3GetVersion`.
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi3GetVersion() -> *const c_char {
-    VERSION.as_ptr()
-}
 
 /// `fmi3InstantiateModelExchange`: null when the arguments do not describe
 /// an instance of this FMU.
@@ -247,142 +242,24 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     }
 }
 
-/// `fmi3FreeInstance`, which also frees the FMU states the importer did not.
-/// A pointer that is no live FMI 3.0 instance is left alone.
-///
-/// # Safety
-/// `instance` is any pointer; no other call on the same instance runs at the same time.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3FreeInstance(instance: fmi3Instance) {
-    // SAFETY: as this function's contract says.
-    unsafe { fmu_boundary::free::<Instance<Logger>>(instance) }
-}
+// ---------------------------------------------------------------------------
+// The functions whose body every FMU of the workspace shares: fmi3GetVersion,
+// fmi3FreeInstance, the lifecycle, the types without variables, the clocks,
+// the FMU states, Co-Simulation's.
 
-/// Rows for the get and set functions of a type this FMU has no variables of.
-macro_rules! no_variables_of {
-    ($($get:ident, $set:ident: $type:ty, $name:literal;)*) => {
-        fmu_boundary::instance_functions! {
-            instance: fmi3Instance, instance_type: Instance<Logger>, status: fmi3Status, call: Call;
-            $(
-                #[doc = concat!("`fmi3Get", $name, "`: this FMU has no ", $name, " variables.")]
-                fn $get(
-                    valueReferences: *const fmi3ValueReference,
-                    nValueReferences: usize,
-                    values: *mut $type,
-                    nValues: usize,
-                ) = Get($name) => |instance| {
-                    slice_mut(values, nValues, "values")?;
-                    instance.refuse_type(scalars(valueReferences, nValueReferences, nValues, Of::Others)?, $name)
-                };
+fmu_boundary::fmi3_functions_of_every_fmu!(
+    instance_type: Instance<Logger>,
+    value_references: other_scalars,
+);
 
-                #[doc = concat!("`fmi3Set", $name, "`: this FMU has no ", $name, " variables.")]
-                fn $set(
-                    valueReferences: *const fmi3ValueReference,
-                    nValueReferences: usize,
-                    values: *const $type,
-                    nValues: usize,
-                ) = SetDiscrete($name) => |instance| {
-                    slice(values, nValues, "values")?;
-                    instance.refuse_type(scalars(valueReferences, nValueReferences, nValues, Of::Others)?, $name)
-                };
-            )*
-        }
-    };
-}
-
-no_variables_of! {
-    fmi3GetFloat32, fmi3SetFloat32: fmi3Float32, "Float32";
-    fmi3GetInt8, fmi3SetInt8: fmi3Int8, "Int8";
-    fmi3GetUInt8, fmi3SetUInt8: fmi3UInt8, "UInt8";
-    fmi3GetInt16, fmi3SetInt16: fmi3Int16, "Int16";
-    fmi3GetUInt16, fmi3SetUInt16: fmi3UInt16, "UInt16";
-    fmi3GetUInt32, fmi3SetUInt32: fmi3UInt32, "UInt32";
-    fmi3GetUInt64, fmi3SetUInt64: fmi3UInt64, "UInt64";
-    fmi3GetBoolean, fmi3SetBoolean: fmi3Boolean, "Boolean";
-    fmi3GetString, fmi3SetString: fmi3String, "String";
-}
-
-/// Rows for the clock functions: this FMU has no clocks.
-macro_rules! no_clocks {
-    ($($name:ident = $call:literal ($($argument:ident: $type:ty),*);)*) => {
-        fmu_boundary::instance_functions! {
-            instance: fmi3Instance, instance_type: Instance<Logger>, status: fmi3Status, call: Call;
-            $(
-                #[doc = concat!("`fmi3", $call, "`: this FMU has no clocks.")]
-                fn $name($($argument: $type),*) = Clock($call)
-                    => |_instance| not_provided("has no clocks");
-            )*
-        }
-    };
-}
-
-no_clocks! {
-    fmi3GetIntervalDecimal = "GetIntervalDecimal"(
-        _vrs: *const fmi3ValueReference, _n: usize, _intervals: *mut fmi3Float64,
-        _qualifiers: *mut fmi3IntervalQualifier);
-    fmi3GetIntervalFraction = "GetIntervalFraction"(
-        _vrs: *const fmi3ValueReference, _n: usize, _counters: *mut fmi3UInt64,
-        _resolutions: *mut fmi3UInt64, _qualifiers: *mut fmi3IntervalQualifier);
-    fmi3GetShiftDecimal = "GetShiftDecimal"(
-        _vrs: *const fmi3ValueReference, _n: usize, _shifts: *mut fmi3Float64);
-    fmi3GetShiftFraction = "GetShiftFraction"(
-        _vrs: *const fmi3ValueReference, _n: usize, _counters: *mut fmi3UInt64,
-        _resolutions: *mut fmi3UInt64);
-    fmi3SetIntervalDecimal = "SetIntervalDecimal"(
-        _vrs: *const fmi3ValueReference, _n: usize, _intervals: *const fmi3Float64);
-    fmi3SetIntervalFraction = "SetIntervalFraction"(
-        _vrs: *const fmi3ValueReference, _n: usize, _counters: *const fmi3UInt64,
-        _resolutions: *const fmi3UInt64);
-    fmi3SetShiftDecimal = "SetShiftDecimal"(
-        _vrs: *const fmi3ValueReference, _n: usize, _shifts: *const fmi3Float64);
-    fmi3SetShiftFraction = "SetShiftFraction"(
-        _vrs: *const fmi3ValueReference, _n: usize, _counters: *const fmi3UInt64,
-        _resolutions: *const fmi3UInt64);
-}
+// ---------------------------------------------------------------------------
+// The car's own
 
 fmu_boundary::instance_functions! {
     instance: fmi3Instance, instance_type: Instance<Logger>, status: fmi3Status, call: Call;
 
-    /// `fmi3SetDebugLogging`: `categories` holds `nCategories` C strings.
-    fn fmi3SetDebugLogging(
-        loggingOn: fmi3Boolean,
-        nCategories: usize,
-        categories: *const fmi3String,
-    ) = SetDebugLogging
-        => |instance| set_debug_logging(instance, boolean(loggingOn), nCategories, categories);
-
-    // Initialisation, termination, reset
-
-    /// `fmi3EnterInitializationMode`, with the experiment's tolerance, start
-    /// and stop time (FMI 2.0's `fmi2SetupExperiment`).
-    fn fmi3EnterInitializationMode(
-        toleranceDefined: fmi3Boolean,
-        tolerance: fmi3Float64,
-        startTime: fmi3Float64,
-        stopTimeDefined: fmi3Boolean,
-        stopTime: fmi3Float64,
-    ) = EnterInitializationMode => |instance| {
-        let setup = instance.setup_experiment(
-            boolean(toleranceDefined).then_some(tolerance),
-            startTime,
-            boolean(stopTimeDefined).then_some(stopTime),
-        )?;
-        instance.enter_initialization_mode()?;
-        Ok(setup)
-    };
-
-    /// `fmi3ExitInitializationMode`.
-    fn fmi3ExitInitializationMode() = ExitInitializationMode
-        => |instance| instance.exit_initialization_mode();
-
     /// `fmi3EnterEventMode`.
     fn fmi3EnterEventMode() = EnterEventMode => |instance| instance.enter_event_mode();
-
-    /// `fmi3Terminate`.
-    fn fmi3Terminate() = Terminate => |instance| instance.terminate();
-
-    /// `fmi3Reset`.
-    fn fmi3Reset() = Reset => |instance| instance.reset();
 
     // Getting and setting variable values
 
@@ -475,109 +352,6 @@ fmu_boundary::instance_functions! {
         instance.set_integer(vrs, &codes)
     };
 
-    /// `fmi3GetBinary`: this FMU has no Binary variables.
-    fn fmi3GetBinary(
-        valueReferences: *const fmi3ValueReference,
-        nValueReferences: usize,
-        valueSizes: *mut usize,
-        values: *mut fmi3Binary,
-        nValues: usize,
-    ) = Get("Binary") => |instance| {
-        slice_mut(valueSizes, nValues, "valueSizes")?;
-        slice_mut(values, nValues, "values")?;
-        instance.refuse_type(scalars(valueReferences, nValueReferences, nValues, Of::Others)?, "Binary")
-    };
-
-    /// `fmi3SetBinary`: this FMU has no Binary variables.
-    fn fmi3SetBinary(
-        valueReferences: *const fmi3ValueReference,
-        nValueReferences: usize,
-        valueSizes: *const usize,
-        values: *const fmi3Binary,
-        nValues: usize,
-    ) = SetDiscrete("Binary") => |instance| {
-        slice(valueSizes, nValues, "valueSizes")?;
-        slice(values, nValues, "values")?;
-        instance.refuse_type(scalars(valueReferences, nValueReferences, nValues, Of::Others)?, "Binary")
-    };
-
-    /// `fmi3GetClock`: this FMU has no clocks.
-    fn fmi3GetClock(
-        valueReferences: *const fmi3ValueReference,
-        nValueReferences: usize,
-        values: *mut fmi3Clock,
-    ) = Get("Clock") => |instance| {
-        slice_mut(values, nValueReferences, "values")?;
-        instance.refuse_type(slice(valueReferences, nValueReferences, "valueReferences")?, "Clock")
-    };
-
-    /// `fmi3SetClock`: this FMU has no clocks.
-    fn fmi3SetClock(
-        valueReferences: *const fmi3ValueReference,
-        nValueReferences: usize,
-        values: *const fmi3Clock,
-    ) = SetDiscrete("Clock") => |instance| {
-        slice(values, nValueReferences, "values")?;
-        instance.refuse_type(slice(valueReferences, nValueReferences, "valueReferences")?, "Clock")
-    };
-
-    // Variable dependencies: the model description's ModelStructure gives them.
-
-    /// `fmi3GetNumberOfVariableDependencies`: not provided
-    /// (`providesPerElementDependencies="false"`).
-    fn fmi3GetNumberOfVariableDependencies(
-        _valueReference: fmi3ValueReference,
-        _nDependencies: *mut usize,
-    ) = GetNumberOfVariableDependencies => |_instance| not_provided(
-        "gives its dependencies in the model description's <ModelStructure> only \
-         (providesPerElementDependencies=\"false\")",
-    );
-
-    /// `fmi3GetVariableDependencies`: not provided
-    /// (`providesPerElementDependencies="false"`).
-    fn fmi3GetVariableDependencies(
-        _dependent: fmi3ValueReference,
-        _elementIndicesOfDependent: *mut usize,
-        _independents: *mut fmi3ValueReference,
-        _elementIndicesOfIndependents: *mut usize,
-        _dependencyKinds: *mut fmi3DependencyKind,
-        _nDependencies: usize,
-    ) = GetVariableDependencies => |_instance| not_provided(
-        "gives its dependencies in the model description's <ModelStructure> only \
-         (providesPerElementDependencies=\"false\")",
-    );
-
-    // FMU states: a handle is looked up among the instance's own, not read.
-
-    /// `fmi3GetFMUState`: copies the instance into `*FMUState`, reusing the
-    /// state already there.
-    fn fmi3GetFMUState(FMUState: *mut fmi3FMUState) = GetFMUState
-        => |instance| fmu_states::get(instance, FMUState);
-
-    /// `fmi3SetFMUState`: restores time, state, inputs, parameters and phase.
-    fn fmi3SetFMUState(FMUState: fmi3FMUState) = SetFMUState => |instance| instance.set_fmu_state(FMUState);
-
-    /// `fmi3FreeFMUState`: frees `*FMUState` and sets it to null.
-    fn fmi3FreeFMUState(FMUState: *mut fmi3FMUState) = FreeFMUState
-        => |instance| fmu_states::free(instance, FMUState);
-
-    /// `fmi3SerializedFMUStateSize`.
-    fn fmi3SerializedFMUStateSize(FMUState: fmi3FMUState, size: *mut usize) = SerializedFMUStateSize
-        => |instance| fmu_states::serialized_size(instance, FMUState, size);
-
-    /// `fmi3SerializeFMUState`.
-    fn fmi3SerializeFMUState(FMUState: fmi3FMUState, serializedState: *mut fmi3Byte, size: usize)
-        = SerializeFMUState
-        => |instance| fmu_states::serialize(instance, FMUState, serializedState.cast(), size);
-
-    /// `fmi3DeserializeFMUState`: into the state at `*FMUState`, or a new one.
-    fn fmi3DeserializeFMUState(
-        serializedState: *const fmi3Byte,
-        size: usize,
-        FMUState: *mut fmi3FMUState,
-    ) = DeserializeFMUState
-        => |instance| fmu_states::deserialize(instance, serializedState.cast(), size, FMUState);
-
     // Derivatives, exact by automatic differentiation
 
     /// `fmi3GetDirectionalDerivative`: `sensitivity = J * seed`.
@@ -622,24 +396,7 @@ fmu_boundary::instance_functions! {
         )
     };
 
-    // Configuration: this FMU has no structural parameters.
-
-    /// `fmi3EnterConfigurationMode`: this FMU has no structural parameters.
-    fn fmi3EnterConfigurationMode() = EnterConfigurationMode
-        => |_instance| not_provided("has no structural parameters");
-
-    /// `fmi3ExitConfigurationMode`: this FMU has no structural parameters.
-    fn fmi3ExitConfigurationMode() = ExitConfigurationMode
-        => |_instance| not_provided("has no structural parameters");
-
     // Event Mode
-
-    /// `fmi3EvaluateDiscreteStates`: not provided
-    /// (`providesEvaluateDiscreteStates="false"`).
-    fn fmi3EvaluateDiscreteStates() = EvaluateDiscreteStates => |_instance| not_provided(
-        "evaluates its discrete states in fmi3UpdateDiscreteStates only \
-         (providesEvaluateDiscreteStates=\"false\")",
-    );
 
     /// `fmi3UpdateDiscreteStates`: one call settles the mode.
     fn fmi3UpdateDiscreteStates(
@@ -746,59 +503,6 @@ fmu_boundary::instance_functions! {
         write_out(nContinuousStates, CONTINUOUS_STATES.len(), "nContinuousStates")?;
         OK
     };
-
-    // Co-Simulation
-
-    /// `fmi3EnterStepMode`: Co-Simulation's event mode is never entered.
-    fn fmi3EnterStepMode() = EnterStepMode => |_instance| not_provided(
-        "has no event mode in Co-Simulation (hasEventMode=\"false\")",
-    );
-
-    /// `fmi3GetOutputDerivatives`: not provided (`maxOutputDerivativeOrder="0"`).
-    fn fmi3GetOutputDerivatives(
-        _valueReferences: *const fmi3ValueReference,
-        _nValueReferences: usize,
-        _orders: *const fmi3Int32,
-        _values: *mut fmi3Float64,
-        _nValues: usize,
-    ) = GetOutputDerivatives => |_instance| not_provided(
-        "provides no output derivatives (maxOutputDerivativeOrder=\"0\")",
-    );
-
-    /// `fmi3DoStep`: integrates to the end of the communication step, which
-    /// it always reaches unless it fails; it never returns early and never
-    /// asks for event handling or termination.
-    fn fmi3DoStep(
-        currentCommunicationPoint: fmi3Float64,
-        communicationStepSize: fmi3Float64,
-        _noSetFMUStatePriorToCurrentPoint: fmi3Boolean,
-        eventHandlingNeeded: *mut fmi3Boolean,
-        terminateSimulation: *mut fmi3Boolean,
-        earlyReturn: *mut fmi3Boolean,
-        lastSuccessfulTime: *mut fmi3Float64,
-    ) = DoStep => |instance| {
-        // Checked before the step changes anything.
-        check_pointer(eventHandlingNeeded, "eventHandlingNeeded", 1)?;
-        check_pointer(terminateSimulation, "terminateSimulation", 1)?;
-        check_pointer(earlyReturn, "earlyReturn", 1)?;
-        check_pointer(lastSuccessfulTime, "lastSuccessfulTime", 1)?;
-        let stepped = instance.do_step(currentCommunicationPoint, communicationStepSize);
-        write_out(eventHandlingNeeded, fmi3False, "eventHandlingNeeded")?;
-        write_out(terminateSimulation, fmi3False, "terminateSimulation")?;
-        write_out(earlyReturn, fmi3False, "earlyReturn")?;
-        write_out(lastSuccessfulTime, instance.last_successful_time(), "lastSuccessfulTime")?;
-        stepped
-    };
-
-    // Scheduled Execution
-
-    /// `fmi3ActivateModelPartition`: this FMU provides no Scheduled Execution.
-    fn fmi3ActivateModelPartition(
-        _clockReference: fmi3ValueReference,
-        _activationTime: fmi3Float64,
-    ) = ActivateModelPartition => |_instance| not_provided(
-        "provides no Scheduled Execution",
-    );
 }
 
 /// Refuses an array length that is not the length of the array it goes with.

@@ -3,13 +3,14 @@
 //! `fmi2Instantiate`. An FMU's exported `fmi2*` functions are written with
 //! these.
 
+pub mod functions;
 pub mod instantiate;
 pub mod logger;
 pub mod state_machine;
 pub mod types;
 
-use crate::Returned;
-use types::{fmi2Boolean, fmi2False, fmi2Status, fmi2True};
+use crate::{Outcome, Refusal, Returned};
+use types::{fmi2Boolean, fmi2False, fmi2Status, fmi2StatusKind, fmi2True};
 
 /// An importer's `fmi2Boolean`: any value but `fmi2False` is true.
 pub fn boolean(b: fmi2Boolean) -> bool {
@@ -31,4 +32,11 @@ impl From<Returned> for fmi2Status {
             Returned::Error => fmi2Status::fmi2Error,
         }
     }
+}
+
+/// A status kind that no status function of the workspace's FMUs reports.
+pub fn not_available(kind: fmi2StatusKind) -> Outcome {
+    Err(Refusal::discard(format!(
+        "status kind {kind} is not available; this FMU never returns fmi2Pending or fmi2Discard from fmi2DoStep"
+    )))
 }

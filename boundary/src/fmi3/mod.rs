@@ -3,13 +3,15 @@
 //! instantiation functions. An FMU's exported `fmi3*` functions are written
 //! with these.
 
+pub mod functions;
 pub mod instantiate;
 pub mod logger;
 pub mod state_machine;
 pub mod types;
 
-use crate::Returned;
-use types::{fmi3Boolean, fmi3False, fmi3Status, fmi3True};
+use crate::pointers::slice;
+use crate::{Outcome, Refusal, Returned, ValueReference};
+use types::{fmi3Boolean, fmi3False, fmi3Status, fmi3True, fmi3ValueReference};
 
 /// An importer's `fmi3Boolean`, received as its byte: any value but 0 is true.
 pub fn boolean(b: fmi3Boolean) -> bool {
@@ -31,4 +33,30 @@ impl From<Returned> for fmi3Status {
             Returned::Error => fmi3Status::fmi3Error,
         }
     }
+}
+
+/// A capability the FMU does not provide, and the attribute that says so.
+pub fn not_provided(what: &str) -> Outcome {
+    Err(Refusal::error(format!("this FMU {what}")))
+}
+
+/// The value references of a get or set call, checked against `nValues`:
+/// every variable of the workspace's FMUs is a scalar, so there is one
+/// value each.
+///
+/// # Safety
+/// A non-null `vrs` points to `nvr` value references.
+pub unsafe fn scalars<'a>(
+    vrs: *const fmi3ValueReference,
+    nvr: usize,
+    n_values: usize,
+) -> Outcome<&'a [ValueReference]> {
+    if n_values != nvr {
+        return Err(Refusal::error(format!(
+            "nValues = {n_values} for {nvr} value references; every variable of this FMU \
+             is a scalar, so nValues must be {nvr}"
+        )));
+    }
+    // SAFETY: as this function's contract says.
+    Ok(unsafe { slice(vrs, nvr, "valueReferences") }?)
 }
