@@ -12,7 +12,7 @@ use std::fmt::Display;
 use crate::controller::{self, Shift};
 use crate::core::snapshot::FmuStates;
 use crate::core::{Function, InterfaceKind, Log, Outcome, Phase, Refusal, Success};
-use crate::course::Course;
+use crate::course::{Course, DS};
 use crate::interface::{
     Causality, DEFAULT_EXPERIMENT, GUID, Kind, Outputs, Parameters, VARIABLES, ValueReference,
     Variable, Variables,
@@ -262,7 +262,7 @@ impl<L: Log> Instance<L> {
         self.current.phase = Phase::StepMode;
         let course = &self.course;
         self.logger.event(&format!(
-            "initialized at t = {} s on {}: {:.2} m sampled every 0.1 m in {} samples",
+            "initialized at t = {} s on {}: {:.2} m sampled every {DS} m in {} samples",
             self.current.time,
             if course.is_closed() {
                 "the closed track"
