@@ -11,8 +11,8 @@
 
 #![allow(non_snake_case)]
 
-use fmu_boundary::fmi3::flag;
 use fmu_boundary::fmi3::instantiate::{Request, co_simulation_refusal, instantiate};
+use fmu_boundary::fmi3::{flag, get_float64, refuse_setting_time};
 use fmu_boundary::pointers::{check_pointer, slice, slice_mut, write_out};
 
 use crate::core::{Instance, InterfaceKind, Outcome, Refusal, Success};
@@ -91,23 +91,6 @@ fn enumeration_names() -> String {
         .filter_map(|&vr| Variable::find(vr).map(|v| v.name))
         .collect();
     names.join(", ")
-}
-
-/// `fmi3GetFloat64`: the core's Reals, and FMI 3.0's independent variable,
-/// the time, which the FMI 2.0 source does not declare.
-fn get_float64(instance: &Instance<Logger>, vrs: &[ValueReference], values: &mut [f64]) -> Outcome {
-    if !vrs.contains(&FMI3_TIME) {
-        // The stepping path: one call, one evaluation of the model.
-        return instance.get_real(vrs, values);
-    }
-    for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
-        if vr == FMI3_TIME {
-            *value = instance.simulation().time;
-        } else {
-            instance.get_real(&[vr], std::slice::from_mut(value))?;
-        }
-    }
-    OK
 }
 
 /// The Int64 values of Enumerations, as the core's integers.
@@ -263,16 +246,19 @@ fmu_boundary::instance_functions! {
 
     // Getting and setting variable values
 
-    /// `fmi3GetFloat64`.
+    /// `fmi3GetFloat64`: the core's Reals, and FMI 3.0's independent
+    /// variable, the time, which the FMI 2.0 source does not declare.
     fn fmi3GetFloat64(
         valueReferences: *const fmi3ValueReference,
         nValueReferences: usize,
         values: *mut fmi3Float64,
         nValues: usize,
     ) = Get("Float64") => |instance| get_float64(
-        instance,
         scalars(valueReferences, nValueReferences, nValues, Of::Others)?,
         slice_mut(values, nValues, "values")?,
+        FMI3_TIME,
+        instance.simulation().time,
+        |vrs, values| instance.get_real(vrs, values),
     );
 
     /// `fmi3SetFloat64`.
@@ -283,12 +269,7 @@ fmu_boundary::instance_functions! {
         nValues: usize,
     ) = SetFloat64 => |instance| {
         let vrs = scalars(valueReferences, nValueReferences, nValues, Of::Others)?;
-        if vrs.contains(&FMI3_TIME) {
-            return Err(Refusal::error(format!(
-                "value reference {FMI3_TIME} is the independent variable, the time: Model \
-                 Exchange sets it with fmi3SetTime, and fmi3DoStep advances it in Co-Simulation"
-            )));
-        }
+        refuse_setting_time(vrs, FMI3_TIME)?;
         instance.set_real(vrs, slice(values, nValues, "values")?)
     };
 

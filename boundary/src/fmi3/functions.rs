@@ -18,7 +18,7 @@
 /// Clock), the clock functions, the variable dependencies, the six FMU-state
 /// functions, the configuration mode, `fmi3EvaluateDiscreteStates`,
 /// `fmi3EnterStepMode`, `fmi3GetOutputDerivatives`, `fmi3DoStep` and
-/// `fmi3ActivateModelPartition`: 54 functions. The FMU writes its three
+/// `fmi3ActivateModelPartition`: 52 functions. The FMU writes its three
 /// instantiation functions, `fmi3EnterEventMode`, its Float64, Int32 and
 /// Int64 functions, the derivatives, `fmi3UpdateDiscreteStates` and the
 /// other Model Exchange functions.

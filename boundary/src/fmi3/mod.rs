@@ -60,3 +60,41 @@ pub unsafe fn scalars<'a>(
     // SAFETY: as this function's contract says.
     Ok(unsafe { slice(vrs, nvr, "valueReferences") }?)
 }
+
+/// `fmi3GetFloat64` of an FMU whose FMI 3.0 model description adds the
+/// independent variable, the time (value reference `time_vr`), to the
+/// variables of its FMI 2.0 source: `get_real` reads the others, in one
+/// call unless the time is among them.
+pub fn get_float64(
+    vrs: &[ValueReference],
+    values: &mut [f64],
+    time_vr: ValueReference,
+    time: f64,
+    get_real: impl Fn(&[ValueReference], &mut [f64]) -> Outcome,
+) -> Outcome {
+    if !vrs.contains(&time_vr) {
+        // The stepping path: one call, one evaluation of the model.
+        return get_real(vrs, values);
+    }
+    for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
+        if vr == time_vr {
+            *value = time;
+        } else {
+            get_real(&[vr], std::slice::from_mut(value))?;
+        }
+    }
+    Ok(crate::Success::Ok)
+}
+
+/// Refuses an `fmi3SetFloat64` of the independent variable, the time
+/// (value reference `time_vr`), which the importer never sets directly.
+pub fn refuse_setting_time(vrs: &[ValueReference], time_vr: ValueReference) -> Outcome<()> {
+    if vrs.contains(&time_vr) {
+        Err(Refusal::error(format!(
+            "value reference {time_vr} is the independent variable, the time: Model \
+             Exchange sets it with fmi3SetTime, and fmi3DoStep advances it in Co-Simulation"
+        )))
+    } else {
+        Ok(())
+    }
+}
