@@ -9,7 +9,8 @@
 //!   brake and the gears, one communication step at a time;
 //! - [`core`]: the instance as any FMI version sees it: its phases, values,
 //!   step and FMU states;
-//! - the FMI faces over the core, on the C boundary of `fmu_boundary`.
+//! - [`fmi2`], [`fmi3`]: the FMI faces over the core, the exported
+//!   functions, on the C boundary of `fmu_boundary`.
 //!
 //! [`interface`] is generated from `modelDescription/SingleTrackDriver.xml`
 //! and binds its variables to the fields of the structs.
@@ -17,6 +18,8 @@
 pub mod controller;
 pub mod core;
 pub mod course;
+pub mod fmi2;
+pub mod fmi3;
 pub mod interface;
 
 /// The test build's allocator: the system's, counting the allocations of
