@@ -255,26 +255,11 @@ pub fn drive_system(
                 check(enter(c), "fmi2EnterInitializationMode")?;
                 check(exit(c), "fmi2ExitInitializationMode")?;
             }
-            let get_reals: Vec<GetReal> = fmus
-                .iter()
-                .map(|fmu| fmu.function("fmi2GetReal"))
-                .collect::<Result<_, _>>()?;
-            let get_integers: Vec<GetInteger> = fmus
-                .iter()
-                .map(|fmu| fmu.function("fmi2GetInteger"))
-                .collect::<Result<_, _>>()?;
-            let set_reals: Vec<SetReal> = fmus
-                .iter()
-                .map(|fmu| fmu.function("fmi2SetReal"))
-                .collect::<Result<_, _>>()?;
-            let set_integers: Vec<SetInteger> = fmus
-                .iter()
-                .map(|fmu| fmu.function("fmi2SetInteger"))
-                .collect::<Result<_, _>>()?;
-            let do_steps: Vec<DoStep> = fmus
-                .iter()
-                .map(|fmu| fmu.function("fmi2DoStep"))
-                .collect::<Result<_, _>>()?;
+            let get_reals: Vec<GetReal> = of_each(&fmus, "fmi2GetReal")?;
+            let get_integers: Vec<GetInteger> = of_each(&fmus, "fmi2GetInteger")?;
+            let set_reals: Vec<SetReal> = of_each(&fmus, "fmi2SetReal")?;
+            let set_integers: Vec<SetInteger> = of_each(&fmus, "fmi2SetInteger")?;
+            let do_steps: Vec<DoStep> = of_each(&fmus, "fmi2DoStep")?;
             println!(
                 "\nthe system {}, 0 s to {stop} s in communication steps of {step} s:",
                 system.scenario().name
@@ -363,4 +348,16 @@ pub fn drive_system(
         }
         result
     }
+}
+
+/// The exported function `name` of each of `fmus`, in their order.
+///
+/// # Safety
+/// As [`PackagedFmu::function`]: `F` is the function's signature in the FMI
+/// 2.0 headers, and no pointer is called after its FMU is dropped.
+unsafe fn of_each<F: Copy>(fmus: &[&PackagedFmu], name: &str) -> Result<Vec<F>, String> {
+    fmus.iter()
+        // SAFETY: the caller guarantees the type and the lifetime.
+        .map(|fmu| unsafe { fmu.function(name) })
+        .collect()
 }
