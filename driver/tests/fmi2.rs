@@ -7,7 +7,7 @@ mod common;
 
 use std::ptr::{null, null_mut};
 
-use common::{Fmi2, GUID, State, instantiate2, refused_in_state, vr};
+use common::{Fmi2, GUID, REAL_OUTPUTS, StandIn, State, instantiate2, refused_in_state, vr};
 use fmu_boundary::fmi2::types::fmi2Status::{fmi2Discard, fmi2Error, fmi2OK, fmi2Warning};
 use fmu_boundary::fmi2::types::*;
 use fmu_test_kit::Log;
@@ -464,11 +464,8 @@ fn null_arrays_unknown_references_and_wrong_types_are_refused_naming_them() {
         assert!(last_error().contains("output"), "{}", last_error());
         assert_eq!(fmi2SetReal(c, &vr::x, 1, &f64::NAN), fmi2Error);
         assert!(last_error().contains("finite"), "{}", last_error());
-        let mut category = c"logNothing".as_ptr();
-        assert_eq!(
-            fmi2SetDebugLogging(c, fmi2True, 1, &mut category),
-            fmi2Error
-        );
+        let category = c"logNothing".as_ptr();
+        assert_eq!(fmi2SetDebugLogging(c, fmi2True, 1, &category), fmi2Error);
         assert!(last_error().contains("logEvents"), "{}", last_error());
     }
     // Nothing refused changed the instance: it steps on from t = 0.
@@ -508,4 +505,214 @@ fn parameters_out_of_their_range_are_refused_and_inputs_are_clamped_with_a_warni
         assert_eq!(fmi2SetInteger(c, &vr::course, 1, &2), fmi2Error);
         assert_eq!(fmi2SetReal(c, &vr::v_ref, 1, &10.0), fmi2Error);
     }
+}
+
+#[test]
+fn the_outputs_at_initialization_and_after_one_step_are_those_of_the_specification() {
+    let instance = Fmi2::new();
+    instance.set_car(-30.0, 0.0, 0.0, 0.0);
+    instance.drive_to(InitializationMode);
+    // docs/driver.md, "Timing": before the course is sampled, s, e_lat,
+    // e_psi and v_target read 0, the commands their initial values.
+    assert_eq!(instance.reals(&REAL_OUTPUTS), [0.0; 7]);
+    assert_eq!(instance.integer(vr::gear), 4);
+    // SAFETY: a live instance in initialization mode.
+    assert_eq!(unsafe { fmi2ExitInitializationMode(instance.c) }, fmi2OK);
+    // The lane change's centre line is y = 0 up to x = 15 - into = 10 m and
+    // starts at x_start = -50 m: the front axle at x = -30 + l_f is
+    // 20 + 1.19016 m along it, on it, heading along it; the target is v_ref.
+    let [delta, phi, f_b, s, e_lat, e_psi, v_target] = instance.reals(&REAL_OUTPUTS)[..] else {
+        unreachable!()
+    };
+    assert_eq!((delta, phi, f_b), (0.0, 0.0, 0.0));
+    assert!((s - 21.19016).abs() < 1e-9, "s = {s}");
+    assert!(
+        e_lat.abs() < 1e-12 && e_psi.abs() < 1e-12,
+        "{e_lat} {e_psi}"
+    );
+    assert!((v_target - 22.2222).abs() < 1e-12, "{v_target}");
+
+    // Half a metre left of the centre line, at rest: Stanley wants
+    // -atan(k_stanley 0.5 / k_soft) = -0.98 rad, which the rate limit cuts to
+    // steering_rate h = 0.005 rad; the PI wants kp 22.2222 > 1: full pedal.
+    instance.set_car(-30.0, 0.5, 0.0, 0.0);
+    instance.step(0.0, 0.01);
+    let [delta, phi, f_b, _, e_lat, ..] = instance.reals(&REAL_OUTPUTS)[..] else {
+        unreachable!()
+    };
+    assert!((delta + 0.5 * 0.01).abs() < 1e-15, "delta = {delta}");
+    assert_eq!((phi, f_b), (1.0, 0.0));
+    assert!((e_lat - 0.5).abs() < 1e-12, "e_lat = {e_lat}");
+    // No shift within t_shift = 1 s.
+    assert_eq!(instance.integer(vr::gear), 4);
+    let mut time = f64::NAN;
+    // SAFETY: a live instance and a writable value.
+    let status = unsafe { fmi2GetRealStatus(instance.c, fmi2LastSuccessfulTime, &mut time) };
+    assert_eq!(status, fmi2OK);
+    assert_eq!(time, 0.01);
+}
+
+/// Drives `instance` from `t` over `steps` steps of 10 ms with the stand-in
+/// car, returning the bits of every output at every step and the car.
+fn drive(instance: &Fmi2, car: &mut StandIn, t: f64, steps: usize) -> Vec<u64> {
+    let h = 0.01;
+    let mut bits = Vec::new();
+    for i in 0..steps {
+        instance.set_car(car.x, car.y, car.psi, car.v);
+        // SAFETY: a live instance and a one-element array.
+        let status = unsafe { fmi2SetReal(instance.c, &vr::w_mot, 1, &car.w_mot()) };
+        assert_eq!(status, fmi2OK);
+        instance.step(t + i as f64 * h, h);
+        let outputs = instance.reals(&REAL_OUTPUTS);
+        bits.extend(outputs.iter().map(|value| value.to_bits()));
+        bits.push(u64::from(instance.integer(vr::gear).unsigned_abs()));
+        car.advance(outputs[0], outputs[1], outputs[2], h);
+    }
+    bits
+}
+
+/// An instance on the lane change, initialized with the stand-in car at
+/// its start.
+fn on_the_lane_change() -> (Fmi2, StandIn) {
+    let instance = Fmi2::new();
+    let car = StandIn::at_lane_change_start();
+    instance.set_car(car.x, car.y, car.psi, car.v);
+    instance.drive_to(StepComplete);
+    (instance, car)
+}
+
+/// The serialized bytes of the FMU state `state` of `c`.
+fn serialized(c: fmi2Component, state: fmi2FMUstate) -> Vec<u8> {
+    let mut size = 0;
+    // SAFETY: a live instance, one of its states, and writable buffers.
+    unsafe {
+        assert_eq!(fmi2SerializedFMUstateSize(c, state, &mut size), fmi2OK);
+        let mut bytes = vec![0; size];
+        assert_eq!(
+            fmi2SerializeFMUstate(c, state, bytes.as_mut_ptr(), size),
+            fmi2OK
+        );
+        bytes.into_iter().map(|b| b as u8).collect()
+    }
+}
+
+#[test]
+fn a_restored_fmu_state_resumes_bit_for_bit_in_the_same_instance_and_deserialized_in_another() {
+    let (instance, mut car) = on_the_lane_change();
+    drive(&instance, &mut car, 0.0, 150);
+    let mut state: fmi2FMUstate = null_mut();
+    // SAFETY: a live instance and a writable handle.
+    assert_eq!(unsafe { fmi2GetFMUstate(instance.c, &mut state) }, fmi2OK);
+    let car_then = car;
+    let first = drive(&instance, &mut car, 1.5, 200);
+
+    // SAFETY: the instance's own state.
+    assert_eq!(unsafe { fmi2SetFMUstate(instance.c, state) }, fmi2OK);
+    let mut car_again = car_then;
+    assert_eq!(drive(&instance, &mut car_again, 1.5, 200), first);
+
+    let bytes = serialized(instance.c, state);
+    let (other, _) = on_the_lane_change();
+    let mut copy: fmi2FMUstate = null_mut();
+    // SAFETY: a live instance, `bytes.len()` readable bytes and a writable handle.
+    unsafe {
+        assert_eq!(
+            fmi2DeSerializeFMUstate(other.c, bytes.as_ptr().cast(), bytes.len(), &mut copy),
+            fmi2OK
+        );
+        assert_eq!(fmi2SetFMUstate(other.c, copy), fmi2OK);
+    }
+    let mut car_elsewhere = car_then;
+    assert_eq!(drive(&other, &mut car_elsewhere, 1.5, 200), first);
+    // The same state serializes to the same bytes wherever it is.
+    assert_eq!(serialized(other.c, copy), bytes);
+}
+
+#[test]
+fn corrupted_truncated_or_extended_bytes_and_freed_or_foreign_states_are_refused() {
+    let (instance, mut car) = on_the_lane_change();
+    drive(&instance, &mut car, 0.0, 20);
+    let mut state: fmi2FMUstate = null_mut();
+    // SAFETY: a live instance and a writable handle.
+    assert_eq!(unsafe { fmi2GetFMUstate(instance.c, &mut state) }, fmi2OK);
+    let bytes = serialized(instance.c, state);
+    let deserialize = |bytes: &[u8]| {
+        let mut target: fmi2FMUstate = null_mut();
+        // SAFETY: a live instance, `bytes.len()` readable bytes and a writable handle.
+        unsafe {
+            fmi2DeSerializeFMUstate(instance.c, bytes.as_ptr().cast(), bytes.len(), &mut target)
+        }
+    };
+    for i in 0..bytes.len() {
+        let mut corrupted = bytes.clone();
+        corrupted[i] ^= 0x10;
+        assert_eq!(deserialize(&corrupted), fmi2Error, "byte {i} changed");
+    }
+    for length in [0, 1, 4, bytes.len() / 2, bytes.len() - 1] {
+        assert_eq!(
+            deserialize(&bytes[..length]),
+            fmi2Error,
+            "truncated to {length}"
+        );
+    }
+    let mut longer = bytes.clone();
+    longer.push(0);
+    assert_eq!(deserialize(&longer), fmi2Error);
+    assert!(
+        instance
+            .log
+            .errors()
+            .iter()
+            .any(|m| m.contains("corrupted")),
+        "{:?}",
+        instance.log.errors()
+    );
+
+    let mut small = vec![0; bytes.len() - 1];
+    let other = Fmi2::new();
+    let mut foreign: fmi2FMUstate = null_mut();
+    // SAFETY: live instances, their handles and buffers of the announced sizes.
+    unsafe {
+        assert_eq!(
+            fmi2SerializeFMUstate(instance.c, state, small.as_mut_ptr(), small.len()),
+            fmi2Error
+        );
+        assert_eq!(fmi2GetFMUstate(other.c, &mut foreign), fmi2OK);
+        assert_eq!(fmi2SetFMUstate(instance.c, foreign), fmi2Error);
+        assert!(
+            instance
+                .log
+                .errors()
+                .last()
+                .unwrap()
+                .contains("not one this instance made")
+        );
+        let freed = state;
+        assert_eq!(fmi2FreeFMUstate(instance.c, &mut state), fmi2OK);
+        assert!(state.is_null());
+        assert_eq!(fmi2SetFMUstate(instance.c, freed), fmi2Error);
+        assert_eq!(
+            fmi2SerializedFMUstateSize(instance.c, freed, &mut 0),
+            fmi2Error
+        );
+        // Freeing a null state is a no-op.
+        assert_eq!(fmi2FreeFMUstate(instance.c, &mut null_mut()), fmi2OK);
+    }
+    // The good bytes are still good.
+    assert_eq!(deserialize(&bytes), fmi2OK);
+}
+
+#[test]
+fn two_instances_on_two_threads_drive_the_lane_change_to_the_same_bits() {
+    let run = || {
+        let (instance, mut car) = on_the_lane_change();
+        let bits = drive(&instance, &mut car, 0.0, 600);
+        (bits, car)
+    };
+    let threads = [std::thread::spawn(run), std::thread::spawn(run)];
+    let [a, b] = threads.map(|thread| thread.join().unwrap());
+    assert_eq!(a, b);
+    assert_eq!(run(), a);
+    // The stand-in went through the lane change: past section 5's start.
+    assert!(a.1.x > 95.0, "{:?}", a.1);
 }

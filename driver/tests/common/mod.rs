@@ -427,3 +427,41 @@ pub fn refused_in_state(
 pub fn nothing<T>() -> *mut T {
     null_mut()
 }
+
+/// A point mass steered like a kinematic bicycle, standing in for the car:
+/// what the driver's outputs do to it is all the tests need, and the
+/// driver's outputs depend on nothing else. Each step it gives the inputs
+/// the driver reads and takes the outputs it gives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StandIn {
+    pub x: f64,
+    pub y: f64,
+    pub psi: f64,
+    pub v: f64,
+}
+
+impl StandIn {
+    /// At the start of the lane change (the system's x = -30 m) at 80 km/h.
+    pub fn at_lane_change_start() -> StandIn {
+        StandIn {
+            x: -30.0,
+            y: 0.0,
+            psi: 0.0,
+            v: 22.2222,
+        }
+    }
+
+    /// An engine speed that grows with the speed, as the car's does in a
+    /// gear: enough to make the driver's gear logic act.
+    pub fn w_mot(&self) -> f64 {
+        self.v * 20.0
+    }
+
+    /// Moves over `h` under the steering angle, pedal and brake force.
+    pub fn advance(&mut self, delta: f64, phi: f64, f_b: f64, h: f64) {
+        self.x += self.v * self.psi.cos() * h;
+        self.y += self.v * self.psi.sin() * h;
+        self.psi += self.v / 2.565 * delta.tan() * h;
+        self.v = (self.v + (3.0 * phi - f_b / 1239.0) * h).max(0.0);
+    }
+}
