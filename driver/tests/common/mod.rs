@@ -90,13 +90,14 @@ impl State {
     }
 
     /// FMI 3.0's name of the state (FMI 3.0.2, 4.2): an error puts the
-    /// instance into Terminated.
+    /// instance into Terminated, which the FMU's messages qualify.
     pub fn fmi3_name(self) -> &'static str {
         match self {
             State::Instantiated => "Instantiated",
             State::InitializationMode => "Initialization Mode",
             State::StepComplete => "Step Mode",
-            State::Terminated | State::Error => "Terminated",
+            State::Terminated => "Terminated",
+            State::Error => "Terminated (after an error)",
         }
     }
 }
