@@ -11,11 +11,10 @@
 
 #![allow(non_snake_case)]
 
-use fmu_boundary::fmi3::instantiate::{Request, co_simulation_refusal, instantiate};
 use fmu_boundary::fmi3::{flag, get_float64, refuse_setting_time};
 use fmu_boundary::pointers::{check_pointer, slice, slice_mut, write_out};
 
-use crate::core::{Instance, InterfaceKind, Outcome, Refusal, Success};
+use crate::core::{Instance, Outcome, Refusal, Success};
 use crate::fmi3::logger::Logger;
 use crate::fmi3::state_machine::Call;
 use crate::fmi3::types::*;
@@ -112,127 +111,17 @@ fn enumeration_codes(vrs: &[ValueReference], values: &[i64]) -> Outcome<Vec<i32>
 // ---------------------------------------------------------------------------
 // Functions without an instance
 
-/// `fmi3InstantiateModelExchange`: null when the arguments do not describe
-/// an instance of this FMU.
-///
-/// # Safety
-/// Every pointer is null or valid as the standard describes.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3InstantiateModelExchange(
-    instanceName: fmi3String,
-    instantiationToken: fmi3String,
-    _resourcePath: fmi3String,
-    _visible: fmi3Boolean,
-    loggingOn: fmi3Boolean,
-    instanceEnvironment: fmi3InstanceEnvironment,
-    logMessage: Option<fmi3LogMessageCallback>,
-) -> fmi3Instance {
-    // SAFETY: the strings are null or NUL-terminated, as this function's contract says.
-    unsafe {
-        instantiate(
-            Request {
-                function: "fmi3InstantiateModelExchange",
-                interface: InterfaceKind::ModelExchange,
-                refusal: None,
-            },
-            instanceName,
-            instantiationToken,
-            loggingOn,
-            instanceEnvironment,
-            logMessage,
-            Instance::instantiate,
-        )
-    }
-}
-
-/// `fmi3InstantiateCoSimulation`: null when the arguments do not describe an
-/// instance of this FMU, or ask for event mode or early return, which it does
-/// not provide (`hasEventMode="false"`, `mightReturnEarlyFromDoStep="false"`).
-///
-/// # Safety
-/// Every pointer is null or valid as the standard describes.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
-    instanceName: fmi3String,
-    instantiationToken: fmi3String,
-    _resourcePath: fmi3String,
-    _visible: fmi3Boolean,
-    loggingOn: fmi3Boolean,
-    eventModeUsed: fmi3Boolean,
-    // Early return is only permitted, and this FMU never returns early.
-    _earlyReturnAllowed: fmi3Boolean,
-    _requiredIntermediateVariables: *const fmi3ValueReference,
-    nRequiredIntermediateVariables: usize,
-    instanceEnvironment: fmi3InstanceEnvironment,
-    logMessage: Option<fmi3LogMessageCallback>,
-    _intermediateUpdate: Option<fmi3IntermediateUpdateCallback>,
-) -> fmi3Instance {
-    let refusal = co_simulation_refusal(eventModeUsed, nRequiredIntermediateVariables);
-    // SAFETY: the strings are null or NUL-terminated, as this function's contract says.
-    unsafe {
-        instantiate(
-            Request {
-                function: "fmi3InstantiateCoSimulation",
-                interface: InterfaceKind::CoSimulation,
-                refusal,
-            },
-            instanceName,
-            instantiationToken,
-            loggingOn,
-            instanceEnvironment,
-            logMessage,
-            Instance::instantiate,
-        )
-    }
-}
-
-/// `fmi3InstantiateScheduledExecution`: always null, after a message, since
-/// the model description has no `<ScheduledExecution>`.
-///
-/// # Safety
-/// Every pointer is null or valid as the standard describes.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
-    instanceName: fmi3String,
-    instantiationToken: fmi3String,
-    _resourcePath: fmi3String,
-    _visible: fmi3Boolean,
-    loggingOn: fmi3Boolean,
-    instanceEnvironment: fmi3InstanceEnvironment,
-    logMessage: Option<fmi3LogMessageCallback>,
-    _clockUpdate: Option<fmi3ClockUpdateCallback>,
-    _lockPreemption: Option<fmi3LockPreemptionCallback>,
-    _unlockPreemption: Option<fmi3UnlockPreemptionCallback>,
-) -> fmi3Instance {
-    // SAFETY: the strings are null or NUL-terminated, as this function's contract says.
-    unsafe {
-        instantiate(
-            Request {
-                function: "fmi3InstantiateScheduledExecution",
-                interface: InterfaceKind::CoSimulation,
-                refusal: Some(
-                    "this FMU provides no Scheduled Execution (its model description has no \
-                     <ScheduledExecution>); instantiate it for Co-Simulation or Model Exchange",
-                ),
-            },
-            instanceName,
-            instantiationToken,
-            loggingOn,
-            instanceEnvironment,
-            logMessage,
-            Instance::instantiate,
-        )
-    }
-}
-
 // ---------------------------------------------------------------------------
 // The functions whose body every FMU of the workspace shares: fmi3GetVersion,
-// fmi3FreeInstance, the lifecycle, the types without variables, the clocks,
-// the FMU states, Co-Simulation's.
+// instantiation, fmi3FreeInstance, the lifecycle, the types without
+// variables, the clocks, the FMU states, Co-Simulation's.
 
 fmu_boundary::fmi3_functions_of_every_fmu!(
     instance_type: Instance<Logger>,
     value_references: other_scalars,
+    model_exchange: None,
+    scheduled_execution: "this FMU provides no Scheduled Execution (its model description has no \
+                          <ScheduledExecution>); instantiate it for Co-Simulation or Model Exchange",
 );
 
 // ---------------------------------------------------------------------------

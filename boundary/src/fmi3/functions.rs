@@ -8,20 +8,25 @@
 /// fmu_boundary::fmi3_functions_of_every_fmu!(
 ///     instance_type: Instance<Logger>,
 ///     value_references: other_scalars,
+///     model_exchange: None,
+///     scheduled_execution: "this FMU provides no Scheduled Execution ...",
 /// );
 /// ```
 ///
-/// that is `fmi3GetVersion`, `fmi3FreeInstance`, `fmi3SetDebugLogging`,
+/// that is `fmi3GetVersion`, the three instantiation functions (Model
+/// Exchange refused with the message `model_exchange` if it is `Some`,
+/// Scheduled Execution always, with the message `scheduled_execution`),
+/// `fmi3FreeInstance`, `fmi3SetDebugLogging`,
 /// `fmi3Enter/ExitInitializationMode`, `fmi3Terminate`, `fmi3Reset`, the get
 /// and set functions of the types no FMU here has variables of (Float32,
 /// Int8, UInt8, Int16, UInt16, UInt32, UInt64, Boolean, String, Binary,
 /// Clock), the clock functions, the variable dependencies, the six FMU-state
 /// functions, the configuration mode, `fmi3EvaluateDiscreteStates`,
 /// `fmi3EnterStepMode`, `fmi3GetOutputDerivatives`, `fmi3DoStep` and
-/// `fmi3ActivateModelPartition`: 52 functions. The FMU writes its three
-/// instantiation functions, `fmi3EnterEventMode`, its Float64, Int32 and
-/// Int64 functions, the derivatives, `fmi3UpdateDiscreteStates` and the
-/// other Model Exchange functions.
+/// `fmi3ActivateModelPartition`: 55 functions. The FMU writes
+/// `fmi3EnterEventMode`, its Float64, Int32 and Int64 functions, the
+/// derivatives, `fmi3UpdateDiscreteStates` and the other Model Exchange
+/// functions.
 ///
 /// `value_references` is the FMU's function that gives the value
 /// references of a get or set call of a type it has no variables of,
@@ -29,6 +34,7 @@
 /// (the value references, their number and `nValues`), such as
 /// [`crate::fmi3::scalars`]. The rows call the instance's inherent methods
 /// by name, which every FMU's core has with the same signatures:
+/// `instantiate(InterfaceKind, &str, Logger) -> Result<Self, (Logger, Refusal)>`,
 /// `setup_experiment(Option<f64>, f64, Option<f64>)`,
 /// `enter_initialization_mode()`, `exit_initialization_mode()`,
 /// `terminate()`, `reset()`, `refuse_type(&[u32], &str)`,
@@ -36,11 +42,131 @@
 /// `Outcome`, and `last_successful_time() -> f64`.
 #[macro_export]
 macro_rules! fmi3_functions_of_every_fmu {
-    (instance_type: $instance_type:ty, value_references: $others:path $(,)?) => {
+    (
+        instance_type: $instance_type:ty,
+        value_references: $others:path,
+        model_exchange: $model_exchange:expr,
+        scheduled_execution: $scheduled_execution:expr $(,)?
+    ) => {
         /// `fmi3GetVersion`.
         #[unsafe(no_mangle)]
         pub extern "C" fn fmi3GetVersion() -> *const ::std::ffi::c_char {
             $crate::fmi3::types::VERSION.as_ptr()
+        }
+
+        /// `fmi3InstantiateModelExchange`: null when the arguments do not
+        /// describe an instance of this FMU, and always, after a message, if
+        /// it has no Model Exchange.
+        ///
+        /// # Safety
+        /// Every pointer is null or valid as the standard describes.
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn fmi3InstantiateModelExchange(
+            instanceName: $crate::fmi3::types::fmi3String,
+            instantiationToken: $crate::fmi3::types::fmi3String,
+            _resourcePath: $crate::fmi3::types::fmi3String,
+            _visible: $crate::fmi3::types::fmi3Boolean,
+            loggingOn: $crate::fmi3::types::fmi3Boolean,
+            instanceEnvironment: $crate::fmi3::types::fmi3InstanceEnvironment,
+            logMessage: Option<$crate::fmi3::types::fmi3LogMessageCallback>,
+        ) -> $crate::fmi3::types::fmi3Instance {
+            // SAFETY: the strings are null or NUL-terminated, as this function's contract says.
+            unsafe {
+                $crate::fmi3::instantiate::instantiate(
+                    $crate::fmi3::instantiate::Request {
+                        function: "fmi3InstantiateModelExchange",
+                        interface: $crate::InterfaceKind::ModelExchange,
+                        refusal: $model_exchange,
+                    },
+                    instanceName,
+                    instantiationToken,
+                    loggingOn,
+                    instanceEnvironment,
+                    logMessage,
+                    <$instance_type>::instantiate,
+                )
+            }
+        }
+
+        /// `fmi3InstantiateCoSimulation`: null when the arguments do not
+        /// describe an instance of this FMU, or ask for event mode or
+        /// intermediate update, which it does not provide
+        /// (`hasEventMode="false"`, `providesIntermediateUpdate="false"`).
+        ///
+        /// # Safety
+        /// Every pointer is null or valid as the standard describes.
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
+            instanceName: $crate::fmi3::types::fmi3String,
+            instantiationToken: $crate::fmi3::types::fmi3String,
+            _resourcePath: $crate::fmi3::types::fmi3String,
+            _visible: $crate::fmi3::types::fmi3Boolean,
+            loggingOn: $crate::fmi3::types::fmi3Boolean,
+            eventModeUsed: $crate::fmi3::types::fmi3Boolean,
+            // Early return is only permitted, and this FMU never returns early.
+            _earlyReturnAllowed: $crate::fmi3::types::fmi3Boolean,
+            _requiredIntermediateVariables: *const $crate::fmi3::types::fmi3ValueReference,
+            nRequiredIntermediateVariables: usize,
+            instanceEnvironment: $crate::fmi3::types::fmi3InstanceEnvironment,
+            logMessage: Option<$crate::fmi3::types::fmi3LogMessageCallback>,
+            _intermediateUpdate: Option<$crate::fmi3::types::fmi3IntermediateUpdateCallback>,
+        ) -> $crate::fmi3::types::fmi3Instance {
+            let refusal = $crate::fmi3::instantiate::co_simulation_refusal(
+                eventModeUsed,
+                nRequiredIntermediateVariables,
+            );
+            // SAFETY: the strings are null or NUL-terminated, as this function's contract says.
+            unsafe {
+                $crate::fmi3::instantiate::instantiate(
+                    $crate::fmi3::instantiate::Request {
+                        function: "fmi3InstantiateCoSimulation",
+                        interface: $crate::InterfaceKind::CoSimulation,
+                        refusal,
+                    },
+                    instanceName,
+                    instantiationToken,
+                    loggingOn,
+                    instanceEnvironment,
+                    logMessage,
+                    <$instance_type>::instantiate,
+                )
+            }
+        }
+
+        /// `fmi3InstantiateScheduledExecution`: always null, after a message,
+        /// since no FMU here has a `<ScheduledExecution>`.
+        ///
+        /// # Safety
+        /// Every pointer is null or valid as the standard describes.
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
+            instanceName: $crate::fmi3::types::fmi3String,
+            instantiationToken: $crate::fmi3::types::fmi3String,
+            _resourcePath: $crate::fmi3::types::fmi3String,
+            _visible: $crate::fmi3::types::fmi3Boolean,
+            loggingOn: $crate::fmi3::types::fmi3Boolean,
+            instanceEnvironment: $crate::fmi3::types::fmi3InstanceEnvironment,
+            logMessage: Option<$crate::fmi3::types::fmi3LogMessageCallback>,
+            _clockUpdate: Option<$crate::fmi3::types::fmi3ClockUpdateCallback>,
+            _lockPreemption: Option<$crate::fmi3::types::fmi3LockPreemptionCallback>,
+            _unlockPreemption: Option<$crate::fmi3::types::fmi3UnlockPreemptionCallback>,
+        ) -> $crate::fmi3::types::fmi3Instance {
+            // SAFETY: the strings are null or NUL-terminated, as this function's contract says.
+            unsafe {
+                $crate::fmi3::instantiate::instantiate(
+                    $crate::fmi3::instantiate::Request {
+                        function: "fmi3InstantiateScheduledExecution",
+                        interface: $crate::InterfaceKind::CoSimulation,
+                        refusal: Some($scheduled_execution),
+                    },
+                    instanceName,
+                    instantiationToken,
+                    loggingOn,
+                    instanceEnvironment,
+                    logMessage,
+                    <$instance_type>::instantiate,
+                )
+            }
         }
 
         /// `fmi3FreeInstance`, which also frees the FMU states the importer did not.

@@ -5,18 +5,18 @@
 //! state machine refuses them on a Co-Simulation instance, naming the
 //! interface they belong to.
 //!
-//! 52 functions are `fmu_boundary::fmi3_functions_of_every_fmu!`'s, whose
-//! bodies every FMU of the workspace shares; here are the driver's own.
+//! 55 functions are `fmu_boundary::fmi3_functions_of_every_fmu!`'s, whose
+//! bodies every FMU of the workspace shares, the instantiation functions
+//! with the driver's refusals; here are the driver's own.
 
 #![allow(non_snake_case)]
 
-use fmu_boundary::fmi3::instantiate::{Request, co_simulation_refusal, instantiate};
+use fmu_boundary::Outcome;
 use fmu_boundary::fmi3::logger::Logger;
 use fmu_boundary::fmi3::state_machine::Call;
 use fmu_boundary::fmi3::types::*;
 use fmu_boundary::fmi3::{get_float64, not_provided, refuse_setting_time, scalars};
 use fmu_boundary::pointers::{slice, slice_mut};
-use fmu_boundary::{InterfaceKind, Outcome};
 
 use crate::core::Instance;
 use crate::interface::FMI3_TIME;
@@ -30,128 +30,17 @@ fn co_simulation_only() -> Outcome {
     not_provided("provides Co-Simulation only (its model description has no <ModelExchange>)")
 }
 
-fmu_boundary::fmi3_functions_of_every_fmu!(instance_type: Component, value_references: scalars);
-
-// ---------------------------------------------------------------------------
-// Instantiation: Co-Simulation only
-
-/// `fmi3InstantiateModelExchange`: always null, after a message, since the
-/// model description has no `<ModelExchange>`.
-///
-/// # Safety
-/// Every pointer is null or valid as the standard describes.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3InstantiateModelExchange(
-    instanceName: fmi3String,
-    instantiationToken: fmi3String,
-    _resourcePath: fmi3String,
-    _visible: fmi3Boolean,
-    loggingOn: fmi3Boolean,
-    instanceEnvironment: fmi3InstanceEnvironment,
-    logMessage: Option<fmi3LogMessageCallback>,
-) -> fmi3Instance {
-    // SAFETY: the strings are null or NUL-terminated, as this function's contract says.
-    unsafe {
-        instantiate(
-            Request {
-                function: "fmi3InstantiateModelExchange",
-                interface: InterfaceKind::ModelExchange,
-                refusal: Some(
-                    "this FMU provides Co-Simulation only (its model description has no \
-                     <ModelExchange>): the driver is a sampled controller with no derivatives; \
-                     instantiate it with fmi3InstantiateCoSimulation",
-                ),
-            },
-            instanceName,
-            instantiationToken,
-            loggingOn,
-            instanceEnvironment,
-            logMessage,
-            Component::instantiate,
-        )
-    }
-}
-
-/// `fmi3InstantiateCoSimulation`: null when the arguments do not describe an
-/// instance of this FMU, or ask for event mode or intermediate update, which
-/// it does not provide (`hasEventMode="false"`,
-/// `providesIntermediateUpdate="false"`).
-///
-/// # Safety
-/// Every pointer is null or valid as the standard describes.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
-    instanceName: fmi3String,
-    instantiationToken: fmi3String,
-    _resourcePath: fmi3String,
-    _visible: fmi3Boolean,
-    loggingOn: fmi3Boolean,
-    eventModeUsed: fmi3Boolean,
-    // Early return is only permitted, and this FMU never returns early.
-    _earlyReturnAllowed: fmi3Boolean,
-    _requiredIntermediateVariables: *const fmi3ValueReference,
-    nRequiredIntermediateVariables: usize,
-    instanceEnvironment: fmi3InstanceEnvironment,
-    logMessage: Option<fmi3LogMessageCallback>,
-    _intermediateUpdate: Option<fmi3IntermediateUpdateCallback>,
-) -> fmi3Instance {
-    let refusal = co_simulation_refusal(eventModeUsed, nRequiredIntermediateVariables);
-    // SAFETY: the strings are null or NUL-terminated, as this function's contract says.
-    unsafe {
-        instantiate(
-            Request {
-                function: "fmi3InstantiateCoSimulation",
-                interface: InterfaceKind::CoSimulation,
-                refusal,
-            },
-            instanceName,
-            instantiationToken,
-            loggingOn,
-            instanceEnvironment,
-            logMessage,
-            Component::instantiate,
-        )
-    }
-}
-
-/// `fmi3InstantiateScheduledExecution`: always null, after a message, since
-/// the model description has no `<ScheduledExecution>`.
-///
-/// # Safety
-/// Every pointer is null or valid as the standard describes.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
-    instanceName: fmi3String,
-    instantiationToken: fmi3String,
-    _resourcePath: fmi3String,
-    _visible: fmi3Boolean,
-    loggingOn: fmi3Boolean,
-    instanceEnvironment: fmi3InstanceEnvironment,
-    logMessage: Option<fmi3LogMessageCallback>,
-    _clockUpdate: Option<fmi3ClockUpdateCallback>,
-    _lockPreemption: Option<fmi3LockPreemptionCallback>,
-    _unlockPreemption: Option<fmi3UnlockPreemptionCallback>,
-) -> fmi3Instance {
-    // SAFETY: the strings are null or NUL-terminated, as this function's contract says.
-    unsafe {
-        instantiate(
-            Request {
-                function: "fmi3InstantiateScheduledExecution",
-                interface: InterfaceKind::CoSimulation,
-                refusal: Some(
-                    "this FMU provides no Scheduled Execution (its model description has no \
-                     <ScheduledExecution>); instantiate it with fmi3InstantiateCoSimulation",
-                ),
-            },
-            instanceName,
-            instantiationToken,
-            loggingOn,
-            instanceEnvironment,
-            logMessage,
-            Component::instantiate,
-        )
-    }
-}
+fmu_boundary::fmi3_functions_of_every_fmu!(
+    instance_type: Component,
+    value_references: scalars,
+    model_exchange: Some(
+        "this FMU provides Co-Simulation only (its model description has no <ModelExchange>): \
+         the driver is a sampled controller with no derivatives; instantiate it with \
+         fmi3InstantiateCoSimulation",
+    ),
+    scheduled_execution: "this FMU provides no Scheduled Execution (its model description has no \
+                          <ScheduledExecution>); instantiate it with fmi3InstantiateCoSimulation",
+);
 
 fmu_boundary::instance_functions! {
     instance: fmi3Instance, instance_type: Component, status: fmi3Status, call: Call;
