@@ -7,7 +7,10 @@ mod common;
 
 use std::ptr::{null, null_mut};
 
-use common::{Fmi2, GUID, REAL_OUTPUTS, StandIn, State, instantiate2, refused_in_state, vr};
+use common::{
+    Face, Fmi2, GUID, REAL_OUTPUTS, State, drive, instantiate2, on_the_lane_change,
+    refused_in_state, vr,
+};
 use fmu_boundary::fmi2::types::fmi2Status::{fmi2Discard, fmi2Error, fmi2OK, fmi2Warning};
 use fmu_boundary::fmi2::types::*;
 use fmu_test_kit::Log;
@@ -552,35 +555,6 @@ fn the_outputs_at_initialization_and_after_one_step_are_those_of_the_specificati
     assert_eq!(time, 0.01);
 }
 
-/// Drives `instance` from `t` over `steps` steps of 10 ms with the stand-in
-/// car, returning the bits of every output at every step and the car.
-fn drive(instance: &Fmi2, car: &mut StandIn, t: f64, steps: usize) -> Vec<u64> {
-    let h = 0.01;
-    let mut bits = Vec::new();
-    for i in 0..steps {
-        instance.set_car(car.x, car.y, car.psi, car.v);
-        // SAFETY: a live instance and a one-element array.
-        let status = unsafe { fmi2SetReal(instance.c, &vr::w_mot, 1, &car.w_mot()) };
-        assert_eq!(status, fmi2OK);
-        instance.step(t + i as f64 * h, h);
-        let outputs = instance.reals(&REAL_OUTPUTS);
-        bits.extend(outputs.iter().map(|value| value.to_bits()));
-        bits.push(u64::from(instance.integer(vr::gear).unsigned_abs()));
-        car.advance(outputs[0], outputs[1], outputs[2], h);
-    }
-    bits
-}
-
-/// An instance on the lane change, initialized with the stand-in car at
-/// its start.
-fn on_the_lane_change() -> (Fmi2, StandIn) {
-    let instance = Fmi2::new();
-    let car = StandIn::at_lane_change_start();
-    instance.set_car(car.x, car.y, car.psi, car.v);
-    instance.drive_to(StepComplete);
-    (instance, car)
-}
-
 /// The serialized bytes of the FMU state `state` of `c`.
 fn serialized(c: fmi2Component, state: fmi2FMUstate) -> Vec<u8> {
     let mut size = 0;
@@ -598,7 +572,7 @@ fn serialized(c: fmi2Component, state: fmi2FMUstate) -> Vec<u8> {
 
 #[test]
 fn a_restored_fmu_state_resumes_bit_for_bit_in_the_same_instance_and_deserialized_in_another() {
-    let (instance, mut car) = on_the_lane_change();
+    let (instance, mut car) = on_the_lane_change::<Fmi2>();
     drive(&instance, &mut car, 0.0, 150);
     let mut state: fmi2FMUstate = null_mut();
     // SAFETY: a live instance and a writable handle.
@@ -612,7 +586,7 @@ fn a_restored_fmu_state_resumes_bit_for_bit_in_the_same_instance_and_deserialize
     assert_eq!(drive(&instance, &mut car_again, 1.5, 200), first);
 
     let bytes = serialized(instance.c, state);
-    let (other, _) = on_the_lane_change();
+    let (other, _) = on_the_lane_change::<Fmi2>();
     let mut copy: fmi2FMUstate = null_mut();
     // SAFETY: a live instance, `bytes.len()` readable bytes and a writable handle.
     unsafe {
@@ -630,7 +604,7 @@ fn a_restored_fmu_state_resumes_bit_for_bit_in_the_same_instance_and_deserialize
 
 #[test]
 fn corrupted_truncated_or_extended_bytes_and_freed_or_foreign_states_are_refused() {
-    let (instance, mut car) = on_the_lane_change();
+    let (instance, mut car) = on_the_lane_change::<Fmi2>();
     drive(&instance, &mut car, 0.0, 20);
     let mut state: fmi2FMUstate = null_mut();
     // SAFETY: a live instance and a writable handle.
@@ -704,15 +678,7 @@ fn corrupted_truncated_or_extended_bytes_and_freed_or_foreign_states_are_refused
 
 #[test]
 fn two_instances_on_two_threads_drive_the_lane_change_to_the_same_bits() {
-    let run = || {
-        let (instance, mut car) = on_the_lane_change();
-        let bits = drive(&instance, &mut car, 0.0, 600);
-        (bits, car)
-    };
-    let threads = [std::thread::spawn(run), std::thread::spawn(run)];
-    let [a, b] = threads.map(|thread| thread.join().unwrap());
-    assert_eq!(a, b);
-    assert_eq!(run(), a);
+    let (_, car) = common::lane_change_on_two_threads::<Fmi2>();
     // The stand-in went through the lane change: past section 5's start.
-    assert!(a.1.x > 95.0, "{:?}", a.1);
+    assert!(car.x > 95.0, "{car:?}");
 }

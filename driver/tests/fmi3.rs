@@ -8,7 +8,9 @@ mod common;
 
 use std::ptr::{null, null_mut};
 
-use common::{Fmi2, Fmi3, GUID, REAL_OUTPUTS, StandIn, State, refused_in_state, vr};
+use common::{
+    Face, Fmi2, Fmi3, GUID, REAL_OUTPUTS, State, drive, on_the_lane_change, refused_in_state, vr,
+};
 use fmu_boundary::fmi3::types::fmi3Status::{fmi3Error, fmi3OK, fmi3Warning};
 use fmu_boundary::fmi3::types::*;
 use fmu_test_kit::Log;
@@ -778,37 +780,9 @@ fn a_step_reports_where_it_ended_and_the_outputs_are_those_of_the_specification(
     assert_eq!(instance.reals(&[TIME])[0], 0.01);
 }
 
-/// Drives `instance` from `t` over `steps` steps of 10 ms with the stand-in
-/// car, returning the bits of every output at every step.
-fn drive(instance: &Fmi3, car: &mut StandIn, t: f64, steps: usize) -> Vec<u64> {
-    let h = 0.01;
-    let mut bits = Vec::new();
-    for i in 0..steps {
-        instance.set_car(car.x, car.y, car.psi, car.v);
-        // SAFETY: a live instance and one-element arrays.
-        let status = unsafe { fmi3SetFloat64(instance.c, &vr::w_mot, 1, &car.w_mot(), 1) };
-        assert_eq!(status, fmi3OK);
-        instance.step(t + i as f64 * h, h);
-        let outputs = instance.reals(&REAL_OUTPUTS);
-        bits.extend(outputs.iter().map(|value| value.to_bits()));
-        bits.push(u64::from(instance.integer(vr::gear).unsigned_abs()));
-        car.advance(outputs[0], outputs[1], outputs[2], h);
-    }
-    bits
-}
-
-/// An instance on the lane change, initialized with the stand-in car at its start.
-fn on_the_lane_change() -> (Fmi3, StandIn) {
-    let instance = Fmi3::new();
-    let car = StandIn::at_lane_change_start();
-    instance.set_car(car.x, car.y, car.psi, car.v);
-    instance.drive_to(StepComplete);
-    (instance, car)
-}
-
 #[test]
 fn a_deserialized_fmu_state_resumes_bit_for_bit_and_damaged_bytes_are_refused() {
-    let (instance, mut car) = on_the_lane_change();
+    let (instance, mut car) = on_the_lane_change::<Fmi3>();
     drive(&instance, &mut car, 0.0, 120);
     let mut state: fmi3FMUState = null_mut();
     // SAFETY: a live instance and a writable handle.
@@ -818,7 +792,7 @@ fn a_deserialized_fmu_state_resumes_bit_for_bit_and_damaged_bytes_are_refused() 
     let first = drive(&instance, &mut car, 1.2, 150);
     let bytes = serialized(instance.c, state);
 
-    let (other, _) = on_the_lane_change();
+    let (other, _) = on_the_lane_change::<Fmi3>();
     let deserialize = |bytes: &[u8]| {
         let mut target: fmi3FMUState = null_mut();
         // SAFETY: a live instance, `bytes.len()` readable bytes and a writable handle.
@@ -862,12 +836,7 @@ fn a_deserialized_fmu_state_resumes_bit_for_bit_and_damaged_bytes_are_refused() 
 
 #[test]
 fn two_instances_on_two_threads_drive_the_lane_change_to_the_same_bits() {
-    let run = || {
-        let (instance, mut car) = on_the_lane_change();
-        drive(&instance, &mut car, 0.0, 600)
-    };
-    let threads = [std::thread::spawn(run), std::thread::spawn(run)];
-    let [a, b] = threads.map(|thread| thread.join().unwrap());
-    assert_eq!(a, b);
-    assert_eq!(run(), a);
+    let (_, car) = common::lane_change_on_two_threads::<Fmi3>();
+    // The stand-in went through the lane change: past section 5's start.
+    assert!(car.x > 95.0, "{car:?}");
 }

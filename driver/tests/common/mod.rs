@@ -107,31 +107,63 @@ impl State {
 /// step fails and the instance is in the error state.
 pub const UNREACHABLE: f64 = 1e300;
 
+/// What the tests do with an instance of either FMI version, each call
+/// asserted to succeed.
+pub trait Face: Sized {
+    /// A Co-Simulation instance, debug logging off.
+    fn new() -> Self;
+
+    /// What the instance logged.
+    fn log(&self) -> &Log;
+
+    /// From instantiated into `state`.
+    fn drive_to(&self, state: State);
+
+    /// Reads Reals.
+    fn reals(&self, vrs: &[u32]) -> Vec<f64>;
+
+    /// Reads one Integer.
+    fn integer(&self, vr: u32) -> i32;
+
+    /// Sets Reals.
+    fn set_reals(&self, vrs: &[u32], values: &[f64]);
+
+    /// One step of `h` from `t`.
+    fn step(&self, t: f64, h: f64);
+
+    /// An instance in `state`, its log cleared.
+    fn in_state(state: State) -> Self {
+        let instance = Self::new();
+        instance.drive_to(state);
+        instance.log().clear();
+        instance
+    }
+
+    /// Sets the car's position, heading and speed.
+    fn set_car(&self, x: f64, y: f64, psi: f64, v: f64) {
+        self.set_reals(&[vr::x, vr::y, vr::psi, vr::v], &[x, y, psi, v]);
+    }
+}
+
 /// An FMI 2.0 instance and its log, freed on drop.
 pub struct Fmi2 {
     pub c: fmi2Component,
     pub log: Box<Log>,
 }
 
-impl Fmi2 {
-    /// A Co-Simulation instance, debug logging off.
-    pub fn new() -> Fmi2 {
+impl Face for Fmi2 {
+    fn new() -> Fmi2 {
         let log = Box::new(Log::default());
         let c = instantiate2(&log, c"driver", fmi2CoSimulation, GUID.as_ptr());
         assert!(!c.is_null(), "{:?}", log.messages());
         Fmi2 { c, log }
     }
 
-    /// An instance in `state`, its log cleared.
-    pub fn in_state(state: State) -> Fmi2 {
-        let instance = Fmi2::new();
-        instance.drive_to(state);
-        instance.log.clear();
-        instance
+    fn log(&self) -> &Log {
+        &self.log
     }
 
-    /// From instantiated into `state`.
-    pub fn drive_to(&self, state: State) {
+    fn drive_to(&self, state: State) {
         let c = self.c;
         // SAFETY: `c` is a live instance; the arrays are as long as announced.
         unsafe {
@@ -164,8 +196,7 @@ impl Fmi2 {
         }
     }
 
-    /// Reads Reals, asserting the call succeeds.
-    pub fn reals(&self, vrs: &[fmi2ValueReference]) -> Vec<f64> {
+    fn reals(&self, vrs: &[fmi2ValueReference]) -> Vec<f64> {
         let mut values = vec![f64::NAN; vrs.len()];
         // SAFETY: a live instance and arrays of the announced length.
         let status =
@@ -174,8 +205,7 @@ impl Fmi2 {
         values
     }
 
-    /// Reads one Integer, asserting the call succeeds.
-    pub fn integer(&self, vr: fmi2ValueReference) -> i32 {
+    fn integer(&self, vr: fmi2ValueReference) -> i32 {
         let mut value = i32::MIN;
         // SAFETY: a live instance and arrays of the announced length.
         let status = unsafe { fmi2::fmi2GetInteger(self.c, &vr, 1, &mut value) };
@@ -183,17 +213,14 @@ impl Fmi2 {
         value
     }
 
-    /// Sets the car's position, heading and speed, asserting the call succeeds.
-    pub fn set_car(&self, x: f64, y: f64, psi: f64, v: f64) {
-        let vrs = [vr::x, vr::y, vr::psi, vr::v];
-        let values = [x, y, psi, v];
+    fn set_reals(&self, vrs: &[u32], values: &[f64]) {
+        assert_eq!(vrs.len(), values.len());
         // SAFETY: a live instance and arrays of the announced length.
-        let status = unsafe { fmi2::fmi2SetReal(self.c, vrs.as_ptr(), 4, values.as_ptr()) };
+        let status = unsafe { fmi2::fmi2SetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
         assert_eq!(status, fmi2Status::fmi2OK, "{:?}", self.log.messages());
     }
 
-    /// One step of `h` from `t`, asserting it succeeds.
-    pub fn step(&self, t: f64, h: f64) {
+    fn step(&self, t: f64, h: f64) {
         // SAFETY: a live instance.
         let status = unsafe { fmi2::fmi2DoStep(self.c, t, h, fmi2True) };
         assert_eq!(status, fmi2Status::fmi2OK, "{:?}", self.log.messages());
@@ -250,25 +277,19 @@ pub struct Fmi3 {
     pub log: Box<Log>,
 }
 
-impl Fmi3 {
-    /// A Co-Simulation instance, debug logging off.
-    pub fn new() -> Fmi3 {
+impl Face for Fmi3 {
+    fn new() -> Fmi3 {
         let log = Box::new(Log::default());
         let c = instantiate3(&log, GUID.as_ptr(), fmi3False);
         assert!(!c.is_null(), "{:?}", log.messages());
         Fmi3 { c, log }
     }
 
-    /// An instance in `state`, its log cleared.
-    pub fn in_state(state: State) -> Fmi3 {
-        let instance = Fmi3::new();
-        instance.drive_to(state);
-        instance.log.clear();
-        instance
+    fn log(&self) -> &Log {
+        &self.log
     }
 
-    /// From Instantiated into `state`.
-    pub fn drive_to(&self, state: State) {
+    fn drive_to(&self, state: State) {
         let c = self.c;
         // SAFETY: `c` is a live instance; the pointers are writable.
         unsafe {
@@ -297,6 +318,55 @@ impl Fmi3 {
         }
     }
 
+    fn reals(&self, vrs: &[fmi3ValueReference]) -> Vec<f64> {
+        let mut values = vec![f64::NAN; vrs.len()];
+        // SAFETY: a live instance and arrays of the announced length.
+        let status = unsafe {
+            fmi3::fmi3GetFloat64(
+                self.c,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+                vrs.len(),
+            )
+        };
+        assert_eq!(status, fmi3Status::fmi3OK, "{:?}", self.log.messages());
+        values
+    }
+
+    fn integer(&self, vr: fmi3ValueReference) -> i32 {
+        let mut value = i32::MIN;
+        // SAFETY: a live instance and arrays of the announced length.
+        let status = unsafe { fmi3::fmi3GetInt32(self.c, &vr, 1, &mut value, 1) };
+        assert_eq!(status, fmi3Status::fmi3OK, "{:?}", self.log.messages());
+        value
+    }
+
+    fn set_reals(&self, vrs: &[u32], values: &[f64]) {
+        // SAFETY: a live instance and arrays of the announced lengths.
+        let status = unsafe {
+            fmi3::fmi3SetFloat64(
+                self.c,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+                values.len(),
+            )
+        };
+        assert_eq!(status, fmi3Status::fmi3OK, "{:?}", self.log.messages());
+    }
+
+    fn step(&self, t: f64, h: f64) {
+        assert_eq!(
+            self.do_step(t, h),
+            fmi3Status::fmi3OK,
+            "{:?}",
+            self.log.messages()
+        );
+    }
+}
+
+impl Fmi3 {
     /// `fmi3DoStep`, its out-parameters discarded.
     pub fn do_step(&self, t: f64, h: f64) -> fmi3Status {
         let (mut event, mut terminate, mut early, mut last) =
@@ -314,51 +384,6 @@ impl Fmi3 {
                 &mut last,
             )
         }
-    }
-
-    /// Reads Float64s, asserting the call succeeds.
-    pub fn reals(&self, vrs: &[fmi3ValueReference]) -> Vec<f64> {
-        let mut values = vec![f64::NAN; vrs.len()];
-        // SAFETY: a live instance and arrays of the announced length.
-        let status = unsafe {
-            fmi3::fmi3GetFloat64(
-                self.c,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-                vrs.len(),
-            )
-        };
-        assert_eq!(status, fmi3Status::fmi3OK, "{:?}", self.log.messages());
-        values
-    }
-
-    /// Reads one Int32, asserting the call succeeds.
-    pub fn integer(&self, vr: fmi3ValueReference) -> i32 {
-        let mut value = i32::MIN;
-        // SAFETY: a live instance and arrays of the announced length.
-        let status = unsafe { fmi3::fmi3GetInt32(self.c, &vr, 1, &mut value, 1) };
-        assert_eq!(status, fmi3Status::fmi3OK, "{:?}", self.log.messages());
-        value
-    }
-
-    /// Sets the car's position, heading and speed, asserting the call succeeds.
-    pub fn set_car(&self, x: f64, y: f64, psi: f64, v: f64) {
-        let vrs = [vr::x, vr::y, vr::psi, vr::v];
-        let values = [x, y, psi, v];
-        // SAFETY: a live instance and arrays of the announced length.
-        let status = unsafe { fmi3::fmi3SetFloat64(self.c, vrs.as_ptr(), 4, values.as_ptr(), 4) };
-        assert_eq!(status, fmi3Status::fmi3OK, "{:?}", self.log.messages());
-    }
-
-    /// One step of `h` from `t`, asserting it succeeds.
-    pub fn step(&self, t: f64, h: f64) {
-        assert_eq!(
-            self.do_step(t, h),
-            fmi3Status::fmi3OK,
-            "{:?}",
-            self.log.messages()
-        );
     }
 }
 
@@ -465,4 +490,48 @@ impl StandIn {
         self.psi += self.v / 2.565 * delta.tan() * h;
         self.v = (self.v + (3.0 * phi - f_b / 1239.0) * h).max(0.0);
     }
+}
+
+/// Drives `instance` from `t` over `steps` steps of 10 ms with the stand-in
+/// car, returning the bits of every output at every step.
+pub fn drive<F: Face>(instance: &F, car: &mut StandIn, t: f64, steps: usize) -> Vec<u64> {
+    let h = 0.01;
+    let mut bits = Vec::new();
+    for i in 0..steps {
+        instance.set_reals(
+            &[vr::x, vr::y, vr::psi, vr::v, vr::w_mot],
+            &[car.x, car.y, car.psi, car.v, car.w_mot()],
+        );
+        instance.step(t + i as f64 * h, h);
+        let outputs = instance.reals(&REAL_OUTPUTS);
+        bits.extend(outputs.iter().map(|value| value.to_bits()));
+        bits.push(u64::from(instance.integer(vr::gear).unsigned_abs()));
+        car.advance(outputs[0], outputs[1], outputs[2], h);
+    }
+    bits
+}
+
+/// An instance on the lane change, initialized with the stand-in car at its start.
+pub fn on_the_lane_change<F: Face>() -> (F, StandIn) {
+    let instance = F::new();
+    let car = StandIn::at_lane_change_start();
+    instance.set_car(car.x, car.y, car.psi, car.v);
+    instance.drive_to(State::StepComplete);
+    (instance, car)
+}
+
+/// Six seconds of the lane change by an instance on each of two threads and
+/// one on this thread, which must agree bit for bit; the bits, and where the
+/// stand-in car ended.
+pub fn lane_change_on_two_threads<F: Face>() -> (Vec<u64>, StandIn) {
+    let run = || {
+        let (instance, mut car) = on_the_lane_change::<F>();
+        let bits = drive(&instance, &mut car, 0.0, 600);
+        (bits, car)
+    };
+    let threads = [std::thread::spawn(run), std::thread::spawn(run)];
+    let [a, b] = threads.map(|thread| thread.join().unwrap());
+    assert!(a == b, "the two threads differ");
+    assert!(run() == a, "a thread and this one differ");
+    a
 }
