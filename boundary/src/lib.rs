@@ -30,11 +30,14 @@
 //!   a face.
 //!
 //! Each FMI version's own, but no FMU's: [`fmi2`] and [`fmi3`], their C
-//! types, their state machines and how their logger callbacks are called.
-//! An FMU keeps only its rows of exported functions and its core.
+//! types, their state machines, how their logger callbacks are called, the
+//! checks of instantiation, and the exported functions whose bodies every
+//! FMU of the workspace shares ([`fmi2_functions_of_every_fmu!`],
+//! [`fmi3_functions_of_every_fmu!`]). An FMU keeps only its core and the
+//! rows of exported functions that are its own.
 //!
-//! This crate exports no C function itself (no `#[no_mangle]`): each FMU's
-//! library exports its own, and only its own.
+//! This crate exports no C function itself (no `#[no_mangle]` outside its
+//! macros): each FMU's library exports its own, and only its own.
 
 pub mod fmi2;
 pub mod fmi3;
