@@ -39,7 +39,6 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::fs;
 use std::path::{Path, PathBuf};
 
 use crate::model_description::{ModelDescription, ScalarVariable};
@@ -244,8 +243,6 @@ pub fn write_systems(
         }
         written.push(osp);
     }
-    // A folder left from an earlier run holds nothing else.
-    let _ = fs::remove_dir_all(folder.join("unpacked"));
     Ok(written)
 }
 

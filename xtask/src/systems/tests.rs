@@ -377,3 +377,52 @@ fn the_systems_of_the_packed_model_descriptions_bind_every_parameter_of_docs_dri
         elements(&system.ssd());
     }
 }
+
+#[test]
+fn the_written_systems_hold_the_packed_fmus_and_their_descriptions() {
+    let workspace = Workspace::locate().expect("the workspace");
+    let folder = std::env::var_os(SYSTEMS_VARIABLE)
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace.systems_dir());
+    let car_fmu = package::packaged_archives(&workspace, &crate::fmus::CAR).fmi2;
+    let driver_fmu = package::packaged_archives(&workspace, &crate::fmus::DRIVER).fmi2;
+    let read = |path: &Path| {
+        package::read(path).unwrap_or_else(|e| panic!("{e} (run `cargo xtask fmu` first)"))
+    };
+    let (car_bytes, driver_bytes) = (read(&car_fmu), read(&driver_fmu));
+    let description = |archive: &Path| {
+        let xml = package::read_entry(archive, "modelDescription.xml").expect("packed");
+        ModelDescription::parse(&String::from_utf8_lossy(&xml)).expect("parses")
+    };
+    let (car, driver) = (description(&car_fmu), description(&driver_fmu));
+    for scenario in &SCENARIOS {
+        let system = system(scenario, &car, &driver).expect("a system");
+        let ssp = folder.join(format!("{}.ssp", scenario.name));
+        let names: Vec<String> = package::list_archive(&ssp)
+            .unwrap_or_else(|e| panic!("{e} (run `cargo xtask fmu` first)"))
+            .into_iter()
+            .map(|(name, ..)| name)
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "SystemStructure.ssd",
+                "resources/SingleTrack.fmu",
+                "resources/SingleTrackDriver.fmu"
+            ]
+        );
+        assert!(
+            package::read_entry(&ssp, "SystemStructure.ssd").expect("read")
+                == system.ssd().into_bytes()
+        );
+        assert!(package::read_entry(&ssp, "resources/SingleTrack.fmu").expect("read") == car_bytes);
+        assert!(
+            package::read_entry(&ssp, "resources/SingleTrackDriver.fmu").expect("read")
+                == driver_bytes
+        );
+        let osp = folder.join(scenario.name);
+        assert!(read(&osp.join("OspSystemStructure.xml")) == system.osp().into_bytes());
+        assert!(read(&osp.join("SingleTrack.fmu")) == car_bytes);
+        assert!(read(&osp.join("SingleTrackDriver.fmu")) == driver_bytes);
+    }
+}
