@@ -6,7 +6,7 @@ output and check, with the car, that the specified defaults drive the
 maneuvers.
 
     driver = Driver(course=2)          # any parameter of docs/driver.md, by name
-    out = driver.initialize()          # the outputs before the first step
+    out = driver.initialize(x, y, psi)       # the outputs before the first step
     out = driver.step(h, x, y, psi, v, w_mot)
 
 `step` is one `DoStep` from `t` to `t + h`: it reads the car at `t` and
@@ -31,9 +31,10 @@ Where docs/driver.md leaves a detail open this module decides it as follows
 - on the closed track the preview `s_f + t_preview v` and the speed
   profile are read at their arc length modulo the lap;
 - before the first step the monitoring outputs `s`, `e_lat`, `e_psi`,
-  `v_target` are 0; the first step projects the car onto the course, and
-  the lap counter starts there (the lap count is 0 until a projected `s`
-  falls by more than half a lap from the previous step's).
+  `v_target` are those of the inputs' values at ExitInitializationMode
+  (`initialize(x, y, psi)`; the inputs' start values are 0), and the lap
+  counter starts from that projection (the lap count is 0 until a
+  projected `s` falls by more than half a lap from the previous one's).
 """
 
 from __future__ import annotations
@@ -460,8 +461,9 @@ class Driver:
         self.p = parameters(**overrides)
         self.course: Course | None = None
 
-    def initialize(self) -> dict:
-        """ExitInitializationMode: sample the course, reset the states;
+    def initialize(self, x: float = 0.0, y: float = 0.0, psi: float = 0.0) -> dict:
+        """ExitInitializationMode with the inputs x, y, psi as set (their
+        start values by default): sample the course, reset the states;
         returns the outputs before the first step."""
         p = self.p
         self.course = Course(p)
@@ -473,8 +475,10 @@ class Driver:
         self.previous_s = None
         self.phi = 0.0
         self.F_B = 0.0
+        s_f, proj = self.project_front_axle(x, y, psi)
         self.outputs = {"delta": 0.0, "phi": 0.0, "F_B": 0.0, "gear": self.gear,
-                        "s": 0.0, "e_lat": 0.0, "e_psi": 0.0, "v_target": 0.0}
+                        "s": s_f, "e_lat": proj.e, "e_psi": wrap(proj.theta - psi),
+                        "v_target": self.course.target_speed(s_f)}
         return dict(self.outputs)
 
     def project_front_axle(self, x: float, y: float, psi: float) -> tuple[float, Projection]:
