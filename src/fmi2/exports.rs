@@ -1,211 +1,40 @@
 //! The exported FMI 2.0 functions of both interfaces: a thin C shim.
 //!
 //! The functions on an instance are generated from one table
-//! (`instance_functions!` (in [`crate::boundary::guard`])): each row gives the C
+//! (`fmu_boundary::instance_functions!`): each row gives the C
 //! signature, the standard's [`Call`] for the state machine, and the one call
 //! into [`crate::core`] it makes. The safety contract is written once, in
-//! [`crate::boundary::with_instance`], for both FMI versions.
+//! `fmu_boundary::with_instance`, for both FMI versions and every FMU. The
+//! rows every FMU of the workspace shares are
+//! `fmu_boundary::fmi2_functions_of_every_fmu!`'s; here are the car's own.
 
 #![allow(non_snake_case)]
 
-use std::ffi::c_char;
-use std::panic::catch_unwind;
+use fmu_boundary::fmi2::flag;
+use fmu_boundary::pointers::{check_pointer, slice, slice_mut, write_out};
 
-use crate::boundary::logging::Environment;
-use crate::boundary::pointers::{check_pointer, slice, slice_mut, text, write_out};
-use crate::boundary::{Returned, fmu_states, set_debug_logging};
-use crate::core::{Instance, InterfaceKind, Log, Outcome, Refusal, Success};
-use crate::fmi2::logger::{Callback, Logger};
+use crate::core::{Instance, Outcome, Success};
+use crate::fmi2::logger::Logger;
 use crate::fmi2::state_machine::Call;
 use crate::fmi2::types::*;
-use crate::interface::Kind;
-
-use fmi2Status::{fmi2Discard, fmi2Error, fmi2OK, fmi2Warning};
 
 /// What an `fmi2Component` points to.
 type Component = Instance<Logger>;
 
 const OK: Outcome = Ok(Success::Ok);
 
-impl From<Returned> for fmi2Status {
-    fn from(returned: Returned) -> Self {
-        match returned {
-            Returned::Ok => fmi2OK,
-            Returned::Warning => fmi2Warning,
-            Returned::Discard => fmi2Discard,
-            Returned::Error => fmi2Error,
-        }
-    }
-}
+// ---------------------------------------------------------------------------
+// The functions whose body every FMU of the workspace shares: the functions
+// without an instance, the common ones but fmi2SetInteger and
+// fmi2GetDirectionalDerivative, and Co-Simulation's.
 
-fn boolean(b: fmi2Boolean) -> bool {
-    b != fmi2False
-}
-
-fn flag(b: bool) -> fmi2Boolean {
-    if b { fmi2True } else { fmi2False }
-}
-
-/// A status kind that no status function of this FMU reports.
-fn not_available(kind: fmi2StatusKind) -> Outcome {
-    Err(Refusal::discard(format!(
-        "status kind {kind} is not available; this FMU never returns fmi2Pending or fmi2Discard from fmi2DoStep"
-    )))
-}
+fmu_boundary::fmi2_functions_of_every_fmu!(instance_type: Component);
 
 // ---------------------------------------------------------------------------
-// Functions without an instance
+// The car's own
 
-/// `fmi2GetTypesPlatform`.
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
-    TYPES_PLATFORM.as_ptr()
-}
-
-/// `fmi2GetVersion`.
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetVersion() -> *const c_char {
-    VERSION.as_ptr()
-}
-
-/// `fmi2Instantiate`: null when the arguments do not describe an instance of this FMU.
-///
-/// # Safety
-/// Every pointer is null or valid as the standard describes.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2Instantiate(
-    instanceName: fmi2String,
-    fmuType: fmi2Type,
-    fmuGUID: fmi2String,
-    _fmuResourceLocation: fmi2String,
-    functions: *const fmi2CallbackFunctions,
-    _visible: fmi2Boolean,
-    loggingOn: fmi2Boolean,
-) -> fmi2Component {
-    let instantiate = || {
-        if functions.is_null() || !functions.is_aligned() {
-            return std::ptr::null_mut();
-        }
-        // SAFETY: non-null and aligned; the importer passes its callback functions.
-        let functions = unsafe { *functions };
-        // SAFETY: the strings are null or NUL-terminated.
-        let (name, guid) = unsafe { (text(instanceName), text(fmuGUID)) };
-        let callback = functions
-            .logger
-            .map(|function| Callback::new(function, name.as_deref().unwrap_or("")));
-        let logger = Logger::new(
-            callback,
-            Environment(functions.componentEnvironment),
-            boolean(loggingOn),
-        );
-        let (Some(name), Some(guid)) = (name, guid) else {
-            logger.error("fmi2Instantiate: instanceName and fmuGUID must not be null");
-            return std::ptr::null_mut();
-        };
-        if name.is_empty() {
-            logger.error("fmi2Instantiate: instanceName must not be empty");
-            return std::ptr::null_mut();
-        }
-        let interface = match fmuType {
-            t if t == fmi2ModelExchange => InterfaceKind::ModelExchange,
-            t if t == fmi2CoSimulation => InterfaceKind::CoSimulation,
-            other => {
-                logger.error(&format!(
-                    "fmi2Instantiate: fmuType = {other} is no FMI 2.0 interface; use fmi2ModelExchange ({fmi2ModelExchange}) or fmi2CoSimulation ({fmi2CoSimulation})"
-                ));
-                return std::ptr::null_mut();
-            }
-        };
-        match Component::instantiate(interface, &guid, logger) {
-            Ok(instance) => crate::boundary::adopt(instance),
-            Err((logger, refusal)) => {
-                logger.error(&format!("fmi2Instantiate: {refusal}"));
-                std::ptr::null_mut()
-            }
-        }
-    };
-    catch_unwind(instantiate).unwrap_or(std::ptr::null_mut())
-}
-
-/// `fmi2FreeInstance`, which also frees the FMU states the importer did not.
-/// A pointer that is no live instance is left alone.
-///
-/// # Safety
-/// `c` is any pointer; no other call on the same instance runs at the same time.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-    // SAFETY: as this function's contract says.
-    unsafe { crate::boundary::free::<Callback>(c) }
-}
-
-crate::boundary::instance_functions! {
-    instance: fmi2Component, status: fmi2Status, logger: Logger, call: Call;
-
-    /// `fmi2SetDebugLogging`: `categories` holds `nCategories` C strings.
-    fn fmi2SetDebugLogging(
-        loggingOn: fmi2Boolean,
-        nCategories: usize,
-        categories: *const fmi2String,
-    ) = SetDebugLogging
-        => |instance| set_debug_logging(instance, boolean(loggingOn), nCategories, categories);
-
-    // Initialisation, termination, reset
-
-    /// `fmi2SetupExperiment`.
-    fn fmi2SetupExperiment(
-        toleranceDefined: fmi2Boolean,
-        tolerance: fmi2Real,
-        startTime: fmi2Real,
-        stopTimeDefined: fmi2Boolean,
-        stopTime: fmi2Real,
-    ) = SetupExperiment => |instance| instance.setup_experiment(
-        boolean(toleranceDefined).then_some(tolerance),
-        startTime,
-        boolean(stopTimeDefined).then_some(stopTime),
-    );
-
-    /// `fmi2EnterInitializationMode`.
-    fn fmi2EnterInitializationMode() = EnterInitializationMode
-        => |instance| instance.enter_initialization_mode();
-
-    /// `fmi2ExitInitializationMode`.
-    fn fmi2ExitInitializationMode() = ExitInitializationMode
-        => |instance| instance.exit_initialization_mode();
-
-    /// `fmi2Terminate`.
-    fn fmi2Terminate() = Terminate => |instance| instance.terminate();
-
-    /// `fmi2Reset`.
-    fn fmi2Reset() = Reset => |instance| instance.reset();
-
-    // Getting and setting variable values
-
-    /// `fmi2GetReal`.
-    fn fmi2GetReal(vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) = GetReal
-        => |instance| instance.get_real(slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?);
-
-    /// `fmi2GetInteger`.
-    fn fmi2GetInteger(vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer)
-        = GetInteger
-        => |instance| instance.get_integer(slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?);
-
-    /// `fmi2GetBoolean`: this FMU has no Boolean variables.
-    fn fmi2GetBoolean(vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean)
-        = GetBoolean => |instance| {
-        slice_mut(value, nvr, "value")?;
-        instance.refuse_unknown_kind(slice(vr, nvr, "vr")?, Kind::Boolean)
-    };
-
-    /// `fmi2GetString`: this FMU has no String variables.
-    fn fmi2GetString(vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2String)
-        = GetString => |instance| {
-        slice_mut(value, nvr, "value")?;
-        instance.refuse_unknown_kind(slice(vr, nvr, "vr")?, Kind::String)
-    };
-
-    /// `fmi2SetReal`.
-    fn fmi2SetReal(vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) = SetReal
-        => |instance| instance.set_real(slice(vr, nvr, "vr")?, slice(value, nvr, "value")?);
+fmu_boundary::instance_functions! {
+    instance: fmi2Component, instance_type: Component, status: fmi2Status, call: Call;
 
     /// `fmi2SetInteger`. An unchanged discrete input in continuous-time mode
     /// is accepted (docs/fmu.md).
@@ -216,51 +45,6 @@ crate::boundary::instance_functions! {
             _ => false,
         }
         => |instance| instance.set_integer(slice(vr, nvr, "vr")?, slice(value, nvr, "value")?);
-
-    /// `fmi2SetBoolean`: this FMU has no Boolean variables.
-    fn fmi2SetBoolean(vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean)
-        = SetBoolean => |instance| {
-        slice(value, nvr, "value")?;
-        instance.refuse_unknown_kind(slice(vr, nvr, "vr")?, Kind::Boolean)
-    };
-
-    /// `fmi2SetString`: this FMU has no String variables.
-    fn fmi2SetString(vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2String)
-        = SetString => |instance| {
-        slice(value, nvr, "value")?;
-        instance.refuse_unknown_kind(slice(vr, nvr, "vr")?, Kind::String)
-    };
-
-    // FMU states: a handle is looked up among the instance's own, not read.
-
-    /// `fmi2GetFMUstate`: copies the instance into `*FMUstate`, reusing the
-    /// state already there.
-    fn fmi2GetFMUstate(FMUstate: *mut fmi2FMUstate) = GetFMUstate
-        => |instance| fmu_states::get(instance, FMUstate);
-
-    /// `fmi2SetFMUstate`: restores time, state, inputs, parameters and phase.
-    fn fmi2SetFMUstate(FMUstate: fmi2FMUstate) = SetFMUstate => |instance| instance.set_fmu_state(FMUstate);
-
-    /// `fmi2FreeFMUstate`: frees `*FMUstate` and sets it to null.
-    fn fmi2FreeFMUstate(FMUstate: *mut fmi2FMUstate) = FreeFMUstate
-        => |instance| fmu_states::free(instance, FMUstate);
-
-    /// `fmi2SerializedFMUstateSize`.
-    fn fmi2SerializedFMUstateSize(FMUstate: fmi2FMUstate, size: *mut usize) = SerializedFMUstateSize
-        => |instance| fmu_states::serialized_size(instance, FMUstate, size);
-
-    /// `fmi2SerializeFMUstate`.
-    fn fmi2SerializeFMUstate(FMUstate: fmi2FMUstate, serializedState: *mut fmi2Byte, size: usize)
-        = SerializeFMUstate
-        => |instance| fmu_states::serialize(instance, FMUstate, serializedState.cast(), size);
-
-    /// `fmi2DeSerializeFMUstate`: into the state at `*FMUstate`, or a new one.
-    fn fmi2DeSerializeFMUstate(
-        serializedState: *const fmi2Byte,
-        size: usize,
-        FMUstate: *mut fmi2FMUstate,
-    ) = DeSerializeFMUstate
-        => |instance| fmu_states::deserialize(instance, serializedState.cast(), size, FMUstate);
 
     // Derivatives
 
@@ -278,74 +62,6 @@ crate::boundary::instance_functions! {
         slice(dvKnown, nKnown, "dvKnown")?,
         slice_mut(dvUnknown, nUnknown, "dvUnknown")?,
     );
-
-    /// `fmi2SetRealInputDerivatives`: not supported (`canInterpolateInputs="false"`).
-    fn fmi2SetRealInputDerivatives(
-        _vr: *const fmi2ValueReference,
-        _nvr: usize,
-        _order: *const fmi2Integer,
-        _value: *const fmi2Real,
-    ) = SetRealInputDerivatives => |_instance| Err(Refusal::error(
-        "this FMU holds inputs constant over a step and cannot interpolate them \
-         (canInterpolateInputs=\"false\")",
-    ));
-
-    /// `fmi2GetRealOutputDerivatives`: not supported (`maxOutputDerivativeOrder="0"`).
-    fn fmi2GetRealOutputDerivatives(
-        _vr: *const fmi2ValueReference,
-        _nvr: usize,
-        _order: *const fmi2Integer,
-        _value: *mut fmi2Real,
-    ) = GetRealOutputDerivatives => |_instance| Err(Refusal::error(
-        "this FMU provides no output derivatives (maxOutputDerivativeOrder=\"0\")",
-    ));
-
-    // Co-Simulation: stepping and status
-
-    /// `fmi2DoStep`.
-    fn fmi2DoStep(
-        currentCommunicationPoint: fmi2Real,
-        communicationStepSize: fmi2Real,
-        _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
-    ) = DoStep => |instance| instance.do_step(currentCommunicationPoint, communicationStepSize);
-
-    /// `fmi2CancelStep`: there is never a pending step to cancel.
-    fn fmi2CancelStep() = CancelStep => |_instance| OK;
-
-    /// `fmi2GetStatus`: no step is ever pending, so no status kind applies.
-    fn fmi2GetStatus(s: fmi2StatusKind, _value: *mut fmi2Status) = GetStatus
-        => |_instance| not_available(s);
-
-    /// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime` is the FMU's time.
-    fn fmi2GetRealStatus(s: fmi2StatusKind, value: *mut fmi2Real) = GetRealStatus
-        => |instance| {
-        if s == fmi2LastSuccessfulTime {
-            write_out(value, instance.last_successful_time(), "value")?;
-            OK
-        } else {
-            not_available(s)
-        }
-    };
-
-    /// `fmi2GetIntegerStatus`: no integer status kind exists.
-    fn fmi2GetIntegerStatus(s: fmi2StatusKind, _value: *mut fmi2Integer) = GetIntegerStatus
-        => |_instance| not_available(s);
-
-    /// `fmi2GetBooleanStatus`: `fmi2Terminated` is always false (the model
-    /// never asks to stop).
-    fn fmi2GetBooleanStatus(s: fmi2StatusKind, value: *mut fmi2Boolean) = GetBooleanStatus
-        => |_instance| {
-        if s == fmi2Terminated {
-            write_out(value, fmi2False, "value")?;
-            OK
-        } else {
-            not_available(s)
-        }
-    };
-
-    /// `fmi2GetStringStatus`: `fmi2PendingStatus` applies only to pending steps.
-    fn fmi2GetStringStatus(s: fmi2StatusKind, _value: *mut fmi2String) = GetStringStatus
-        => |_instance| not_available(s);
 
     // Model Exchange
 
@@ -416,6 +132,7 @@ crate::boundary::instance_functions! {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fmi2Status::{fmi2Discard, fmi2Error, fmi2OK};
 
     fn instantiate(fmu_type: fmi2Type) -> fmi2Component {
         let functions = fmi2CallbackFunctions {
