@@ -33,8 +33,9 @@ Where docs/driver.md leaves a detail open this module decides it as follows
 - before the first step the monitoring outputs `s`, `e_lat`, `e_psi`,
   `v_target` are those of the inputs' values at ExitInitializationMode
   (`initialize(x, y, psi)`; the inputs' start values are 0), and the lap
-  counter starts from that projection (the lap count is 0 until a
-  projected `s` falls by more than half a lap from the previous one's).
+  counter starts from that projection (docs/driver.md: a projected `s`
+  that falls by more than half a lap from the previous one's counts a lap
+  more, one that rises by more than half a lap a lap less).
 """
 
 from __future__ import annotations
@@ -59,7 +60,7 @@ OUTPUTS = {"delta": 10, "phi": 11, "F_B": 12, "gear": 13,
 PARAMETERS = {
     "course": (100, 1),
     "v_ref": (101, 22.2222),
-    "a_y_max": (102, 4.5),
+    "a_y_max": (102, 3.5),
     "a_brake": (103, 4.0),
     "k_stanley": (104, 3.0),
     "k_soft": (105, 1.0),
@@ -489,8 +490,11 @@ class Driver:
         qy = y + p["l_f"] * math.sin(psi)
         proj = course.project(qx, qy)
         if course.closed:
-            if self.previous_s is not None and proj.s < self.previous_s - course.length / 2.0:
-                self.laps += 1
+            if self.previous_s is not None:
+                if proj.s < self.previous_s - course.length / 2.0:
+                    self.laps += 1
+                elif proj.s > self.previous_s + course.length / 2.0:
+                    self.laps -= 1  # driven back over the start
             self.previous_s = proj.s
             return self.laps * course.length + proj.s, proj
         return proj.s, proj
