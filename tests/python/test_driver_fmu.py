@@ -11,14 +11,19 @@ two versions give identical results.
 points the tests at another FMI 2.0 archive and `SINGLETRACK_DRIVER_FMU3` at
 another FMI 3.0 one (by default the one beside the FMI 2.0 archive).
 
-How close the FMU must come to the reference: on the closed track both
-compute the samples of the centre line exactly (each from its segment's
-closed form), so the outputs agree to rounding, 1e-12 relative. On the lane
-change the samples come from an arc length that each implementation
-integrates its own way (docs/driver.md: "on a grid in x fine enough that the
-sampled arc length has converged"): a sample's position may differ by what
-that convergence leaves, and the outputs by as much; LANE_CHANGE_TOLERANCE
-bounds it.
+How close the FMU must come to the reference, as a fraction of each
+output's range (`delta_max`, 1, `F_B_max`, the course's length, 1 m, pi,
+`v_ref`): on the closed track both compute the samples of the centre line
+exactly (each from its segment's closed form), so the outputs agree to
+rounding, except that the speed profile jumps from a curve's speed back to
+`v_ref` within one sample interval at a curve's exit, a slope of up to
+(22 - 10) m/s per 0.1 m, so the rounding of `s` over a lap (1e-13 m)
+shows in `v_target` and so in `F_B` at some 1e-11 of their range:
+TRACK_TOLERANCE. On the lane change the samples come from an arc length
+that each implementation integrates its own way (docs/driver.md: "on a
+grid in x fine enough that the sampled arc length has converged"): a
+sample's position may differ by what that convergence leaves, and the
+outputs by as much; LANE_CHANGE_TOLERANCE bounds it.
 """
 
 from __future__ import annotations
@@ -48,12 +53,24 @@ DRIVER_FMU3_NAME = "SingleTrackDriver-fmi3.fmu"
 #: docs/fmu.md's identity of the driver: FMI 2.0 guid = FMI 3.0 instantiationToken.
 TOKEN = "{70c49fe2-ed34-408d-b6b6-f508a488608c}"
 
-#: Agreement with the reference, |fmu - reference| / max(|reference|, 1):
-#: the closed track's samples are exact in both implementations.
-TRACK_TOLERANCE = 1e-12
+#: Agreement with the reference, |fmu - reference| / the output's range:
+#: the closed track's samples are exact in both implementations, but the
+#: speed profile is steep at a curve's exit (see the module's docstring).
+TRACK_TOLERANCE = 1e-11
 #: The lane change's samples rest on each implementation's own integration
 #: of the arc length (see the module's docstring).
 LANE_CHANGE_TOLERANCE = 1e-8
+
+
+def output_ranges(p: dict) -> dict:
+    """The scale of each real output, against which a difference is measured."""
+    length = ref.track_length(p) if p["course"] == ref.TRACK else ref.Course(p).length
+    return {"delta": p["delta_max"], "phi": 1.0, "F_B": p["F_B_max"], "s": length,
+            "e_lat": 1.0, "e_psi": math.pi, "v_target": p["v_ref"]}
+
+
+def tolerance_of(p: dict) -> float:
+    return TRACK_TOLERANCE if p["course"] == ref.TRACK else LANE_CHANGE_TOLERANCE
 
 #: docs/driver.md "Variables": the units of the inputs, outputs and parameters.
 UNITS = {
@@ -68,6 +85,8 @@ UNITS = {
     "R_1": "m", "R_2": "m", "R_3": "m", "R_4": "m", "L_1": "m", "L_2": "m",
 }
 REAL_OUTPUTS = ("delta", "phi", "F_B", "s", "e_lat", "e_psi", "v_target")
+#: The Integer variables.
+INTEGERS = ("gear", *ref.INTEGER_PARAMETERS)
 
 
 # --- The two archives --------------------------------------------------------------
@@ -129,19 +148,29 @@ class DriverInstance:
         self.vr = {name: v.valueReference for name, v in archive.variables.items()}
         self.time = 0.0
 
-    def set(self, values: dict):
-        reals = {n: v for n, v in values.items() if n not in ("course", "gear_start", "gear")}
-        integers = {n: v for n, v in values.items() if n in ("course", "gear_start")}
+    def _accessors(self, integer: bool):
+        """The getter and setter of Reals or of Integers, of this version."""
+        fmu = self.fmu
         if self.archive.is_fmi3:
-            if reals:
-                self.fmu.setFloat64([self.vr[n] for n in reals], [float(v) for v in reals.values()])
-            if integers:
-                self.fmu.setInt32([self.vr[n] for n in integers], [int(v) for v in integers.values()])
-        else:
-            if reals:
-                self.fmu.setReal([self.vr[n] for n in reals], [float(v) for v in reals.values()])
-            if integers:
-                self.fmu.setInteger([self.vr[n] for n in integers], [int(v) for v in integers.values()])
+            return (fmu.getInt32, fmu.setInt32) if integer else (fmu.getFloat64, fmu.setFloat64)
+        return (fmu.getInteger, fmu.setInteger) if integer else (fmu.getReal, fmu.setReal)
+
+    def set(self, values: dict):
+        for integer in (False, True):
+            chosen = {n: v for n, v in values.items() if (n in INTEGERS) == integer}
+            if chosen:
+                cast = int if integer else float
+                self._accessors(integer)[1]([self.vr[n] for n in chosen],
+                                            [cast(v) for v in chosen.values()])
+
+    def get(self, names) -> dict:
+        values = {}
+        for integer in (False, True):
+            chosen = [n for n in names if (n in INTEGERS) == integer]
+            if chosen:
+                got = self._accessors(integer)[0]([self.vr[n] for n in chosen])
+                values.update(zip(chosen, got))
+        return values
 
     def enter_initialization(self, values: dict):
         if self.archive.is_fmi3:
@@ -157,19 +186,6 @@ class DriverInstance:
         self.enter_initialization({**parameters, **inputs})
         self.fmu.exitInitializationMode()
         return self.outputs()
-
-    def get(self, names) -> list:
-        reals = [n for n in names if n not in ("course", "gear_start", "gear")]
-        ints = [n for n in names if n in ("course", "gear_start", "gear")]
-        if self.archive.is_fmi3:
-            values = dict(zip(reals, self.fmu.getFloat64([self.vr[n] for n in reals]))) if reals else {}
-            if ints:
-                values.update(zip(ints, self.fmu.getInt32([self.vr[n] for n in ints])))
-        else:
-            values = dict(zip(reals, self.fmu.getReal([self.vr[n] for n in reals]))) if reals else {}
-            if ints:
-                values.update(zip(ints, self.fmu.getInteger([self.vr[n] for n in ints])))
-        return values
 
     def outputs(self) -> dict:
         return self.get([*REAL_OUTPUTS, "gear"])
@@ -301,15 +317,16 @@ def run_reference(p: dict, script) -> list[dict]:
     return rows
 
 
-def worst_difference(fmu_rows, ref_rows) -> tuple[float, str, int]:
-    """The largest |fmu - reference| / max(|reference|, 1) over the real
-    outputs and the step where it is; the gears must be equal."""
+def worst_difference(fmu_rows, ref_rows, p: dict) -> tuple[float, str, int]:
+    """The largest |fmu - reference| / range over the real outputs and the
+    step where it is; the gears must be equal."""
+    ranges = output_ranges(p)
     worst = (0.0, "", -1)
     for k, (got, want) in enumerate(zip(fmu_rows, ref_rows, strict=True)):
         assert got["gear"] == want["gear"], (
             f"gear {got['gear']} after step {k}, the reference's is {want['gear']}")
         for name in REAL_OUTPUTS:
-            error = abs(got[name] - want[name]) / max(abs(want[name]), 1.0)
+            error = abs(got[name] - want[name]) / ranges[name]
             if not error <= worst[0]:
                 worst = (error, name, k)
     return worst
@@ -339,10 +356,12 @@ def test_identity_and_interface_are_docs_driver_md(driver):
     assert md.coSimulation.canGetAndSetFMUstate
     assert md.coSimulation.canSerializeFMUstate
     expected = {**ref.INPUTS, **ref.OUTPUTS, **{n: vr for n, (vr, _) in ref.PARAMETERS.items()}}
-    got = {name: v.valueReference for name, v in driver.variables.items()}
+    # FMI 3.0's independent variable, the time, is no variable of the driver's.
+    variables = {name: v for name, v in driver.variables.items() if v.causality != "independent"}
+    got = {name: v.valueReference for name, v in variables.items()}
     assert got == expected
     integer = "Int32" if driver.is_fmi3 else "Integer"
-    for name, v in driver.variables.items():
+    for name, v in variables.items():
         causality = ("input" if name in ref.INPUTS else "output" if name in ref.OUTPUTS
                      else "parameter")
         assert v.causality == causality, name
@@ -370,10 +389,11 @@ def test_outputs_are_the_reference_s_over_scripted_inputs(driver, label, paramet
     script = script_for(p)
     expected = run_reference(p, script)
     got = run_fmu(driver, p, script)
-    error, name, step = worst_difference(got, expected)
-    tolerance = TRACK_TOLERANCE if p["course"] == ref.TRACK else LANE_CHANGE_TOLERANCE
-    report(f"driver FMI {driver.version} vs driver_reference, {label}: worst relative "
-           f"difference {error:.1e} ({name}, step {step}) over {len(script)} steps, bound {tolerance:.0e}")
+    error, name, step = worst_difference(got, expected, p)
+    tolerance = tolerance_of(p)
+    report(f"driver FMI {driver.version} vs driver_reference, {label}: worst difference "
+           f"{error:.1e} of the range ({name}, step {step}) over {len(script)} steps, "
+           f"bound {tolerance:.0e}")
     assert error <= tolerance, f"{name} after step {step}: {got[step][name]} vs {expected[step][name]}"
     # The script does what it is for: shifts both ways, saturates the PI, and
     # (the track) counts a lap.
@@ -411,7 +431,7 @@ def test_every_parameter_is_settable_through_fmpy_s_start_values(driver, name):
     value = CHANGED[name]
     course = value if name == "course" else (
         ref.TRACK if name.startswith(("R_", "L_", "a_")) else ref.LANE_CHANGE)
-    p = ref.parameters(course=course, **{name: value})
+    p = ref.parameters(**{"course": course, name: value})
     point = OPERATING_POINTS[course]
     result = fmpy.simulate_fmu(
         driver.unzipdir, model_description=driver.model_description, start_time=0.0,
@@ -422,12 +442,11 @@ def test_every_parameter_is_settable_through_fmpy_s_start_values(driver, name):
     rows = [reference.initialize(point["x"], point["y"], point["psi"])]
     # fmpy steps from k * 0.01 to (k + 1) * 0.01: h is their difference.
     rows += [reference.step((k + 1) * 0.01 - k * 0.01, **point) for k in range(len(result) - 1)]
-    tolerance = TRACK_TOLERANCE if course == ref.TRACK else LANE_CHANGE_TOLERANCE
-    for k, row in enumerate(rows):
-        assert result["gear"][k] == row["gear"], k
-        for output in REAL_OUTPUTS:
-            assert abs(result[output][k] - row[output]) <= tolerance * max(abs(row[output]), 1.0), (
-                f"{output} at step {k}: {result[output][k]} vs {row[output]}")
+    fmu_rows = [{output: result[output][k] for output in (*REAL_OUTPUTS, "gear")}
+                for k in range(len(result))]
+    error, output, step = worst_difference(fmu_rows, rows, p)
+    assert error <= tolerance_of(p), (
+        f"{output} at step {step}: {fmu_rows[step][output]} vs {rows[step][output]}")
 
 
 def out_of_range_values(variable):
