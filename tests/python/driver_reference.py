@@ -180,14 +180,26 @@ _GL_NODES = (_GL_NODES + 1.0) / 2.0
 _GL_WEIGHTS = _GL_WEIGHTS / 2.0
 
 
-def _arc_length(x0: float, x1: float, p: dict) -> float:
-    """The arc length of the centre line from x0 to x1, on one smooth piece
-    (Gauss-Legendre, exact to rounding on intervals of a few cm)."""
-    total = 0.0
-    for node, weight in zip(_GL_NODES, _GL_WEIGHTS):
-        fp = lane_change_centre_line(x0 + node * (x1 - x0), p)[1]
-        total += weight * math.sqrt(1.0 + fp * fp)
-    return total * (x1 - x0)
+def _slope(x: np.ndarray, p: dict) -> np.ndarray:
+    """f'(x) of the lane change's centre line, for an array of x."""
+    first, second = _transitions(p)
+    x0 = np.where(x < 57.5, first[0], second[0])
+    x1 = np.where(x < 57.5, first[1], second[1])
+    y0 = np.where(x < 57.5, first[2], second[2])
+    y1 = np.where(x < 57.5, first[3], second[3])
+    c = (x - x0) / (x1 - x0)
+    inside = (c > 0.0) & (c < 1.0)
+    slope = (y1 - y0) / 2.0 * (np.pi / (x1 - x0)) * np.sin(np.pi * c)
+    return np.where(inside, slope, 0.0)
+
+
+def _arc_lengths(a: np.ndarray, b: np.ndarray, p: dict) -> np.ndarray:
+    """The arc length of the centre line from each a to each b, on one
+    smooth piece each (8-point Gauss-Legendre, exact to rounding on
+    intervals of a few cm)."""
+    x = a[:, None] + _GL_NODES[None, :] * (b - a)[:, None]
+    fp = _slope(x, p)
+    return (np.sqrt(1.0 + fp * fp) @ _GL_WEIGHTS) * (b - a)
 
 
 def _lane_change_samples(p: dict, ds: float = DS) -> dict:
@@ -207,33 +219,26 @@ def _lane_change_samples(p: dict, ds: float = DS) -> dict:
         n = max(1, math.ceil((b - a) / 0.01))
         grid.extend(a + (b - a) * i / n for i in range(1, n))
         grid.append(b)
-    cumulative = [0.0]
-    for a, b in zip(grid, grid[1:]):
-        cumulative.append(cumulative[-1] + _arc_length(a, b, p))
-    length = cumulative[-1]
-    targets = _sample_positions(length, ds)
-    xs = []
-    j = 0
-    for s in targets:
-        while j + 2 < len(grid) and cumulative[j + 1] < s:
-            j += 1
-        a, b = grid[j], grid[j + 1]
-        s_a = cumulative[j]
-        # Newton on s(x) = s, started by linear interpolation in the interval.
-        x = a + (b - a) * clamp((s - s_a) / (cumulative[j + 1] - s_a), 0.0, 1.0)
-        for _ in range(30):
-            fp = lane_change_centre_line(x, p)[1]
-            step = (s_a + _arc_length(a, x, p) - s) / math.sqrt(1.0 + fp * fp)
-            x -= step
-            if abs(step) < 1e-15:
-                break
-        xs.append(x)
-    xs[0], xs[-1] = x_start, x_end
+    grid = np.array(grid)
+    cumulative = np.concatenate(([0.0], np.cumsum(_arc_lengths(grid[:-1], grid[1:], p))))
+    length = float(cumulative[-1])
+    targets = np.array(_sample_positions(length, ds))
+    j = np.clip(np.searchsorted(cumulative, targets, side="left") - 1, 0, len(grid) - 2)
+    a, b, s_a = grid[j], grid[j + 1], cumulative[j]
+    # Newton on s(x) = s, started by linear interpolation in the interval.
+    x = a + (b - a) * np.clip((targets - s_a) / (cumulative[j + 1] - s_a), 0.0, 1.0)
+    for _ in range(30):
+        fp = _slope(x, p)
+        step = (s_a + _arc_lengths(a, x, p) - targets) / np.sqrt(1.0 + fp * fp)
+        x = x - step
+        if np.max(np.abs(step)) < 1e-13:
+            break
+    x[0], x[-1] = x_start, x_end
     columns = {"s": [], "x": [], "y": [], "theta": [], "kappa": []}
-    for s, x in zip(targets, xs):
-        f, fp, fpp = lane_change_centre_line(x, p)
+    for s, xi in zip(targets, x):
+        f, fp, fpp = lane_change_centre_line(float(xi), p)
         theta, kappa = _heading_curvature(fp, fpp)
-        for key, value in zip(columns, (s, x, f, theta, kappa)):
+        for key, value in zip(columns, (float(s), float(xi), f, theta, kappa)):
             columns[key].append(value)
     return {key: np.array(value) for key, value in columns.items()}
 
