@@ -149,7 +149,7 @@ def ssp(request, tmp_path_factory) -> tuple[str, Ssp]:
     return name, Ssp(path, tmp_path_factory.mktemp(f"ssp_{name}"))
 
 
-def ssp_schema(tmp_path_factory=None) -> etree.XMLSchema:
+def ssp_schema() -> etree.XMLSchema:
     """The SSP 1.0 schemas of fmpy, joined so that an inline ssv:ParameterSet
     (which the SSD's schema admits as lax xs:any content) is checked too."""
     folder = pathlib.Path(fmpy.__file__).parent / "ssp" / "schema"
