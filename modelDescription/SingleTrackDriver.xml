@@ -111,7 +111,7 @@
       <Real declaredType="Velocity" start="22.2222" min="0" max="100"/>
     </ScalarVariable>
     <ScalarVariable name="a_y_max" valueReference="102" causality="parameter" variability="fixed" description="Lateral acceleration of the closed track's speed profile: v = sqrt(a_y_max/|kappa|) in a curve">
-      <Real declaredType="Acceleration" start="4.5" min="0.1" max="20"/>
+      <Real declaredType="Acceleration" start="3.5" min="0.1" max="20"/>
     </ScalarVariable>
     <ScalarVariable name="a_brake" valueReference="103" causality="parameter" variability="fixed" description="Deceleration of the speed profile before a curve">
       <Real declaredType="Acceleration" start="4" min="0.1" max="20"/>
