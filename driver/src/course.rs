@@ -695,13 +695,14 @@ mod tests {
         assert!((p.e + 0.5).abs() < 1e-12);
     }
 
-    /// docs/driver.md, "Target speed": in R_1 the speed of 4.5 m/s2, sqrt(135)
-    /// m/s, and before it braking at 4 m/s2 from 22.2222 m/s, which takes
-    /// (22.2222^2 - 135) / 8 = 44.85 m.
+    /// docs/driver.md, "Target speed": with a_y_max = 4.5 m/s2, in R_1 the
+    /// speed sqrt(135) m/s, and before it braking at 4 m/s2 from 22.2222 m/s,
+    /// which takes (22.2222^2 - 135) / 8 = 44.85 m.
     #[test]
     fn the_speed_profile_brakes_before_r_1() {
         let course = Course::of(&Parameters {
             course: 2,
+            a_y_max: 4.5,
             ..Parameters::default()
         })
         .unwrap();

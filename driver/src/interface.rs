@@ -164,7 +164,7 @@ mod tests {
         );
         let p = Parameters::default();
         assert_eq!((p.course, p.gear_start), (1, 4));
-        assert_eq!((p.v_ref, p.a_y_max, p.a_brake), (22.2222, 4.5, 4.0));
+        assert_eq!((p.v_ref, p.a_y_max, p.a_brake), (22.2222, 3.5, 4.0));
         assert_eq!((p.k_stanley, p.k_soft, p.t_preview), (3.0, 1.0, 0.15));
         assert_eq!(
             (p.steering_rate, p.delta_max, p.kp, p.ki),
