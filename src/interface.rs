@@ -12,7 +12,7 @@ use crate::model::{Inputs, Outputs, Parameters, State, TyreModel};
 
 /// The type of a variable, which each FMI face names in its standard's
 /// words, and a value reference: the same for every FMU of the workspace.
-pub use fmu_boundary::{Kind, ValueReference};
+pub use fmu_boundary::{Described, Kind, ValueReference};
 
 /// The causality of a variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -85,23 +85,34 @@ impl Variable {
     pub fn index(&self) -> usize {
         usize::from(POSITIONS[self.value_reference as usize])
     }
+}
 
-    /// Whether a value lies within `[min, max]`.
-    pub fn contains(&self, value: f64) -> bool {
-        self.min.is_none_or(|min| value >= min) && self.max.is_none_or(|max| value <= max)
+/// What the boundary's admission of values needs of a variable: its range
+/// and whether it is an input (the range methods `contains`, `clamp` and
+/// `range_text` come with it).
+impl Described for Variable {
+    fn find(vr: ValueReference) -> Option<&'static Variable> {
+        Variable::find(vr)
     }
 
-    /// The value moved into `[min, max]`.
-    pub fn clamp(&self, value: f64) -> f64 {
-        let value = self.min.map_or(value, |min| value.max(min));
-        self.max.map_or(value, |max| value.min(max))
+    fn name(&self) -> &'static str {
+        self.name
     }
 
-    /// The range as text for messages, e.g. `[-0.5, 0.5]` or `[1, inf)`.
-    pub fn range_text(&self) -> String {
-        let min = self.min.map_or("(-inf".to_owned(), |m| format!("[{m}"));
-        let max = self.max.map_or("inf)".to_owned(), |m| format!("{m}]"));
-        format!("{min}, {max}")
+    fn kind(&self) -> Kind {
+        self.kind
+    }
+
+    fn min(&self) -> Option<f64> {
+        self.min
+    }
+
+    fn max(&self) -> Option<f64> {
+        self.max
+    }
+
+    fn is_input(&self) -> bool {
+        self.causality == Causality::Input
     }
 }
 

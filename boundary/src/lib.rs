@@ -7,7 +7,11 @@
 //! - [`phase`]: the interface it was made for and the phase of its life;
 //! - [`status`]: what a call on it gives back, a success or a refusal;
 //! - [`log`]: how it talks to the importer, through a logger the face gives;
-//! - [`variable`]: the types of variables and their value references;
+//! - [`variable`]: the types of variables and their value references, the
+//!   [`Described`] trait an FMU's variables implement, and the admission of
+//!   the values an importer gives against their ranges;
+//! - [`step`]: the checks of a Co-Simulation step's communication point and
+//!   size;
 //! - [`hosted`]: the [`Hosted`] trait an FMU's instance implements so that
 //!   the functions below can look it up, guard it and free it.
 //!
@@ -51,6 +55,7 @@ pub mod phase;
 pub mod pointers;
 pub mod serialized;
 pub mod status;
+pub mod step;
 pub mod variable;
 
 pub use fmu_states::{FmuStates, Handle};
@@ -59,4 +64,4 @@ pub use hosted::Hosted;
 pub use log::{Function, Log, LogKind};
 pub use phase::{InterfaceKind, Phase};
 pub use status::{Outcome, Refusal, Severity, Success};
-pub use variable::{Kind, ValueReference};
+pub use variable::{Described, Kind, ValueReference};

@@ -9,6 +9,8 @@
 use std::fmt::Display;
 
 use fmu_boundary::FmuStates;
+use fmu_boundary::step::step_end;
+use fmu_boundary::variable::{self, Stored};
 
 use crate::core::{Function, InterfaceKind, Log, Outcome, Phase, Refusal, Success};
 use crate::interface::{
@@ -79,12 +81,6 @@ pub struct Instance<L> {
     pub(super) current: FmuState,
     /// The FMU states handed out to the importer and not yet freed.
     pub(super) states: FmuStates<FmuState>,
-}
-
-/// How a value given for a variable will be stored.
-enum Stored {
-    AsGiven,
-    Clamped(f64),
 }
 
 impl<L: Log> Instance<L> {
@@ -376,22 +372,7 @@ impl<L: Log> Instance<L> {
     /// gives no variable of (FMI 3.0's `Float32`, `Binary`, `Clock`, ...):
     /// only an empty request succeeds.
     pub fn refuse_type(&self, vrs: &[ValueReference], type_name: &str) -> Outcome {
-        match vrs.first() {
-            None => OK,
-            Some(&vr) => {
-                let variable = Variable::find(vr)
-                    .ok_or_else(|| format!("value reference {vr} is not a variable of this FMU"))?;
-                refuse(format!(
-                    "{} (value reference {vr}) is {}, not {}; this FMU has no {type_name} variables; \
-                     use {}/{}",
-                    variable.name,
-                    with_article(self.logger.type_name(variable.kind)),
-                    with_article(type_name),
-                    self.logger.function_name(Function::Get(variable.kind)),
-                    self.logger.function_name(Function::Set(variable.kind))
-                ))
-            }
-        }
+        variable::refuse_type::<Variable>(&self.logger, vrs, type_name)
     }
 
     /// A Co-Simulation step: integrates from the FMU's time to
@@ -401,28 +382,15 @@ impl<L: Log> Instance<L> {
         current_communication_point: f64,
         communication_step_size: f64,
     ) -> Outcome {
-        let (t, h) = (current_communication_point, communication_step_size);
-        if !(h.is_finite() && h > 0.0) {
-            return refuse(format!(
-                "communicationStepSize = {h} must be a positive finite number"
-            ));
-        }
         let time = self.current.simulation.time;
-        if !t.is_finite() || (t - time).abs() > communication_point_tolerance(time, h) {
-            return refuse(format!(
-                "currentCommunicationPoint = {t} is not the FMU's time {time}; \
-                 each step must start where the previous one ended"
-            ));
-        }
-        let t_end = t + h;
-        if let Some(stop) = self.current.experiment.stop_time
-            && t_end > stop + communication_point_tolerance(stop, h)
-        {
-            return refuse(format!(
-                "the step would end at t = {t_end}, after the stopTime {stop} given to {}",
-                self.logger.function_name(Function::SetupExperiment)
-            ));
-        }
+        let h = communication_step_size;
+        let t_end = step_end(
+            &self.logger,
+            time,
+            self.current.experiment.stop_time,
+            current_communication_point,
+            h,
+        )?;
         let tolerance = self.current.experiment.tolerance;
         let logger = &self.logger;
         let advanced = self
@@ -522,20 +490,7 @@ impl<L: Log> Instance<L> {
 
     /// The variable behind `vr`, if it is of the FMI type `kind`.
     fn variable_of_kind(&self, vr: ValueReference, kind: Kind) -> Outcome<&'static Variable> {
-        let variable = Variable::find(vr)
-            .ok_or_else(|| format!("value reference {vr} is not a variable of this FMU"))?;
-        if variable.kind != kind {
-            let name = |kind| self.logger.type_name(kind);
-            return refuse(format!(
-                "{} (value reference {vr}) is {}, not {}; use {}/{}",
-                variable.name,
-                with_article(name(variable.kind)),
-                with_article(name(kind)),
-                self.logger.function_name(Function::Get(variable.kind)),
-                self.logger.function_name(Function::Set(variable.kind))
-            ));
-        }
-        Ok(variable)
+        variable::of_kind(&self.logger, vr, kind)
     }
 
     /// Whether `value` may be stored in `variable`, and how.
@@ -544,50 +499,20 @@ impl<L: Log> Instance<L> {
             .current
             .simulation
             .variables
-            .real(variable.value_reference)
-            .unwrap_or(f64::NAN);
-        if !value.is_finite() {
-            return refuse(format!(
-                "{} = {value} is not a finite number; the value stays {current}",
-                variable.name
-            ));
-        }
-        if variable.contains(value) {
-            Ok(Stored::AsGiven)
-        } else if variable.causality == Causality::Input {
-            Ok(Stored::Clamped(variable.clamp(value)))
-        } else {
-            refuse(format!(
-                "{} = {value} is outside its range {}; the value stays {current}",
-                variable.name,
-                variable.range_text()
-            ))
-        }
+            .real(variable.value_reference);
+        variable::admit_real(variable, value, current.unwrap_or(f64::NAN))
     }
 
     /// The value to store for `value` in an Integer variable. A parameter's
     /// range is the set of its codes (the `interface` tests check that every
     /// value in it is stored), so refusing what lies outside it suffices.
     fn admit_integer(&self, variable: &Variable, value: i32) -> Outcome<i32> {
-        let value_f64 = f64::from(value);
-        if variable.contains(value_f64) {
-            Ok(value)
-        } else if variable.causality == Causality::Input {
-            // The range of an Integer is made of integers, so the clamped value is one.
-            Ok(variable.clamp(value_f64) as i32)
-        } else {
-            let current = self
-                .current
-                .simulation
-                .variables
-                .integer(variable.value_reference)
-                .map_or("unset".to_owned(), |current| current.to_string());
-            refuse(format!(
-                "{} = {value} is outside its range {}; the value stays {current}",
-                variable.name,
-                variable.range_text()
-            ))
-        }
+        let current = self
+            .current
+            .simulation
+            .variables
+            .integer(variable.value_reference);
+        variable::admit_integer(variable, value, current)
     }
 
     /// Logs that an input was clamped, once per variable and run (until a reset or a restored FMU state).
@@ -597,29 +522,10 @@ impl<L: Log> Instance<L> {
         let logged = &mut self.current.clamp_logged[variable.index()];
         if !*logged {
             *logged = true;
-            self.logger.warning(&format!(
-                "{} = {given} is outside its range {}; using {stored} (further clamping of {} is not logged again)",
-                variable.name,
-                variable.range_text(),
-                variable.name
-            ));
+            self.logger
+                .warning(&variable::clamped_warning(variable, given, stored));
         }
     }
-}
-
-fn with_article(word: &str) -> String {
-    let article = if word.starts_with(['A', 'E', 'I', 'O', 'U']) {
-        "an"
-    } else {
-        "a"
-    };
-    format!("{article} {word}")
-}
-
-/// How far a communication point may lie from the FMU's time and still be the
-/// same point: importers accumulate round-off when they add up step sizes.
-fn communication_point_tolerance(time: f64, step: f64) -> f64 {
-    1e-6 * step + 64.0 * f64::EPSILON * time.abs().max(1.0)
 }
 
 #[cfg(test)]

@@ -23,7 +23,7 @@ use fmu_boundary::serialized::{Frame, Reader};
 
 use crate::core::instance::{Experiment, FmuState, Instance, MIN_TOLERANCE, OK};
 use crate::core::{Handle, Log, Outcome, Phase, Refusal};
-use crate::interface::{GUID, Kind, Role, VARIABLES, Variables};
+use crate::interface::{Described, GUID, Kind, Role, VARIABLES, Variables};
 use crate::model::{Heading, Motion};
 
 /// The frame of this FMU's serialized states.

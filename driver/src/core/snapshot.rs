@@ -25,7 +25,7 @@ use fmu_boundary::serialized::{Frame, Reader};
 use crate::controller;
 use crate::core::instance::{Experiment, FmuState, Instance, OK};
 use crate::core::{Handle, Log, Outcome, Phase, Refusal};
-use crate::interface::{Causality, GUID, Kind, Outputs, VARIABLES, Variable, Variables};
+use crate::interface::{Causality, Described, GUID, Kind, Outputs, VARIABLES, Variable, Variables};
 
 /// The FMU states one instance has handed out and not yet freed.
 pub type FmuStates = fmu_boundary::fmu_states::FmuStates<FmuState>;
