@@ -10,6 +10,8 @@
 //! - [`variable`]: the types of variables and their value references, the
 //!   [`Described`] trait an FMU's variables implement, and the admission of
 //!   the values an importer gives against their ranges;
+//! - `recording` (feature `recording-logger`): a logger that records every
+//!   message, for the unit tests of the FMUs' cores;
 //! - [`step`]: the checks of a Co-Simulation step's communication point and
 //!   size;
 //! - [`hosted`]: the [`Hosted`] trait an FMU's instance implements so that
@@ -53,6 +55,8 @@ pub mod log;
 pub mod logging;
 pub mod phase;
 pub mod pointers;
+#[cfg(feature = "recording-logger")]
+pub mod recording;
 pub mod serialized;
 pub mod status;
 pub mod step;

@@ -756,7 +756,7 @@ mod tests {
         assert!(
             refusal
                 .message()
-                .contains("gear (value reference 5) is an Int32, not a Float64; use Get(Integer)"),
+                .contains("gear (value reference 5) is an Int32, not a Float64; use GetInt32"),
             "{refusal}"
         );
         assert!(instance.get_real(&[999_999], &mut [0.0]).is_err());
