@@ -27,7 +27,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use model_description::codegen::{
-    capitalised, is_identifier, markdown_text, option_f64, positions_table, rust_f64,
+    is_identifier, markdown_text, option_f64, rust_f64, variables_table,
 };
 use model_description::{ANNOTATION_TOOL, ModelDescription, ScalarVariable, SimpleType};
 
@@ -485,14 +485,6 @@ fn role(variable: &ScalarVariable) -> &'static str {
     }
 }
 
-/// The Rust name of a variable: its own, or `der_x` for `der(x)`.
-fn identifier(name: &str) -> String {
-    match name.strip_prefix("der(").and_then(|n| n.strip_suffix(')')) {
-        Some(state) => format!("der_{state}"),
-        None => name.to_owned(),
-    }
-}
-
 /// The field of the time derivative of the state that holds the variable `der(x)`.
 fn state_of_derivative(name: &str) -> &str {
     name.strip_prefix("der(")
@@ -585,55 +577,12 @@ pub const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {{ start_tim
     );
     let w = &mut out;
 
-    writeln!(w, "/// Value references, named like the variables.").unwrap();
-    writeln!(
-        w,
-        "#[allow(non_upper_case_globals, dead_code)]\npub mod vr {{"
-    )
-    .unwrap();
-    for v in &variables {
-        writeln!(w, "    /// `{}`", v.name).unwrap();
-        writeln!(
-            w,
-            "    pub const {}: u32 = {};",
-            identifier(&v.name),
-            v.value_reference
+    w.push_str(&variables_table(md, &variables, |v| {
+        (
+            format!(", role: Role::{}", role(v)),
+            format!(", nominal: {}", nominal(md, v)),
         )
-        .unwrap();
-    }
-    writeln!(w, "}}\n").unwrap();
-
-    writeln!(
-        w,
-        "/// Every variable of the model description, sorted by value reference."
-    )
-    .unwrap();
-    writeln!(
-        w,
-        "pub static VARIABLES: [Variable; {}] = [",
-        variables.len()
-    )
-    .unwrap();
-    for v in &variables {
-        let attributes = md.effective_attributes(v);
-        writeln!(
-            w,
-            "    Variable {{ name: {:?}, value_reference: {}, kind: Kind::{}, causality: Causality::{}, variability: Variability::{}, role: Role::{}, start: {}, min: {}, max: {}, nominal: {} }},",
-            v.name,
-            v.value_reference,
-            v.kind,
-            capitalised(&v.causality),
-            capitalised(&v.variability),
-            role(v),
-            option_f64(v.start_number()),
-            option_f64(attributes.min_number()),
-            option_f64(attributes.max_number()),
-            nominal(md, v),
-        )
-        .unwrap();
-    }
-    writeln!(w, "];\n").unwrap();
-    w.push_str(&positions_table(&variables));
+    }));
 
     generate_start_values(w, &variables);
     generate_accessors(w, &variables);

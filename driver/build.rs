@@ -19,7 +19,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use model_description::codegen::{
-    capitalised, is_identifier, markdown_text, option_f64, positions_table, rust_f64,
+    is_identifier, markdown_text, option_f64, rust_f64, variables_table,
 };
 use model_description::{ModelDescription, ScalarVariable};
 
@@ -257,47 +257,9 @@ pub const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {{ start_tim
         step = rust_f64(experiment("stepSize").expect("checked")),
     );
     let w = &mut out;
-    writeln!(w, "/// Value references, named like the variables.").unwrap();
-    writeln!(
-        w,
-        "#[allow(non_upper_case_globals, dead_code)]\npub mod vr {{"
-    )
-    .unwrap();
-    for v in &variables {
-        writeln!(w, "    /// `{}`", v.name).unwrap();
-        writeln!(w, "    pub const {}: u32 = {};", v.name, v.value_reference).unwrap();
-    }
-    writeln!(w, "}}\n").unwrap();
-
-    writeln!(
-        w,
-        "/// Every variable of the model description, sorted by value reference."
-    )
-    .unwrap();
-    writeln!(
-        w,
-        "pub static VARIABLES: [Variable; {}] = [",
-        variables.len()
-    )
-    .unwrap();
-    for v in &variables {
-        let attributes = md.effective_attributes(v);
-        writeln!(
-            w,
-            "    Variable {{ name: {:?}, value_reference: {}, kind: Kind::{}, causality: Causality::{}, variability: Variability::{}, start: {}, min: {}, max: {} }},",
-            v.name,
-            v.value_reference,
-            v.kind,
-            capitalised(&v.causality),
-            capitalised(&v.variability),
-            option_f64(v.start_number()),
-            option_f64(attributes.min_number()),
-            option_f64(attributes.max_number()),
-        )
-        .unwrap();
-    }
-    writeln!(w, "];\n").unwrap();
-    w.push_str(&positions_table(&variables));
+    w.push_str(&variables_table(md, &variables, |_| {
+        (String::new(), String::new())
+    }));
 
     for (name, causality, doc) in STRUCTS {
         let fields: Vec<&ScalarVariable> = md

@@ -112,6 +112,72 @@ pub fn markdown_text(text: &str) -> String {
     out
 }
 
+/// The value-reference constants and the table of variables every FMU's
+/// interface is generated with: the module `vr`, a constant named like each
+/// variable (`der_x` for `der(x)`), and `VARIABLES`, one `Variable` per
+/// variable sorted by value reference, with its name, value reference,
+/// kind, causality and variability, then the fields `own(v).0` (the FMU's
+/// own, each written `, name: value`), its start, min and max, then the
+/// fields `own(v).1`; last the [`positions_table`].
+pub fn variables_table(
+    md: &ModelDescription,
+    variables: &[&ScalarVariable],
+    own: impl Fn(&ScalarVariable) -> (String, String),
+) -> String {
+    let mut out = String::new();
+    let w = &mut out;
+    writeln!(w, "/// Value references, named like the variables.").unwrap();
+    writeln!(
+        w,
+        "#[allow(non_upper_case_globals, dead_code)]\npub mod vr {{"
+    )
+    .unwrap();
+    for v in variables {
+        let name = match v
+            .name
+            .strip_prefix("der(")
+            .and_then(|n| n.strip_suffix(')'))
+        {
+            Some(state) => format!("der_{state}"),
+            None => v.name.clone(),
+        };
+        writeln!(w, "    /// `{}`", v.name).unwrap();
+        writeln!(w, "    pub const {name}: u32 = {};", v.value_reference).unwrap();
+    }
+    writeln!(w, "}}\n").unwrap();
+    writeln!(
+        w,
+        "/// Every variable of the model description, sorted by value reference."
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "pub static VARIABLES: [Variable; {}] = [",
+        variables.len()
+    )
+    .unwrap();
+    for v in variables {
+        let attributes = md.effective_attributes(v);
+        let (before_start, after_max) = own(v);
+        writeln!(
+            w,
+            "    Variable {{ name: {:?}, value_reference: {}, kind: Kind::{}, causality: Causality::{}, variability: Variability::{}{before_start}, start: {}, min: {}, max: {}{after_max} }},",
+            v.name,
+            v.value_reference,
+            v.kind,
+            capitalised(&v.causality),
+            capitalised(&v.variability),
+            option_f64(v.start_number()),
+            option_f64(attributes.min_number()),
+            option_f64(attributes.max_number()),
+        )
+        .unwrap();
+    }
+    writeln!(w, "];\n").unwrap();
+    w.push_str(&positions_table(variables));
+    out
+}
+
 /// `POSITIONS`, the position in `VARIABLES` (the `variables` in this order,
 /// sorted by value reference) of each value reference up to the largest,
 /// `NO_VARIABLE` where none is.
