@@ -182,3 +182,65 @@ fn with_article(word: &str) -> String {
     };
     format!("{article} {word}")
 }
+
+/// The look-up and the [`Described`] implementation of an FMU's generated
+/// table of variables, written once for every FMU: expanded in the module
+/// that defines `struct Variable` (with the fields `name`, `value_reference`,
+/// `kind`, `causality`, `min` and `max`, and a `Causality` with an `Input`)
+/// and includes the build script's `VARIABLES` and `POSITIONS`.
+///
+/// It gives `Variable::find`, one look-up in `POSITIONS` (the FMI getters
+/// and setters look up every value reference at every step),
+/// `Variable::index`, and the `NO_VARIABLE` entry of `POSITIONS`.
+#[macro_export]
+macro_rules! variable_table {
+    () => {
+        impl Variable {
+            /// The variable with this value reference, if there is one: one
+            /// lookup in a table that the build script writes.
+            pub fn find(vr: $crate::ValueReference) -> Option<&'static Variable> {
+                match POSITIONS.get(usize::try_from(vr).ok()?) {
+                    Some(&NO_VARIABLE) | None => None,
+                    Some(&position) => Some(&VARIABLES[usize::from(position)]),
+                }
+            }
+
+            /// Where this variable stands in [`VARIABLES`].
+            pub fn index(&self) -> usize {
+                usize::from(POSITIONS[self.value_reference as usize])
+            }
+        }
+
+        /// What the boundary's admission of values needs of a variable: its
+        /// range and whether it is an input (the range methods `contains`,
+        /// `clamp` and `range_text` come with it).
+        impl $crate::Described for Variable {
+            fn find(vr: $crate::ValueReference) -> Option<&'static Variable> {
+                Variable::find(vr)
+            }
+
+            fn name(&self) -> &'static str {
+                self.name
+            }
+
+            fn kind(&self) -> $crate::Kind {
+                self.kind
+            }
+
+            fn min(&self) -> Option<f64> {
+                self.min
+            }
+
+            fn max(&self) -> Option<f64> {
+                self.max
+            }
+
+            fn is_input(&self) -> bool {
+                self.causality == Causality::Input
+            }
+        }
+
+        /// The entry of `POSITIONS` for a value reference that names no variable.
+        const NO_VARIABLE: u16 = u16::MAX;
+    };
+}

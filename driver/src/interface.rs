@@ -37,53 +37,8 @@ pub struct Variable {
     pub max: Option<f64>,
 }
 
-impl Variable {
-    /// The variable with this value reference, if there is one: one lookup
-    /// in a table that build.rs writes.
-    pub fn find(vr: ValueReference) -> Option<&'static Variable> {
-        match POSITIONS.get(usize::try_from(vr).ok()?) {
-            Some(&NO_VARIABLE) | None => None,
-            Some(&position) => Some(&VARIABLES[usize::from(position)]),
-        }
-    }
-
-    /// Where this variable stands in [`VARIABLES`].
-    pub fn index(&self) -> usize {
-        usize::from(POSITIONS[self.value_reference as usize])
-    }
-}
-
-/// What the boundary's admission of values needs of a variable: its range
-/// and whether it is an input (the range methods `contains`, `clamp` and
-/// `range_text` come with it).
-impl Described for Variable {
-    fn find(vr: ValueReference) -> Option<&'static Variable> {
-        Variable::find(vr)
-    }
-
-    fn name(&self) -> &'static str {
-        self.name
-    }
-
-    fn kind(&self) -> Kind {
-        self.kind
-    }
-
-    fn min(&self) -> Option<f64> {
-        self.min
-    }
-
-    fn max(&self) -> Option<f64> {
-        self.max
-    }
-
-    fn is_input(&self) -> bool {
-        self.causality == Causality::Input
-    }
-}
-
-/// The entry of `POSITIONS` for a value reference that names no variable.
-const NO_VARIABLE: u16 = u16::MAX;
+// `Variable::find`, `Variable::index` and the boundary's `Described`.
+fmu_boundary::variable_table!();
 
 /// The `<DefaultExperiment>`.
 #[derive(Clone, Copy, Debug, PartialEq)]
