@@ -26,9 +26,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use model_description::codegen::{
-    is_identifier, markdown_text, option_f64, rust_f64, variables_table,
-};
+use model_description::codegen::{field_doc, is_identifier, option_f64, rust_f64, variables_table};
 use model_description::{ANNOTATION_TOOL, ModelDescription, ScalarVariable, SimpleType};
 
 const DESCRIPTION: &str = "modelDescription/modelDescription.xml";
@@ -179,23 +177,11 @@ fn enumeration<'a>(md: &'a ModelDescription, name: &str) -> Option<&'a SimpleTyp
 }
 
 fn check(md: &ModelDescription) -> Result<(), String> {
-    for (attribute, declared, cargo) in [
-        ("version", &md.version, env!("CARGO_PKG_VERSION")),
-        ("license", &md.license, env!("CARGO_PKG_LICENSE")),
-    ] {
-        if declared.as_deref() != Some(cargo) {
-            return Err(format!(
-                "fmiModelDescription {attribute}={declared:?} differs from Cargo.toml's \"{cargo}\"; \
-                 write the same in both"
-            ));
-        }
-    }
-    if let Some(date) = &md.generation_date_and_time {
-        return Err(format!(
-            "fmiModelDescription has generationDateAndTime=\"{date}\": `cargo xtask fmu` sets it \
-             from the commit when it packs the FMU, so the source must not"
-        ));
-    }
+    md.check_source_attributes(
+        "Cargo.toml",
+        env!("CARGO_PKG_VERSION"),
+        env!("CARGO_PKG_LICENSE"),
+    )?;
     let (Some(co_simulation), Some(model_exchange)) = (&md.co_simulation, &md.model_exchange)
     else {
         return Err(
@@ -239,22 +225,7 @@ fn check(md: &ModelDescription) -> Result<(), String> {
     for variable in &md.variables {
         check_field(variable)?;
     }
-    for (name, kind, causality) in REQUIRED {
-        match md.variables.iter().find(|v| v.name == *name) {
-            None => {
-                return Err(format!(
-                    "the code needs a {kind} {causality} named {name}, but the model description has no variable of that name"
-                ));
-            }
-            Some(v) if v.kind != *kind || v.causality != *causality => {
-                return Err(format!(
-                    "the code needs {name} as a {kind} {causality}, but the model description declares a {} {}",
-                    v.kind, v.causality
-                ));
-            }
-            Some(_) => {}
-        }
-    }
+    md.check_required(REQUIRED)?;
     Ok(())
 }
 
@@ -705,9 +676,7 @@ fn generate_struct(
     };
     writeln!(w, "pub struct {}{parameter} {{", model_struct.name).unwrap();
     for v in fields {
-        for line in field_doc(md, v) {
-            writeln!(w, "    ///{}{line}", if line.is_empty() { "" } else { " " }).unwrap();
-        }
+        w.push_str(&field_doc(md, v));
         writeln!(w, "    pub {}: {},", v.name, field_type(model_struct, v)).unwrap();
     }
     writeln!(w, "}}\n").unwrap();
@@ -721,33 +690,6 @@ fn field_type<'a>(model_struct: &ModelStruct, v: &'a ScalarVariable) -> &'a str 
         ("Integer", Some(rust_type)) => rust_type,
         _ => "i32",
     }
-}
-
-/// A field's doc comment: the variable's description and unit, then what
-/// the model description declares for it.
-fn field_doc(md: &ModelDescription, v: &ScalarVariable) -> Vec<String> {
-    let attributes = md.effective_attributes(v);
-    let description = v.description.as_deref().unwrap_or(&v.name);
-    let mut summary = markdown_text(description.trim().trim_end_matches('.'));
-    if let Some(unit) = &attributes.unit {
-        write!(summary, " \\[{}\\]", markdown_text(unit)).unwrap();
-    }
-    summary.push('.');
-    let mut declared = format!(
-        "The {} {} `{}`, value reference {}",
-        v.kind, v.causality, v.name, v.value_reference
-    );
-    for (key, value) in [
-        ("start", &v.start),
-        ("min", &attributes.min),
-        ("max", &attributes.max),
-    ] {
-        if let Some(value) = value {
-            write!(declared, ", {key} {}", value.trim()).unwrap();
-        }
-    }
-    declared.push('.');
-    vec![summary, String::new(), declared]
 }
 
 /// `map` and `zip`, as [`MODEL_STRUCTS`] asks: each Real field `f` of the

@@ -18,9 +18,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use model_description::codegen::{
-    is_identifier, markdown_text, option_f64, rust_f64, variables_table,
-};
+use model_description::codegen::{field_doc, is_identifier, option_f64, rust_f64, variables_table};
 use model_description::{ModelDescription, ScalarVariable};
 
 const DESCRIPTION: &str = "../modelDescription/SingleTrackDriver.xml";
@@ -99,23 +97,11 @@ fn main() {
 }
 
 fn check(md: &ModelDescription) -> Result<(), String> {
-    for (attribute, declared, cargo) in [
-        ("version", &md.version, env!("CARGO_PKG_VERSION")),
-        ("license", &md.license, env!("CARGO_PKG_LICENSE")),
-    ] {
-        if declared.as_deref() != Some(cargo) {
-            return Err(format!(
-                "fmiModelDescription {attribute}={declared:?} differs from driver/Cargo.toml's \
-                 \"{cargo}\"; write the same in both"
-            ));
-        }
-    }
-    if let Some(date) = &md.generation_date_and_time {
-        return Err(format!(
-            "fmiModelDescription has generationDateAndTime=\"{date}\": `cargo xtask fmu` sets it \
-             from the commit when it packs the FMU, so the source must not"
-        ));
-    }
+    md.check_source_attributes(
+        "driver/Cargo.toml",
+        env!("CARGO_PKG_VERSION"),
+        env!("CARGO_PKG_LICENSE"),
+    )?;
     if md.model_exchange.is_some() {
         return Err(
             "the driver implements Co-Simulation only: remove <ModelExchange>, which it has no \
@@ -148,24 +134,7 @@ fn check(md: &ModelDescription) -> Result<(), String> {
     for variable in &md.variables {
         check_variable(variable)?;
     }
-    for (name, kind, causality) in REQUIRED {
-        match md.variables.iter().find(|v| v.name == *name) {
-            None => {
-                return Err(format!(
-                    "the code needs a {kind} {causality} named {name}, but the model description \
-                     has no variable of that name"
-                ));
-            }
-            Some(v) if v.kind != *kind || v.causality != *causality => {
-                return Err(format!(
-                    "the code needs {name} as a {kind} {causality}, but the model description \
-                     declares a {} {}",
-                    v.kind, v.causality
-                ));
-            }
-            Some(_) => {}
-        }
-    }
+    md.check_required(REQUIRED)?;
     Ok(())
 }
 
@@ -294,26 +263,7 @@ fn generate_struct(
     writeln!(w, "#[derive(Clone, Copy, Debug, PartialEq)]").unwrap();
     writeln!(w, "pub struct {name} {{").unwrap();
     for v in fields {
-        let attributes = md.effective_attributes(v);
-        let description = v.description.as_deref().unwrap_or(&v.name);
-        let mut summary = markdown_text(description.trim().trim_end_matches('.'));
-        if let Some(unit) = &attributes.unit {
-            write!(summary, " \\[{}\\]", markdown_text(unit)).unwrap();
-        }
-        let mut declared = format!(
-            "The {} {} `{}`, value reference {}",
-            v.kind, v.causality, v.name, v.value_reference
-        );
-        for (key, value) in [
-            ("start", &v.start),
-            ("min", &attributes.min),
-            ("max", &attributes.max),
-        ] {
-            if let Some(value) = value {
-                write!(declared, ", {key} {}", value.trim()).unwrap();
-            }
-        }
-        writeln!(w, "    /// {summary}.\n    ///\n    /// {declared}.").unwrap();
+        w.push_str(&field_doc(md, v));
         let rust_type = if v.kind == "Real" { "f64" } else { "i32" };
         writeln!(w, "    pub {}: {rust_type},", v.name).unwrap();
     }

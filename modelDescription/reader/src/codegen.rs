@@ -55,6 +55,60 @@ impl ModelDescription {
         Ok(())
     }
 
+    /// The attributes a source model description shares with the crate it
+    /// is built into: `version` and `license` as the crate's `manifest`
+    /// (`Cargo.toml`) gives them, and no `generationDateAndTime`, which
+    /// packaging sets from the commit.
+    pub fn check_source_attributes(
+        &self,
+        manifest: &str,
+        version: &str,
+        license: &str,
+    ) -> Result<(), String> {
+        for (attribute, declared, cargo) in [
+            ("version", &self.version, version),
+            ("license", &self.license, license),
+        ] {
+            if declared.as_deref() != Some(cargo) {
+                return Err(format!(
+                    "fmiModelDescription {attribute}={declared:?} differs from {manifest}'s \
+                     \"{cargo}\"; write the same in both"
+                ));
+            }
+        }
+        if let Some(date) = &self.generation_date_and_time {
+            return Err(format!(
+                "fmiModelDescription has generationDateAndTime=\"{date}\": `cargo xtask fmu` sets \
+                 it from the commit when it packs the FMU, so the source must not"
+            ));
+        }
+        Ok(())
+    }
+
+    /// Every variable the code reads or writes by name is there, as the
+    /// `(name, kind, causality)` the code needs.
+    pub fn check_required(&self, required: &[(&str, &str, &str)]) -> Result<(), String> {
+        for (name, kind, causality) in required {
+            match self.variables.iter().find(|v| v.name == *name) {
+                None => {
+                    return Err(format!(
+                        "the code needs a {kind} {causality} named {name}, but the model \
+                         description has no variable of that name"
+                    ));
+                }
+                Some(v) if v.kind != *kind || v.causality != *causality => {
+                    return Err(format!(
+                        "the code needs {name} as a {kind} {causality}, but the model description \
+                         declares a {} {}",
+                        v.kind, v.causality
+                    ));
+                }
+                Some(_) => {}
+            }
+        }
+        Ok(())
+    }
+
     /// A build script looks value references up in a table as long as the
     /// largest ([`positions_table`]); it stays small if they do.
     pub fn check_value_references_fit(&self, largest: u32) -> Result<(), String> {
@@ -110,6 +164,32 @@ pub fn markdown_text(text: &str) -> String {
         }
     }
     out
+}
+
+/// The doc comment of the struct field that holds `v`, indented for a
+/// field: the variable's description and unit, then what the model
+/// description declares for it.
+pub fn field_doc(md: &ModelDescription, v: &ScalarVariable) -> String {
+    let attributes = md.effective_attributes(v);
+    let description = v.description.as_deref().unwrap_or(&v.name);
+    let mut summary = markdown_text(description.trim().trim_end_matches('.'));
+    if let Some(unit) = &attributes.unit {
+        write!(summary, " \\[{}\\]", markdown_text(unit)).unwrap();
+    }
+    let mut declared = format!(
+        "The {} {} `{}`, value reference {}",
+        v.kind, v.causality, v.name, v.value_reference
+    );
+    for (key, value) in [
+        ("start", &v.start),
+        ("min", &attributes.min),
+        ("max", &attributes.max),
+    ] {
+        if let Some(value) = value {
+            write!(declared, ", {key} {}", value.trim()).unwrap();
+        }
+    }
+    format!("    /// {summary}.\n    ///\n    /// {declared}.\n")
 }
 
 /// The value-reference constants and the table of variables every FMU's
@@ -253,6 +333,71 @@ mod tests {
         assert!(
             error.contains("variable u has value reference 7"),
             "{error}"
+        );
+    }
+
+    #[test]
+    fn a_variable_the_code_needs_missing_or_of_another_kind_is_an_error() {
+        let md = ModelDescription::parse(SOURCE).expect("valid");
+        assert_eq!(md.check_required(&[("u", "Real", "input")]), Ok(()));
+        let error = md.check_required(&[("w", "Real", "input")]).unwrap_err();
+        assert!(
+            error.contains("needs a Real input named w, but the model description has no"),
+            "{error}"
+        );
+        let error = md
+            .check_required(&[("y", "Integer", "output")])
+            .unwrap_err();
+        assert!(
+            error.contains(
+                "needs y as a Integer output, but the model description declares a Real output"
+            ),
+            "{error}"
+        );
+    }
+
+    #[test]
+    fn a_version_or_license_other_than_the_manifest_s_or_a_generation_date_is_an_error() {
+        let source = SOURCE.replace(
+            "guid=\"{1}\"",
+            "guid=\"{1}\" version=\"1.0\" license=\"MIT\"",
+        );
+        let md = ModelDescription::parse(&source).expect("valid");
+        assert_eq!(
+            md.check_source_attributes("Cargo.toml", "1.0", "MIT"),
+            Ok(())
+        );
+        let error = md
+            .check_source_attributes("m/Cargo.toml", "1.1", "MIT")
+            .unwrap_err();
+        assert!(
+            error.contains("version=Some(\"1.0\") differs from m/Cargo.toml's \"1.1\""),
+            "{error}"
+        );
+        let dated = source.replace(
+            "version=",
+            "generationDateAndTime=\"2024-01-01T00:00:00Z\" version=",
+        );
+        let md = ModelDescription::parse(&dated).expect("valid");
+        let error = md
+            .check_source_attributes("Cargo.toml", "1.0", "MIT")
+            .unwrap_err();
+        assert!(
+            error.contains("generationDateAndTime=\"2024-01-01T00:00:00Z\""),
+            "{error}"
+        );
+    }
+
+    #[test]
+    fn a_field_s_doc_gives_the_description_unit_and_declaration() {
+        let source = SOURCE.replace(
+            "<ScalarVariable name=\"u\" valueReference=\"7\" causality=\"input\"><Real start=\"0\"/>",
+            "<ScalarVariable name=\"u\" valueReference=\"7\" causality=\"input\" description=\"The input.\"><Real start=\"0\" unit=\"m/s\" min=\"-1\"/>",
+        );
+        let md = ModelDescription::parse(&source).expect("valid");
+        assert_eq!(
+            field_doc(&md, &md.variables[0]),
+            "    /// The input \\[m/s\\].\n    ///\n    /// The Real input `u`, value reference 7, start 0, min -1.\n"
         );
     }
 
