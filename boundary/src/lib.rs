@@ -55,7 +55,7 @@ pub mod log;
 pub mod logging;
 pub mod phase;
 pub mod pointers;
-#[cfg(feature = "recording-logger")]
+#[cfg(any(test, feature = "recording-logger"))]
 pub mod recording;
 pub mod serialized;
 pub mod status;

@@ -244,3 +244,115 @@ macro_rules! variable_table {
         const NO_VARIABLE: u16 = u16::MAX;
     };
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::recording::RecordingLogger;
+
+    /// Two variables as a model description could give them: an input
+    /// steering angle in [-0.5, 0.5] and an Integer parameter code in 1..=2.
+    #[derive(Debug, PartialEq)]
+    struct Row {
+        name: &'static str,
+        kind: Kind,
+        range: (Option<f64>, Option<f64>),
+        input: bool,
+    }
+
+    static ROWS: [Row; 2] = [
+        Row {
+            name: "delta",
+            kind: Kind::Real,
+            range: (Some(-0.5), Some(0.5)),
+            input: true,
+        },
+        Row {
+            name: "code",
+            kind: Kind::Integer,
+            range: (Some(1.0), Some(2.0)),
+            input: false,
+        },
+    ];
+
+    impl Described for Row {
+        fn find(vr: ValueReference) -> Option<&'static Row> {
+            ROWS.get(usize::try_from(vr).ok()?)
+        }
+        fn name(&self) -> &'static str {
+            self.name
+        }
+        fn kind(&self) -> Kind {
+            self.kind
+        }
+        fn min(&self) -> Option<f64> {
+            self.range.0
+        }
+        fn max(&self) -> Option<f64> {
+            self.range.1
+        }
+        fn is_input(&self) -> bool {
+            self.input
+        }
+    }
+
+    #[test]
+    fn an_input_outside_its_range_is_clamped_and_anything_else_outside_it_refused() {
+        let (delta, code) = (&ROWS[0], &ROWS[1]);
+        assert_eq!(admit_real(delta, 0.25, 0.0), Ok(Stored::AsGiven));
+        assert_eq!(admit_real(delta, 0.7, 0.0), Ok(Stored::Clamped(0.5)));
+        assert_eq!(admit_real(delta, -2.0, 0.0), Ok(Stored::Clamped(-0.5)));
+        let refusal = admit_real(delta, f64::NAN, 0.1).unwrap_err();
+        assert_eq!(
+            refusal.message(),
+            "delta = NaN is not a finite number; the value stays 0.1"
+        );
+        assert_eq!(admit_integer(code, 2, Some(1)), Ok(2));
+        let refusal = admit_integer(code, 3, Some(1)).unwrap_err();
+        assert_eq!(
+            refusal.message(),
+            "code = 3 is outside its range [1, 2]; the value stays 1"
+        );
+        assert_eq!(
+            clamped_warning(delta, 0.7, 0.5),
+            "delta = 0.7 is outside its range [-0.5, 0.5]; using 0.5 (further clamping of delta \
+             is not logged again)"
+        );
+    }
+
+    #[test]
+    fn an_open_range_reads_as_an_interval_to_infinity() {
+        let open = Row {
+            name: "v",
+            kind: Kind::Real,
+            range: (Some(0.0), None),
+            input: true,
+        };
+        assert_eq!(open.range_text(), "[0, inf)");
+        assert!(open.contains(1e300));
+        assert_eq!(open.clamp(-1.0), 0.0);
+    }
+
+    #[test]
+    fn a_value_reference_of_another_type_or_of_none_is_refused_naming_the_functions() {
+        let logger = RecordingLogger::default();
+        assert_eq!(of_kind::<Row>(&logger, 0, Kind::Real), Ok(&ROWS[0]));
+        let refusal = of_kind::<Row>(&logger, 1, Kind::Real).unwrap_err();
+        assert_eq!(
+            refusal.message(),
+            "code (value reference 1) is an Int32, not a Float64; use GetInt32/SetInt32"
+        );
+        let refusal = of_kind::<Row>(&logger, 2, Kind::Real).unwrap_err();
+        assert_eq!(
+            refusal.message(),
+            "value reference 2 is not a variable of this FMU"
+        );
+        assert_eq!(refuse_type::<Row>(&logger, &[], "Float32"), Ok(Success::Ok));
+        let refusal = refuse_type::<Row>(&logger, &[0], "Float32").unwrap_err();
+        assert_eq!(
+            refusal.message(),
+            "delta (value reference 0) is a Float64, not a Float32; this FMU has no Float32 \
+             variables; use GetFloat64/SetFloat64"
+        );
+    }
+}

@@ -9,7 +9,7 @@
 use std::fmt::Display;
 
 use fmu_boundary::FmuStates;
-use fmu_boundary::step::step_end;
+use fmu_boundary::step::{check_times, step_end};
 use fmu_boundary::variable::{self, Stored};
 
 use crate::core::{Function, InterfaceKind, Log, Outcome, Phase, Refusal, Success};
@@ -147,16 +147,7 @@ impl<L: Log> Instance<L> {
         start_time: f64,
         stop_time: Option<f64>,
     ) -> Outcome {
-        if !start_time.is_finite() {
-            return refuse(format!("startTime = {start_time} must be a finite number"));
-        }
-        if let Some(stop) = stop_time
-            && !(stop.is_finite() && stop >= start_time)
-        {
-            return refuse(format!(
-                "stopTime = {stop} must be a finite number not before startTime = {start_time}"
-            ));
-        }
+        check_times(start_time, stop_time)?;
         let mut status = Success::Ok;
         let tolerance = match tolerance {
             None => DEFAULT_EXPERIMENT.tolerance,

@@ -17,7 +17,7 @@ use crate::interface::{
     Causality, DEFAULT_EXPERIMENT, GUID, Kind, Outputs, Parameters, VARIABLES, ValueReference,
     Variable, Variables,
 };
-use fmu_boundary::step::step_end;
+use fmu_boundary::step::{check_times, step_end};
 use fmu_boundary::variable::{self, Stored};
 
 pub(super) const OK: Outcome = Ok(Success::Ok);
@@ -206,16 +206,7 @@ impl<L: Log> Instance<L> {
         start_time: f64,
         stop_time: Option<f64>,
     ) -> Outcome {
-        if !start_time.is_finite() {
-            return refuse(format!("startTime = {start_time} must be a finite number"));
-        }
-        if let Some(stop) = stop_time
-            && !(stop.is_finite() && stop >= start_time)
-        {
-            return refuse(format!(
-                "stopTime = {stop} must be a finite number not before startTime = {start_time}"
-            ));
-        }
+        check_times(start_time, stop_time)?;
         if let Some(t) = tolerance
             && !(t.is_finite() && t > 0.0)
         {
