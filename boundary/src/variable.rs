@@ -90,6 +90,17 @@ pub fn of_kind<V: Described>(
     Ok(variable)
 }
 
+/// Whether every value reference in `vrs` is a variable of the FMI type
+/// `kind`, before any value is read or set (for a type the FMU has no
+/// variable of, only an empty request succeeds); the refusal of the first
+/// that is not.
+pub fn all_of_kind<V: Described>(logger: &impl Log, vrs: &[ValueReference], kind: Kind) -> Outcome {
+    for &vr in vrs {
+        of_kind::<V>(logger, vr, kind)?;
+    }
+    Ok(Success::Ok)
+}
+
 /// Reads or sets values of a type the face has and the model description
 /// gives no variable of (FMI 3.0's `Float32`, `Binary`, `Clock`, ...): only
 /// an empty request succeeds.

@@ -235,9 +235,7 @@ impl<L: Log> Instance<L> {
             .iter()
             .all(|&vr| Variable::find(vr).is_some_and(|v| v.kind == Kind::Real));
         if !all_real {
-            for &vr in vrs {
-                self.variable_of_kind(vr, Kind::Real)?;
-            }
+            variable::all_of_kind::<Variable>(&self.logger, vrs, Kind::Real)?;
         }
         let simulation = &self.current.simulation;
         let mut evaluation: Option<Evaluation> = None;
@@ -298,9 +296,7 @@ impl<L: Log> Instance<L> {
 
     /// Reads Integers.
     pub fn get_integer(&self, vrs: &[ValueReference], values: &mut [i32]) -> Outcome {
-        for &vr in vrs {
-            self.variable_of_kind(vr, Kind::Integer)?;
-        }
+        variable::all_of_kind::<Variable>(&self.logger, vrs, Kind::Integer)?;
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
             *value = self
                 .current
@@ -353,10 +349,7 @@ impl<L: Log> Instance<L> {
     /// Reads or sets Booleans or Strings: this FMU has no such variables, so
     /// only an empty request succeeds.
     pub fn refuse_unknown_kind(&self, vrs: &[ValueReference], kind: Kind) -> Outcome {
-        for &vr in vrs {
-            self.variable_of_kind(vr, kind)?;
-        }
-        OK
+        variable::all_of_kind::<Variable>(&self.logger, vrs, kind)
     }
 
     /// Reads or sets values of a type the face has and the model description
@@ -421,7 +414,7 @@ impl<L: Log> Instance<L> {
 
     /// The variable behind `vr` if the importer may set it now, as `kind`.
     fn settable(&self, vr: ValueReference, kind: Kind) -> Outcome<&'static Variable> {
-        let variable = self.variable_of_kind(vr, kind)?;
+        let variable = variable::of_kind::<Variable>(&self.logger, vr, kind)?;
         let phase = self.current.phase;
         let name = variable.name;
         match variable.role {
@@ -477,11 +470,6 @@ impl<L: Log> Instance<L> {
             ));
         }
         Ok(variable)
-    }
-
-    /// The variable behind `vr`, if it is of the FMI type `kind`.
-    fn variable_of_kind(&self, vr: ValueReference, kind: Kind) -> Outcome<&'static Variable> {
-        variable::of_kind(&self.logger, vr, kind)
     }
 
     /// Whether `value` may be stored in `variable`, and how.

@@ -290,9 +290,7 @@ impl<L: Log> Instance<L> {
     /// Reads Reals: parameters and inputs as stored, outputs as the last
     /// step gave them.
     pub fn get_real(&self, vrs: &[ValueReference], values: &mut [f64]) -> Outcome {
-        for &vr in vrs {
-            self.variable_of_kind(vr, Kind::Real)?;
-        }
+        variable::all_of_kind::<Variable>(&self.logger, vrs, Kind::Real)?;
         let outputs = &self.current.outputs;
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
             *value = self
@@ -333,9 +331,7 @@ impl<L: Log> Instance<L> {
 
     /// Reads Integers.
     pub fn get_integer(&self, vrs: &[ValueReference], values: &mut [i32]) -> Outcome {
-        for &vr in vrs {
-            self.variable_of_kind(vr, Kind::Integer)?;
-        }
+        variable::all_of_kind::<Variable>(&self.logger, vrs, Kind::Integer)?;
         let outputs = &self.current.outputs;
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
             *value = self
@@ -381,10 +377,7 @@ impl<L: Log> Instance<L> {
     /// Reads or sets Booleans or Strings: the driver has no such variables,
     /// so only an empty request succeeds.
     pub fn refuse_unknown_kind(&self, vrs: &[ValueReference], kind: Kind) -> Outcome {
-        for &vr in vrs {
-            self.variable_of_kind(vr, kind)?;
-        }
-        OK
+        variable::all_of_kind::<Variable>(&self.logger, vrs, kind)
     }
 
     /// Reads or sets values of a type the face has and the model description
@@ -485,7 +478,7 @@ impl<L: Log> Instance<L> {
     /// The variable behind `vr` if the importer may set it now, as `kind`:
     /// an input always, a (fixed) parameter until `ExitInitializationMode`.
     fn settable(&self, vr: ValueReference, kind: Kind) -> Outcome<&'static Variable> {
-        let variable = self.variable_of_kind(vr, kind)?;
+        let variable = variable::of_kind::<Variable>(&self.logger, vr, kind)?;
         let phase = self.current.phase;
         let name = variable.name;
         match variable.causality {
@@ -504,11 +497,6 @@ impl<L: Log> Instance<L> {
             }
             _ => Ok(variable),
         }
-    }
-
-    /// The variable behind `vr`, if it is of the FMI type `kind`.
-    fn variable_of_kind(&self, vr: ValueReference, kind: Kind) -> Outcome<&'static Variable> {
-        variable::of_kind(&self.logger, vr, kind)
     }
 
     /// Whether `value` may be stored in `variable`, and how.
