@@ -12,7 +12,7 @@ use crate::model::{Inputs, Outputs, Parameters, State, TyreModel};
 
 /// The type of a variable, which each FMI face names in its standard's
 /// words, and a value reference: the same for every FMU of the workspace.
-pub use fmu_boundary::{Kind, ValueReference};
+pub use fmu_boundary::{Described, Kind, ValueReference};
 
 /// The causality of a variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -70,43 +70,8 @@ pub struct Variable {
     pub nominal: f64,
 }
 
-impl Variable {
-    /// The variable with this value reference, if there is one: one lookup
-    /// in a table that build.rs writes, since `fmi2GetReal` and
-    /// `fmi2SetReal` look up every value reference at every step.
-    pub fn find(vr: ValueReference) -> Option<&'static Variable> {
-        match POSITIONS.get(usize::try_from(vr).ok()?) {
-            Some(&NO_VARIABLE) | None => None,
-            Some(&position) => Some(&VARIABLES[usize::from(position)]),
-        }
-    }
-
-    /// Where this variable stands in [`VARIABLES`].
-    pub fn index(&self) -> usize {
-        usize::from(POSITIONS[self.value_reference as usize])
-    }
-
-    /// Whether a value lies within `[min, max]`.
-    pub fn contains(&self, value: f64) -> bool {
-        self.min.is_none_or(|min| value >= min) && self.max.is_none_or(|max| value <= max)
-    }
-
-    /// The value moved into `[min, max]`.
-    pub fn clamp(&self, value: f64) -> f64 {
-        let value = self.min.map_or(value, |min| value.max(min));
-        self.max.map_or(value, |max| value.min(max))
-    }
-
-    /// The range as text for messages, e.g. `[-0.5, 0.5]` or `[1, inf)`.
-    pub fn range_text(&self) -> String {
-        let min = self.min.map_or("(-inf".to_owned(), |m| format!("[{m}"));
-        let max = self.max.map_or("inf)".to_owned(), |m| format!("{m}]"));
-        format!("{min}, {max}")
-    }
-}
-
-/// The entry of `POSITIONS` for a value reference that names no variable.
-const NO_VARIABLE: u16 = u16::MAX;
+// `Variable::find`, `Variable::index` and the boundary's `Described`.
+fmu_boundary::variable_table!();
 
 /// The `<DefaultExperiment>`.
 #[derive(Clone, Copy, Debug, PartialEq)]

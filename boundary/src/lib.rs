@@ -7,7 +7,13 @@
 //! - [`phase`]: the interface it was made for and the phase of its life;
 //! - [`status`]: what a call on it gives back, a success or a refusal;
 //! - [`log`]: how it talks to the importer, through a logger the face gives;
-//! - [`variable`]: the types of variables and their value references;
+//! - [`variable`]: the types of variables and their value references, the
+//!   [`Described`] trait an FMU's variables implement, and the admission of
+//!   the values an importer gives against their ranges;
+//! - `recording` (feature `recording-logger`): a logger that records every
+//!   message, for the unit tests of the FMUs' cores;
+//! - [`step`]: the checks of a Co-Simulation step's communication point and
+//!   size;
 //! - [`hosted`]: the [`Hosted`] trait an FMU's instance implements so that
 //!   the functions below can look it up, guard it and free it.
 //!
@@ -49,8 +55,11 @@ pub mod log;
 pub mod logging;
 pub mod phase;
 pub mod pointers;
+#[cfg(any(test, feature = "recording-logger"))]
+pub mod recording;
 pub mod serialized;
 pub mod status;
+pub mod step;
 pub mod variable;
 
 pub use fmu_states::{FmuStates, Handle};
@@ -59,4 +68,4 @@ pub use hosted::Hosted;
 pub use log::{Function, Log, LogKind};
 pub use phase::{InterfaceKind, Phase};
 pub use status::{Outcome, Refusal, Severity, Success};
-pub use variable::{Kind, ValueReference};
+pub use variable::{Described, Kind, ValueReference};

@@ -6,7 +6,7 @@
 //! start values and the accessors that map a value reference to the field of
 //! the same name. Nothing here repeats the XML by hand.
 
-pub use fmu_boundary::{Kind, ValueReference};
+pub use fmu_boundary::{Described, Kind, ValueReference};
 
 /// The causality of a variable; the driver has these three.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -37,42 +37,8 @@ pub struct Variable {
     pub max: Option<f64>,
 }
 
-impl Variable {
-    /// The variable with this value reference, if there is one: one lookup
-    /// in a table that build.rs writes.
-    pub fn find(vr: ValueReference) -> Option<&'static Variable> {
-        match POSITIONS.get(usize::try_from(vr).ok()?) {
-            Some(&NO_VARIABLE) | None => None,
-            Some(&position) => Some(&VARIABLES[usize::from(position)]),
-        }
-    }
-
-    /// Where this variable stands in [`VARIABLES`].
-    pub fn index(&self) -> usize {
-        usize::from(POSITIONS[self.value_reference as usize])
-    }
-
-    /// Whether a value lies within `[min, max]`.
-    pub fn contains(&self, value: f64) -> bool {
-        self.min.is_none_or(|min| value >= min) && self.max.is_none_or(|max| value <= max)
-    }
-
-    /// The value moved into `[min, max]`.
-    pub fn clamp(&self, value: f64) -> f64 {
-        let value = self.min.map_or(value, |min| value.max(min));
-        self.max.map_or(value, |max| value.min(max))
-    }
-
-    /// The range as text for messages, e.g. `[-0.5, 0.5]` or `[0, inf)`.
-    pub fn range_text(&self) -> String {
-        let min = self.min.map_or("(-inf".to_owned(), |m| format!("[{m}"));
-        let max = self.max.map_or("inf)".to_owned(), |m| format!("{m}]"));
-        format!("{min}, {max}")
-    }
-}
-
-/// The entry of `POSITIONS` for a value reference that names no variable.
-const NO_VARIABLE: u16 = u16::MAX;
+// `Variable::find`, `Variable::index` and the boundary's `Described`.
+fmu_boundary::variable_table!();
 
 /// The `<DefaultExperiment>`.
 #[derive(Clone, Copy, Debug, PartialEq)]
