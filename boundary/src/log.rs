@@ -2,13 +2,14 @@
 //! provides, which knows the importer's callback, what it wants to hear, and
 //! the names its standard gives the phases, functions and types.
 
-use crate::core::phase::Phase;
-use crate::interface::Kind;
+use crate::phase::Phase;
+use crate::variable::Kind;
 
 /// The kinds of message the instance sends.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LogKind {
-    /// A step in the instance's life: instantiated, initialized, the car stopped.
+    /// A step in the instance's life: instantiated, initialized, an event
+    /// of the model (the car stopped).
     Event,
     /// Solver statistics and the like.
     Detail,
