@@ -420,23 +420,30 @@ class Polyline:
     """A centre line as a fine polyline (x, y): the signed distance of a
     point from it (left positive) and the arc length of its foot. The
     nearest segment is one of the two beside the nearest vertex (the line is
-    smooth and sampled finely)."""
+    smooth and sampled finely); a closed line (last point = first) wraps."""
 
-    def __init__(self, x, y):
+    def __init__(self, x, y, closed: bool = False):
         from scipy.spatial import cKDTree
 
         self.x, self.y = np.asarray(x, float), np.asarray(y, float)
+        self.closed = closed
         self.dx, self.dy = np.diff(self.x), np.diff(self.y)
         self.length2 = self.dx**2 + self.dy**2
         self.s = np.concatenate([[0.0], np.cumsum(np.sqrt(self.length2))])
-        self.tree = cKDTree(np.column_stack([self.x, self.y]))
+        vertices = len(self.x) - 1 if closed else len(self.x)
+        self.tree = cKDTree(np.column_stack([self.x[:vertices], self.y[:vertices]]))
 
     def project(self, qx, qy) -> tuple[np.ndarray, np.ndarray]:
         """(s, e) of each point (qx, qy): the nearer segment's foot."""
         qx, qy = np.atleast_1d(np.asarray(qx, float)), np.atleast_1d(np.asarray(qy, float))
         _, vertex = self.tree.query(np.column_stack([qx, qy]))
+        segments = len(self.dx)
+        if self.closed:
+            candidates = ((vertex - 1) % segments, vertex % segments)
+        else:
+            candidates = (np.clip(vertex - 1, 0, segments - 1), np.clip(vertex, 0, segments - 1))
         best = None
-        for i in (np.clip(vertex - 1, 0, len(self.dx) - 1), np.clip(vertex, 0, len(self.dx) - 1)):
+        for i in candidates:
             t = np.clip(((qx - self.x[i]) * self.dx[i] + (qy - self.y[i]) * self.dy[i])
                         / self.length2[i], 0.0, 1.0)
             fx, fy = self.x[i] + t * self.dx[i], self.y[i] + t * self.dy[i]
@@ -472,7 +479,8 @@ def track_centre_line(p: dict, ds: float = 0.05) -> Polyline:
             x.append(cx + radius * math.sin(angle))
             y.append(cy - radius * math.cos(angle))
         heading += math.pi / 2
-    return Polyline(x, y)
+    x[-1], y[-1] = 0.0, 0.0  # closed: the last point is the first
+    return Polyline(x, y, closed=True)
 
 
 def track_length(p: dict) -> float:
@@ -538,8 +546,9 @@ def path_error(name: str, result: dict, driver: dict) -> tuple[np.ndarray, np.nd
         keep = (x >= 0.0) & (x <= 125.0)
         s, e = lane_change_centre_line().project(x[keep], y[keep])
         return t[keep], s, e
-    lap = track_length(driver)
-    s, e = track_centre_line(driver).project(x, y)
+    track = track_centre_line(driver)
+    lap = track.s[-1]  # the polyline's own lap, within 2e-5 m of the arcs'
+    s, e = track.project(x, y)
     s = np.unwrap(s, period=lap)
     s -= lap * round(s[0] / lap)
     keep = s <= lap
@@ -643,12 +652,12 @@ def with_front_axle_s(result: dict, driver: dict) -> dict:
     """A result with the driver's s as the projection of the front axle one
     step earlier (what the driver outputs after a step is the projection of
     the car at its start), for a master that reports the connectors only."""
-    lap = track_length(driver)
+    track = track_centre_line(driver)
     front_x = result["car.x"] + driver["l_f"] * np.cos(result["car.psi"])
     front_y = result["car.y"] + driver["l_f"] * np.sin(result["car.psi"])
-    s, _ = track_centre_line(driver).project(front_x, front_y)
-    s = np.unwrap(s, period=lap)
-    s -= lap * round(s[0] / lap)
+    s, _ = track.project(front_x, front_y)
+    s = np.unwrap(s, period=track.s[-1])
+    s -= track.s[-1] * round(s[0] / track.s[-1])
     return {**result, "driver.s": np.concatenate([s[:1], s[:-1]])}
 
 
