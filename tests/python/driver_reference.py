@@ -228,6 +228,13 @@ def _lane_change_samples(p: dict, ds: float = DS) -> dict:
                 break
         xs.append(x)
     xs[0], xs[-1] = x_start, x_end
+    # Reading: before the first transition the centre line is straight and
+    # s = x - x_start exactly; there a sample's x is that, not the quadrature's
+    # (which lands within 1e-14 m of it, on either side). The sample at the
+    # transition's start (x = 15 - into, where the curvature jumps from 0)
+    # then has the straight's curvature 0, as exact arithmetic gives.
+    lead_in = max(0.0, min(_transitions(p)[0][0], x_end) - x_start)
+    xs = [x_start + s if s <= lead_in else x for s, x in zip(targets, xs)]
     columns = {"s": [], "x": [], "y": [], "theta": [], "kappa": []}
     for s, x in zip(targets, xs):
         f, fp, fpp = lane_change_centre_line(x, p)
