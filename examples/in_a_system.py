@@ -22,7 +22,8 @@ The masters, each on the same files:
   what fmpy's SSP runner does instead (see `run_fmpy_ssp`).
 - `libcosim-ssp`, `libcosim-osp`: libcosimpy's CosimExecution from the SSP
   archive and from OspSystemStructure.xml.
-- `fmpy-ssp`: fmpy.ssp.simulate.simulate_ssp, which reads the SSD's
+- `fmpy-ssp`: fmpy.ssp.simulation.simulate_ssp (what fmpy.ssp.simulate
+  exports), which reads the SSD's
   components and connections but not its parameter bindings (they are passed
   as its `parameter_set`), feeds 0 to every input in the first step and
   reports the connectors only.
@@ -378,7 +379,8 @@ def run_fmpy_ssp(system: System, step: float, stop: float | None = None, paramet
     """The system through fmpy.ssp.simulate.simulate_ssp. Its rows are the
     connectors after each step, stamped with the step's start time: returned
     here stamped with its end, as run_loop's (t = 0 is not reported)."""
-    from fmpy.ssp.simulate import simulate_ssp
+    # fmpy.ssp.simulate re-exports it but parses sys.argv when imported
+    from fmpy.ssp.simulation import simulate_ssp
 
     stop = system.stop_time if stop is None else stop
     rows = simulate_ssp(str(system.path), stop_time=stop, step_size=step,
@@ -516,25 +518,30 @@ def crossing(t, values, level: float) -> float:
 def key_figures(name: str, result: dict, driver: dict) -> dict:
     """Cones hit and the CoG's distance from the centre line for the lane
     change (x from 0 to 125 m); the lap time (the driver's s reaching the lap
-    length) and the CoG's distance over the lap for the track."""
+    length; from a master that reports the connectors only, the front axle's
+    projection a step earlier) and the CoG's distance over the lap for the
+    track; the peak lateral acceleration where the result has it."""
     x, y = result["car.x"], result["car.y"]
     if name == "LaneChange":
         on_course = (x >= 0.0) & (x <= 125.0)
         _, e = lane_change_centre_line().project(x[on_course], y[on_course])
-        return {"cones hit": dlc.cones_hit(as_car_run(result)),
-                "largest distance [m]": float(np.abs(e).max()),
-                "RMS distance [m]": float(np.sqrt(np.mean(e**2))),
-                "peak a_y [m/s2]": float(np.abs(result["car.a_y"][on_course]).max())
-                if "car.a_y" in result else math.nan}
-    lap = track_length(driver)
-    lap_time = crossing(result["time"], result["driver.s"], lap) if "driver.s" in result else math.nan
+        figures = {"cones hit": dlc.cones_hit(as_car_run(result)),
+                   "largest distance [m]": float(np.abs(e).max()),
+                   "RMS distance [m]": float(np.sqrt(np.mean(e**2)))}
+        if "car.a_y" in result:
+            figures["peak a_y [m/s2]"] = float(np.abs(result["car.a_y"][on_course]).max())
+        return figures
+    if "driver.s" not in result:
+        result = with_front_axle_s(result, driver)
+    lap_time = crossing(result["time"], result["driver.s"], track_length(driver))
     in_lap = result["time"] <= (lap_time if not math.isnan(lap_time) else result["time"][-1])
     _, e = track_centre_line(driver).project(x[in_lap], y[in_lap])
-    return {"lap time [s]": lap_time,
-            "largest distance [m]": float(np.abs(e).max()),
-            "RMS distance [m]": float(np.sqrt(np.mean(e**2))),
-            "peak a_y [m/s2]": float(np.abs(result["car.a_y"][in_lap]).max())
-            if "car.a_y" in result else math.nan}
+    figures = {"lap time [s]": lap_time,
+               "largest distance [m]": float(np.abs(e).max()),
+               "RMS distance [m]": float(np.sqrt(np.mean(e**2)))}
+    if "car.a_y" in result:
+        figures["peak a_y [m/s2]"] = float(np.abs(result["car.a_y"][in_lap]).max())
+    return figures
 
 
 def path_error(name: str, result: dict, driver: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -632,11 +639,6 @@ def masters_table(results: dict, drivers: dict) -> list[str]:
     for master in MASTERS:
         figures = {(name, tyre): key_figures(name, results[(master, name, tyre)], drivers[name])
                    for name in SYSTEMS for tyre in (st.PACEJKA, st.AT)}
-        if master == "fmpy-ssp":  # no driver.s: the lap from the front axle's projection
-            for tyre in (st.PACEJKA, st.AT):
-                figures[("Track", tyre)] = key_figures(
-                    "Track", with_front_axle_s(results[(master, "Track", tyre)], drivers["Track"]),
-                    drivers["Track"])
 
         def pair(name, key, form):
             return " / ".join(form.format(figures[(name, tyre)][key]) for tyre in (st.PACEJKA, st.AT))

@@ -43,6 +43,7 @@ import pathlib
 import subprocess
 import sys
 
+import fmpy
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -277,31 +278,42 @@ class ReferenceDriver:
         pass
 
 
-def closed_loop_of_the_references(car: dict, driver: dict, tyre: int, stop: float, h: float) -> dict:
+def closed_loop_of_the_references(car: dict, driver: dict, tyre: int, stop: float, h: float,
+                                  start: str = "libcosim") -> dict:
     """reference_model's car and driver_reference's driver, coupled as
     libcosim couples the FMUs: the driver steps with the car at t, the car
-    integrates over the step with the commands of t (scipy's DOP853 at 1e-10)."""
+    integrates over the step with the commands of t (scipy's DOP853 at 1e-10).
+    `start="fmpy"` starts as fmpy's SSP runner does: the driver initialised
+    and first stepped with every input 0, the car's first step with every
+    command 0 (the gear 0 clamped to 1)."""
     p = dict(car)
     state = np.array([car.get(n, 0.0) for n in ref.STATE_NAMES], dtype=float)
     d = dr.Driver(**driver)
-    commands = d.initialize(car["x"], car["y"], car["psi"])
     log = {k: [] for k in ("time", "car.x", "car.y", "car.psi", "car.v", "car.a_y", "driver.s")}
-    n_steps = round(stop / h)
+    if start == "fmpy":
+        d.initialize(0.0, 0.0, 0.0)
+        seen, commands = (0.0, 0.0, 0.0, 0.0, 0.0), {"delta": 0.0, "phi": 0.0, "F_B": 0.0, "gear": 1}
+    else:
+        commands = d.initialize(car["x"], car["y"], car["psi"])
+        seen = None
     # The car's w_mot at t is that of the gear it stepped to t in (before
     # the first step: the driver's first gear, exchanged at initialisation).
     car_gear = commands["gear"]
-    for k in range(n_steps):
+    k, t = 0, 0.0
+    while (t < stop) if start == "fmpy" else (k < round(stop / h)):
         u = {"delta": commands["delta"], "phi": commands["phi"], "F_B": commands["F_B"],
              "gear": commands["gear"], "v_wind": 0.0}
         x, y, v, beta, psi, w_z = state
-        new_commands = d.step(h, x, y, psi, v, ref.engine_speed(v, car_gear, p))
-        car_gear = u["gear"]
-        solution = solve_ivp(lambda t, z: ref.rhs_eom1(z, u, p, tyre), (k * h, (k + 1) * h), state,
+        inputs = seen or (x, y, psi, v, ref.engine_speed(v, car_gear, p))
+        new_commands = d.step(h, *inputs)
+        seen, car_gear = None, u["gear"]
+        solution = solve_ivp(lambda _, z: ref.rhs_eom1(z, u, p, tyre), (k * h, (k + 1) * h), state,
                              method="DOP853", rtol=1e-10, atol=1e-10)
         state = solution.y[:, -1]
         a_y = ref.outputs(dict(zip(ref.STATE_NAMES, state)), u, p, tyre)["a_y"]
         commands = new_commands
-        for key, value in (("time", (k + 1) * h), ("car.x", state[0]), ("car.y", state[1]),
+        k, t = k + 1, t + h
+        for key, value in (("time", k * h), ("car.x", state[0]), ("car.y", state[1]),
                            ("car.psi", state[4]), ("car.v", state[2]), ("car.a_y", a_y),
                            ("driver.s", commands["s"])):
             log[key].append(value)
@@ -325,13 +337,16 @@ def test_the_reference_driver_in_the_loop_drives_as_the_driver_fmu(systems, name
 LANE_CHANGE_VARIANTS = {"default": {}, "AT tyres": {"tyreModel": ref.AT}, "m = 1500 kg": {"m": 1500.0}}
 
 
-def references_run(systems, variant: str) -> dict:
-    """The closed loop of the references for a variant of the lane change's car."""
-    key = ("references", variant)
+def references_run(systems, variant: str, start: str = "libcosim") -> dict:
+    """The closed loop of the references for a variant of the lane change's
+    car, started as libcosim (and the plain loop) or as fmpy's runner starts."""
+    key = ("references", variant, start)
     if key not in _RUNS:
         car = {**car_parameters(systems, "LaneChange"), **LANE_CHANGE_VARIANTS[variant]}
+        system = sy.read_ssp(systems / "LaneChange.ssp")
         _RUNS[key] = closed_loop_of_the_references(car, driver_parameters(systems, "LaneChange"),
-                                                   car["tyreModel"], 9.0, 0.01)
+                                                   car["tyreModel"], system.stop_time,
+                                                   sy.system_step(system), start)
     return _RUNS[key]
 
 
@@ -340,7 +355,9 @@ def references_run(systems, variant: str) -> dict:
 def test_a_changed_car_changes_the_lane_change_as_the_closed_loop_of_the_references_predicts(
         systems, master, variant):
     car = {**car_parameters(systems, "LaneChange"), **LANE_CHANGE_VARIANTS[variant]}
-    expected = references_run(systems, variant)
+    # fmpy's runner starts otherwise (see above): the references started so.
+    start = "fmpy" if master == "fmpy-ssp" else "libcosim"
+    expected = references_run(systems, variant, start)
     got = run(systems, master, "LaneChange", car.pop("tyreModel"),
               **{k: v for k, v in LANE_CHANGE_VARIANTS[variant].items() if k != "tyreModel"})
     if master == "loop":
@@ -360,7 +377,7 @@ def test_a_changed_car_changes_the_lane_change_as_the_closed_loop_of_the_referen
     assert path < 1e-6
     # A variant moves the path by far more than that.
     if variant != "default":
-        default = references_run(systems, "default")
+        default = references_run(systems, "default", start)
         assert np.hypot(expected["car.x"] - default["car.x"], expected["car.y"] - default["car.y"]).max() > 0.05
 
 
@@ -386,23 +403,24 @@ def test_the_tyre_model_changes_the_lane_change_as_the_tyre_laws_say(systems, pa
 # --- Every parameter through each master ------------------------------------------------------
 
 def changed_parameters(system: sy.System) -> dict:
-    """A legal value other than the bound one for every parameter of both
-    FMUs: Reals 1 % larger (0 becomes 0.01), the tyre model the other one,
-    the first gear one lower; the course kept (it chooses the system)."""
+    """A legal value other than the bound one for every value both FMUs'
+    bindings set: a Real 1 % larger (1 % smaller where that passes its max;
+    0 becomes 0.01), the tyre model the other one, the first gear one lower;
+    the course kept (it chooses the system)."""
     changed = {}
     for component, bindings in system.bindings.items():
+        variables = {v.name: v for v in system.model_description(component).modelVariables}
         changed[component] = {}
         for name, value in bindings.items():
-            if name == "course":
-                changed[component][name] = value
-            elif name == "tyreModel":
-                changed[component][name] = 3 - value
+            if name == "tyreModel":
+                value = 3 - value
             elif name == "gear_start":
-                changed[component][name] = value - 1
-            elif isinstance(value, int):
-                changed[component][name] = value
-            else:
-                changed[component][name] = value * 1.01 if value else 0.01
+                value = value - 1
+            elif isinstance(value, float):
+                top = variables[name].max
+                value = 0.01 if value == 0 else (
+                    value * 0.99 if top is not None and value * 1.01 > float(top) else value * 1.01)
+            changed[component][name] = value
     return changed
 
 
@@ -433,7 +451,7 @@ def test_every_parameter_of_both_fmus_is_set_through_each_master(systems, master
     elif master == "fmpy-ssp":
         import fmpy.ssp.simulation as runner
 
-        class Probe(runner.FMU2Slave):
+        class FMU2Probe(runner.FMU2Slave):  # fmpy loads the functions by the class name's "FMU2"
             def exitInitializationMode(self):
                 super().exitInitializationMode()
                 variables = {v.name: v for v in fmpy.read_model_description(self.unzipDirectory).modelVariables}
@@ -442,8 +460,7 @@ def test_every_parameter_of_both_fmus_is_set_through_each_master(systems, master
                         if variables[n].type == "Integer" else self.getReal([variables[n].valueReference])[0])
                     for n in names[self.instanceName]}
 
-        import fmpy
-        monkeypatch.setattr(runner, "FMU2Slave", Probe)
+        monkeypatch.setattr(runner, "FMU2Slave", FMU2Probe)
         sy.run_fmpy_ssp(system, 0.01, stop=0.02, parameters=changed)
     else:
         path = system.path if master == "libcosim-ssp" else systems / "LaneChange" / "OspSystemStructure.xml"
