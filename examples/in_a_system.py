@@ -57,6 +57,9 @@ MASTERS = ("loop", "libcosim-ssp", "libcosim-osp", "fmpy-ssp")
 #: Communication steps of the coupling-error study [s] and its reference.
 STUDY_STEPS = (0.001, 0.002, 0.005, 0.01, 0.02, 0.05)
 REFERENCE_STEP = 0.0001
+#: How long the study runs each system [s]: the lane change to its end, the
+#: track for one lap (about 46.5 s) and a little more.
+STUDY_STOP = {"LaneChange": 9.0, "Track": 50.0}
 NANO = 1_000_000_000
 
 #: What a run records: the car's motion and the driver's commands and arc length.
@@ -581,12 +584,13 @@ def coupling_study(systems: pathlib.Path, steps=STUDY_STEPS, reference=REFERENCE
         system = read_ssp(systems / f"{name}.ssp")
         driver = system.bindings["driver"]
         parameters = {"car": {"tyreModel": tyre}}
-        reference_run = run_loop(system, reference, parameters=parameters, record=STUDY_RECORD,
+        stop = STUDY_STOP[name]
+        reference_run = run_loop(system, reference, stop, parameters=parameters, record=STUDY_RECORD,
                                  record_every=round(0.001 / reference))
         _, s_ref, e_ref = path_error(name, reference_run, driver)
         for step in (reference, *steps):
             run_h = reference_run if step == reference else run_loop(
-                system, step, parameters=parameters, record=STUDY_RECORD,
+                system, step, stop, parameters=parameters, record=STUDY_RECORD,
                 record_every=max(1, round(0.001 / step)))
             _, s, e = path_error(name, run_h, driver)
             inside = (s >= s_ref[0]) & (s <= s_ref[-1])
@@ -631,11 +635,14 @@ def study_table(rows: list[dict]) -> list[str]:
 
 def masters_table(results: dict, drivers: dict) -> list[str]:
     """The masters × maneuvers table of the README: `results` is
-    {(master, system, tyre): result}, `drivers` {system: driver parameters}."""
+    {(master, system, tyre): result}, `drivers` {system: driver parameters}.
+    The last column compares each master's runs with the plain loop's at
+    every communication point both report."""
     names = {"loop": "plain loop", "libcosim-ssp": "libcosim, SSP", "libcosim-osp": "libcosim, OSP",
              "fmpy-ssp": "fmpy's SSP runner"}
-    lines = ["| master | lane change: cones hit | largest distance | lap: time | largest distance |",
-             "|---|---|---|---|---|"]
+    lines = ["| master | lane change: cones hit | largest distance | lap time | largest distance "
+             "| against the plain loop |",
+             "|---|---|---|---|---|---|"]
     for master in MASTERS:
         figures = {(name, tyre): key_figures(name, results[(master, name, tyre)], drivers[name])
                    for name in SYSTEMS for tyre in (st.PACEJKA, st.AT)}
@@ -643,11 +650,29 @@ def masters_table(results: dict, drivers: dict) -> list[str]:
         def pair(name, key, form):
             return " / ".join(form.format(figures[(name, tyre)][key]) for tyre in (st.PACEJKA, st.AT))
 
+        apart = [difference_from(results[("loop", name, tyre)], results[(master, name, tyre)])
+                 for name in SYSTEMS for tyre in (st.PACEJKA, st.AT)]
+        against = ("—" if master == "loop" else "identical bits" if max(apart) == 0
+                   else f"the CoG {max(apart) * 1000:.1f} mm apart at most")
         lines.append(f"| {names[master]} | {pair('LaneChange', 'cones hit', '{}')} "
                      f"| {pair('LaneChange', 'largest distance [m]', '{:.3f}')} m "
                      f"| {pair('Track', 'lap time [s]', '{:.2f}')} s "
-                     f"| {pair('Track', 'largest distance [m]', '{:.3f}')} m |")
+                     f"| {pair('Track', 'largest distance [m]', '{:.3f}')} m | {against} |")
     return lines
+
+
+def difference_from(loop: dict, other: dict) -> float:
+    """How far apart two runs of the same step are: 0 when every variable
+    both report is the same in every bit at every communication point both
+    report, else the largest distance between the CoG positions [m]."""
+    step = loop["time"][1] - loop["time"][0]  # the points by their index: float time differs in bits
+    _, first, second = np.intersect1d(np.rint(loop["time"] / step), np.rint(other["time"] / step),
+                                      return_indices=True)
+    common = [k for k in loop if k in other and k != "time"]
+    if all(np.array_equal(np.asarray(loop[k])[first], np.asarray(other[k])[second]) for k in common):
+        return 0.0
+    return float(np.hypot(loop["car.x"][first] - other["car.x"][second],
+                          loop["car.y"][first] - other["car.y"][second]).max())
 
 
 def with_front_axle_s(result: dict, driver: dict) -> dict:
@@ -661,6 +686,33 @@ def with_front_axle_s(result: dict, driver: dict) -> dict:
     s = np.unwrap(s, period=track.s[-1])
     s -= track.s[-1] * round(s[0] / track.s[-1])
     return {**result, "driver.s": np.concatenate([s[:1], s[:-1]])}
+
+
+#: The accuracies the README's recommendation is given for: the path's
+#: deviation from the 0.1 ms path [m], the lap time's error [s].
+PATH_ACCURACIES = (0.05, 0.01, 0.002)
+LAP_TIME_ACCURACIES = (0.1, 0.01)
+
+
+def recommendation_table(rows: list[dict]) -> list[str]:
+    """For each accuracy, the largest step of the study that gives it on
+    both maneuvers (and what it gives), as a Markdown table."""
+    def at(name, step, key):
+        return next(r[key] for r in rows if r["system"] == name and r["step [s]"] == step)
+
+    lines = ["| wanted | the largest step measured that gives it |", "|---|---|"]
+    for accuracy in PATH_ACCURACIES:
+        good = [h for h in STUDY_STEPS if max(at(n, h, "path deviation [m]") for n in SYSTEMS) <= accuracy]
+        h = max(good) if good else None
+        lines.append(f"| the path within {accuracy * 1000:g} mm of the 0.1 ms path | " + (
+            f"{h * 1000:g} ms (lane change {at('LaneChange', h, 'path deviation [m]') * 1000:.1f} mm, "
+            f"lap {at('Track', h, 'path deviation [m]') * 1000:.1f} mm) |" if h else "none |"))
+    for accuracy in LAP_TIME_ACCURACIES:
+        good = [h for h in STUDY_STEPS if abs(at("Track", h, "lap time difference [s]")) <= accuracy]
+        h = max(good) if good else None
+        lines.append(f"| the lap time within {accuracy * 1000:g} ms of the 0.1 ms lap's | " + (
+            f"{h * 1000:g} ms ({at('Track', h, 'lap time difference [s]') * 1000:+.1f} ms) |" if h else "none |"))
+    return lines
 
 
 # --- Pictures -------------------------------------------------------------------
@@ -740,13 +792,13 @@ def plot_coupling_error(rows: list[dict], path) -> None:
     h = np.array([r["step [s]"] for r in track]) * 1000
     right.loglog(h, [abs(r["lap time difference [s]"]) for r in track], "s-", color="tab:orange",
                  label="|lap time − lap time at 0.1 ms|")
-    for ax in (left, right):
-        ax.set_xlabel("communication step [ms]")
-        ax.set_xticks([1, 2, 5, 10, 20, 50], labels=["1", "2", "5", "10", "20", "50"])
     # a line of slope 1 through the lane change's 10 ms point: the order of the coupling
     lc = {r["step [s]"]: r["path deviation [m]"] for r in studied if r["system"] == "LaneChange"}
     h_line = np.array([1, 50])
     left.loglog(h_line, lc[0.01] * h_line / 10, ":", color="0.4", label="∝ step")
+    for ax in (left, right):
+        ax.set_xlabel("communication step [ms]")
+        ax.set_xticks([1, 2, 5, 10, 20, 50], labels=["1", "2", "5", "10", "20", "50"])
     left.set(ylabel="largest lateral deviation from the 0.1 ms path [m]",
              title="path: deviation from the closed loop at 0.1 ms")
     right.set(ylabel="lap time error [s]", title="lap time")
@@ -796,6 +848,9 @@ def main() -> None:
         rows = coupling_study(systems)
         print("coupling error (Pacejka tyres, plain loop), against the closed loop at 0.1 ms:")
         for line in study_table(rows):
+            print(line)
+        print("the step for an accuracy:")
+        for line in recommendation_table(rows):
             print(line)
         st.write_csv(arguments.out / "coupling_error.csv",
                      {key: [row.get(key, math.nan) for row in rows]

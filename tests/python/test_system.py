@@ -493,10 +493,11 @@ def test_the_example_draws_the_systems_and_the_coupling_error_the_readme_shows(s
         assert (tmp_path / picture).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert f"examples/img/{picture}" in readme_section()
     table = [line for line in done.stdout.splitlines() if line.startswith("|")]
-    assert len(table) == 2 + 1 + len(sy.STUDY_STEPS)
+    # The study's table (a row per step and the 0.1 ms one), then the step for an accuracy.
+    assert len(table) == 2 + 1 + len(sy.STUDY_STEPS) + 2 + len(sy.PATH_ACCURACIES) + len(sy.LAP_TIME_ACCURACIES)
     section = readme_section()
     missing = [line for line in table if line not in section]
-    assert missing == [], "the README's coupling-error table is not what the example prints now:\n" \
+    assert missing == [], "the README's coupling-error tables are not what the example prints now:\n" \
         + "\n".join(table)
     # What the table shows: the closed loop at 0.1 ms passes both maneuvers,
     # and the coupling error falls with the step.
@@ -509,6 +510,15 @@ def test_the_example_draws_the_systems_and_the_coupling_error_the_readme_shows(s
         report(f"system: {name} path deviation from the 0.1 ms run, "
                + ", ".join(f"{h * 1000:g} ms {d * 1000:.2f} mm" for h, d in zip(sy.STUDY_STEPS, deviation)))
         assert deviation[0] < deviation[3] < deviation[-1]
+
+
+def test_the_readme_s_table_of_the_masters_is_what_they_give(systems):
+    results = {(master, name, tyre): run(systems, master, name, tyre)
+               for master in MASTERS for name in SYSTEMS for tyre in (ref.PACEJKA, ref.AT)}
+    drivers = {name: sy.read_ssp(systems / f"{name}.ssp").bindings["driver"] for name in SYSTEMS}
+    table = sy.masters_table(results, drivers)
+    missing = [line for line in table if line not in readme_section()]
+    assert missing == [], "the README's table of the masters is not what they give now:\n" + "\n".join(table)
 
 
 def _csv_rows(path):
