@@ -3,7 +3,8 @@
 Each ```python block of README.md is followed by the ```text block of what it
 prints; this runs every block on its own, in an empty folder outside the
 repository with SINGLETRACK_FMU and SINGLETRACK_FMU3 naming the packaged
-archives (FMI 2.0 and FMI 3.0), and compares the output line by line. A snippet that needs a name from another one, a path
+archives (FMI 2.0 and FMI 3.0) and SINGLETRACK_SYSTEMS the folder of the
+systems (target/system/), and compares the output line by line. A snippet that needs a name from another one, a path
 relative to the repository or a figure that the code no longer gives fails
 here."""
 
@@ -15,7 +16,9 @@ import sys
 
 import pytest
 
-README = pathlib.Path(__file__).resolve().parents[2] / "README.md"
+REPO = pathlib.Path(__file__).resolve().parents[2]
+README = REPO / "README.md"
+SYSTEMS = pathlib.Path(os.environ.get("SINGLETRACK_SYSTEMS", REPO / "target" / "system"))
 BLOCK = re.compile(r"```python\n(.*?)```\s*\n(?:[^`\n]*\n)*?\s*```text\n(.*?)```", re.S)
 
 
@@ -27,8 +30,8 @@ def snippets() -> list[tuple[str, str]]:
 
 
 #: FMI 3.0 with fmpy; fmpy Co-Simulation, the driver in the loop, Model
-#: Exchange, libcosim (FMI 2.0).
-SNIPPETS = 5
+#: Exchange, libcosim (FMI 2.0); the systems in libcosim and in fmpy's SSP runner.
+SNIPPETS = 7
 
 
 def test_the_readme_has_its_snippets():
@@ -44,6 +47,7 @@ def test_a_readme_snippet_runs_alone_from_another_folder_and_prints_what_the_rea
     run = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
                          text=True, timeout=300,
                          env={**os.environ, "SINGLETRACK_FMU": fmi2_archive.path,
-                              "SINGLETRACK_FMU3": fmi3_archive.path})
+                              "SINGLETRACK_FMU3": fmi3_archive.path,
+                              "SINGLETRACK_SYSTEMS": str(SYSTEMS.resolve())})
     assert run.returncode == 0, f"snippet {index + 1} failed:\n{run.stderr}"
     assert run.stdout.rstrip("\n").splitlines() == shown.rstrip("\n").splitlines()
