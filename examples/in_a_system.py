@@ -21,12 +21,13 @@ The masters, each on the same files:
   grid is libcosim's, integer nanoseconds. `first_step="fmpy"` reproduces
   what fmpy's SSP runner does instead (see `run_fmpy_ssp`).
 - `libcosim-ssp`, `libcosim-osp`: libcosimpy's CosimExecution from the SSP
-  archive and from OspSystemStructure.xml.
+  archive and from OspSystemStructure.xml. libcosim's SSP loader applies the
+  bindings of parameters and inputs only, so the car's bound initial state
+  (outputs) is set here through the execution's initial values.
 - `fmpy-ssp`: fmpy.ssp.simulation.simulate_ssp (what fmpy.ssp.simulate
-  exports), which reads the SSD's
-  components and connections but not its parameter bindings (they are passed
-  as its `parameter_set`), feeds 0 to every input in the first step and
-  reports the connectors only.
+  exports), which reads the SSD's components and connections but not its
+  parameter bindings (they are passed as its `parameter_set`), feeds 0 to
+  every input in the first step and reports the connectors only.
 """
 
 from __future__ import annotations
@@ -117,8 +118,10 @@ def read_ssp(path) -> System:
                 "ssv:ParameterSet/ssv:Parameters/ssv:Parameter", NS):
             (value,) = list(parameter)
             kind = value.tag.split("}")[1]
-            cast = {"Real": float, "Integer": int}[kind]
-            bindings[name][parameter.get("name")] = cast(value.get("value"))
+            if kind not in ("Real", "Integer"):
+                raise ValueError(f"{path.name}: {name}.{parameter.get('name')} is bound as {kind}; "
+                                 "the car's and the driver's parameters are Real or Integer")
+            bindings[name][parameter.get("name")] = (float if kind == "Real" else int)(value.get("value"))
     connections = [(c.get("startElement"), c.get("startConnector"),
                     c.get("endElement"), c.get("endConnector"))
                    for c in system.findall("ssd:Connections/ssd:Connection", NS)]
