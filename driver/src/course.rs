@@ -333,6 +333,9 @@ pub struct Course {
     /// The target speed at each sample.
     speeds: Vec<f64>,
     closed: bool,
+    /// The bounds of each chunk of [`CHUNK`] segments, by which
+    /// [`Course::project`] skips the chunks far from a point.
+    chunks: Vec<Bounds>,
 }
 
 impl Course {
@@ -348,13 +351,9 @@ impl Course {
                 Ok(course)
             }
             _ => {
-                let samples = LaneChange::of(p).samples();
-                let speeds = vec![p.v_ref; samples.len()];
-                Ok(Course {
-                    samples,
-                    speeds,
-                    closed: false,
-                })
+                let mut course = Course::new(LaneChange::of(p).samples(), false);
+                course.speeds.fill(p.v_ref);
+                Ok(course)
             }
         }
     }
@@ -363,10 +362,12 @@ impl Course {
     /// [`Course::speed_profile`] sets them.
     pub fn new(samples: Vec<Sample>, closed: bool) -> Course {
         let speeds = vec![0.0; samples.len()];
+        let chunks = chunks_of(&samples);
         Course {
             samples,
             speeds,
             closed,
+            chunks,
         }
     }
 
@@ -476,39 +477,193 @@ impl Course {
     /// and heading. Past an end of the open course the foot is that end, so
     /// the distance is from the end segment extended straight and the
     /// heading is the end's.
+    ///
+    /// The segments are searched by chunks: first the chunk whose bounds
+    /// are nearest, then every other chunk in order whose bounds are not
+    /// farther than the nearest segment found so far. A chunk is skipped
+    /// only when none of its segments could be as near (see [`Bounds`]), and
+    /// among segments of equal distance the lowest index wins, so the result
+    /// is the exhaustive search's, bit for bit, in any order of the chunks.
     pub fn project(&self, x: f64, y: f64) -> Projection {
-        let mut best = (
-            f64::INFINITY,
-            Projection {
-                s: 0.0,
-                e: 0.0,
-                theta: self.samples.first().map_or(0.0, |sample| sample.theta),
-            },
-        );
-        for pair in self.samples.windows(2) {
-            let (a, b) = (pair[0], pair[1]);
-            let (dx, dy) = (b.x - a.x, b.y - a.y);
-            let length = libm::sqrt(dx * dx + dy * dy);
-            if length == 0.0 {
-                continue;
-            }
-            let (d_x, d_y) = (dx / length, dy / length);
-            let t = (((x - a.x) * d_x + (y - a.y) * d_y) / length).clamp(0.0, 1.0);
-            let (foot_x, foot_y) = (a.x + t * dx, a.y + t * dy);
-            let distance = (x - foot_x) * (x - foot_x) + (y - foot_y) * (y - foot_y);
-            if distance < best.0 {
-                best = (
-                    distance,
-                    Projection {
-                        s: a.s + t * (b.s - a.s),
-                        e: d_x * (y - foot_y) - d_y * (x - foot_x),
-                        theta: a.theta + t * (b.theta - a.theta),
-                    },
-                );
+        let mut nearest = Nearest::none(self);
+        let bound = |chunk: &Bounds| chunk.lower_bound(x, y);
+        let mut first = 0;
+        let mut first_bound = f64::INFINITY;
+        for (c, chunk) in self.chunks.iter().enumerate() {
+            let lower = bound(chunk);
+            if lower < first_bound {
+                (first, first_bound) = (c, lower);
             }
         }
-        best.1
+        if !self.chunks.is_empty() {
+            self.search_chunk(first, x, y, &mut nearest);
+        }
+        for (c, chunk) in self.chunks.iter().enumerate() {
+            // Skipped only when strictly farther: a bound that is not a
+            // number (of a point that is not finite) skips nothing.
+            let farther = bound(chunk) > nearest.distance;
+            if c != first && !farther {
+                self.search_chunk(c, x, y, &mut nearest);
+            }
+        }
+        nearest.projection
     }
+
+    /// Searches the segments of chunk `c` for one nearer than `nearest`, or
+    /// as near with a lower index.
+    fn search_chunk(&self, c: usize, x: f64, y: f64, nearest: &mut Nearest) {
+        let segments = self.samples.len() - 1;
+        let (from, to) = (c * CHUNK, ((c + 1) * CHUNK).min(segments));
+        for i in from..to {
+            if let Some((distance, projection)) =
+                onto_segment(&self.samples[i], &self.samples[i + 1], x, y)
+            {
+                let earlier_equal =
+                    distance == nearest.distance && nearest.index.is_some_and(|best| i < best);
+                if distance < nearest.distance || earlier_equal {
+                    *nearest = Nearest {
+                        distance,
+                        index: Some(i),
+                        projection,
+                    };
+                }
+            }
+        }
+    }
+
+    /// The projection by the exhaustive search of every segment in order,
+    /// which defines the result of [`Course::project`].
+    #[cfg(test)]
+    fn project_exhaustively(&self, x: f64, y: f64) -> Projection {
+        let mut nearest = Nearest::none(self);
+        for pair in self.samples.windows(2) {
+            if let Some((distance, projection)) = onto_segment(&pair[0], &pair[1], x, y)
+                && distance < nearest.distance
+            {
+                (nearest.distance, nearest.projection) = (distance, projection);
+            }
+        }
+        nearest.projection
+    }
+}
+
+/// The number of segments of a chunk of the projection's search: the
+/// chunk's bounds are then 3.2 m long along the course, so that a point
+/// near it searches two or three chunks, and a lap of the closed track has
+/// about 250 bounds to test.
+const CHUNK: usize = 32;
+
+/// The nearest segment found so far.
+#[derive(Clone, Copy, Debug)]
+struct Nearest {
+    /// The squared distance from the point to the segment's foot.
+    distance: f64,
+    /// The index of the segment; `None` before any.
+    index: Option<usize>,
+    projection: Projection,
+}
+
+impl Nearest {
+    /// None found yet: what a point projects to when no segment has a
+    /// finite distance from it (a course without segments, or a point not
+    /// finite).
+    fn none(course: &Course) -> Nearest {
+        Nearest {
+            distance: f64::INFINITY,
+            index: None,
+            projection: Projection {
+                s: 0.0,
+                e: 0.0,
+                theta: course.samples.first().map_or(0.0, |sample| sample.theta),
+            },
+        }
+    }
+}
+
+/// The squared distance from `(x, y)` to the foot on the segment from `a`
+/// to `b`, and the projection there; `None` for a segment of no length.
+fn onto_segment(a: &Sample, b: &Sample, x: f64, y: f64) -> Option<(f64, Projection)> {
+    let (dx, dy) = (b.x - a.x, b.y - a.y);
+    let length = libm::sqrt(dx * dx + dy * dy);
+    if length == 0.0 {
+        return None;
+    }
+    let (d_x, d_y) = (dx / length, dy / length);
+    let t = (((x - a.x) * d_x + (y - a.y) * d_y) / length).clamp(0.0, 1.0);
+    let (foot_x, foot_y) = (a.x + t * dx, a.y + t * dy);
+    let distance = (x - foot_x) * (x - foot_x) + (y - foot_y) * (y - foot_y);
+    Some((
+        distance,
+        Projection {
+            s: a.s + t * (b.s - a.s),
+            e: d_x * (y - foot_y) - d_y * (x - foot_x),
+            theta: a.theta + t * (b.theta - a.theta),
+        },
+    ))
+}
+
+/// The axis-aligned bounds of a chunk's samples, widened by a margin, and
+/// so of every foot computed on its segments.
+///
+/// A foot `a + t (b - a)` is computed with a rounding error of a few units
+/// in the last place of the coordinates, so it lies within the bounds of
+/// `a` and `b` widened by a billionth of their size (and of a metre). The
+/// squared distance from a point to the widened bounds, computed and then
+/// lowered by a billionth, is therefore below the squared distance computed
+/// to any foot in the chunk, whose rounding is a few units in the last
+/// place, a millionth of a billionth: a chunk whose lower bound exceeds the
+/// nearest distance found holds no segment as near.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Bounds {
+    x_min: f64,
+    x_max: f64,
+    y_min: f64,
+    y_max: f64,
+}
+
+impl Bounds {
+    /// The widened bounds of these samples.
+    fn of(samples: &[Sample]) -> Bounds {
+        let mut bounds = Bounds {
+            x_min: f64::INFINITY,
+            x_max: f64::NEG_INFINITY,
+            y_min: f64::INFINITY,
+            y_max: f64::NEG_INFINITY,
+        };
+        for sample in samples {
+            bounds.x_min = bounds.x_min.min(sample.x);
+            bounds.x_max = bounds.x_max.max(sample.x);
+            bounds.y_min = bounds.y_min.min(sample.y);
+            bounds.y_max = bounds.y_max.max(sample.y);
+        }
+        let size = [bounds.x_min, bounds.x_max, bounds.y_min, bounds.y_max]
+            .iter()
+            .fold(1.0_f64, |size, value| size.max(value.abs()));
+        let margin = 1e-9 * size;
+        Bounds {
+            x_min: bounds.x_min - margin,
+            x_max: bounds.x_max + margin,
+            y_min: bounds.y_min - margin,
+            y_max: bounds.y_max + margin,
+        }
+    }
+
+    /// A lower bound of the squared distance computed from `(x, y)` to any
+    /// foot within the bounds; 0 inside them.
+    fn lower_bound(&self, x: f64, y: f64) -> f64 {
+        let dx = (self.x_min - x).max(x - self.x_max).max(0.0);
+        let dy = (self.y_min - y).max(y - self.y_max).max(0.0);
+        (dx * dx + dy * dy) * (1.0 - 1e-9)
+    }
+}
+
+/// The bounds of each chunk of [`CHUNK`] segments: of its samples from the
+/// chunk's first to the end of its last segment.
+fn chunks_of(samples: &[Sample]) -> Vec<Bounds> {
+    let segments = samples.len().saturating_sub(1);
+    (0..segments.div_ceil(CHUNK))
+        .map(|c| Bounds::of(&samples[c * CHUNK..=((c + 1) * CHUNK).min(segments)]))
+        .collect()
 }
 
 #[cfg(test)]
@@ -522,6 +677,10 @@ mod tests {
     fn track() -> Track {
         Track::of(&Parameters::default())
     }
+
+    /// The points of each course on which the chunked search is compared
+    /// with the exhaustive one.
+    const POINTS: usize = 20_000;
 
     /// docs/driver.md: y_3 = 3.5 - 2.175/2 + 2.35/2 and y_5 = -2.175/2 + 2.525/2.
     #[test]
@@ -693,6 +852,204 @@ mod tests {
         let p = course.project(-60.0, -0.5);
         assert_eq!(p.s, 0.0);
         assert!((p.e + 0.5).abs() < 1e-12);
+    }
+
+    /// A stream of pseudo-random numbers (splitmix64), the same on every run.
+    struct Random(u64);
+
+    impl Random {
+        /// A number in `[0, 1)`.
+        fn unit(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            (z ^ (z >> 31)) as f64 / 2.0_f64.powi(64)
+        }
+
+        /// A number in `[low, high)`.
+        fn within(&mut self, low: f64, high: f64) -> f64 {
+            low + (high - low) * self.unit()
+        }
+    }
+
+    /// Points that test the search where it is hardest: near the course on
+    /// either side, on the samples themselves (two segments at distance 0),
+    /// on the bisector at each sample (two segments at equal distance),
+    /// anywhere around the course and far from it, past its ends, and not
+    /// finite.
+    fn hard_points(course: &Course, random: &mut Random, count: usize) -> Vec<(f64, f64)> {
+        let samples = course.samples();
+        let (mut x_min, mut x_max, mut y_min, mut y_max) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for sample in samples {
+            (x_min, x_max) = (x_min.min(sample.x), x_max.max(sample.x));
+            (y_min, y_max) = (y_min.min(sample.y), y_max.max(sample.y));
+        }
+        let mut points = vec![
+            (f64::NAN, 0.0),
+            (0.0, f64::NAN),
+            (f64::INFINITY, 0.0),
+            (0.0, f64::NEG_INFINITY),
+            (f64::INFINITY, f64::INFINITY),
+            (1e300, -1e300),
+            (x_min - 1e6, y_min - 1e6),
+        ];
+        while points.len() < count {
+            let i = (random.unit() * samples.len() as f64) as usize;
+            let sample = samples[i];
+            let (normal_x, normal_y) = (-libm::sin(sample.theta), libm::cos(sample.theta));
+            let point = match points.len() % 6 {
+                // Near the course, up to 5 m either side.
+                0 => {
+                    let (along, off) = (random.within(0.0, DS), random.within(-5.0, 5.0));
+                    let (x, y) = (
+                        sample.x + along * libm::cos(sample.theta),
+                        sample.y + along * libm::sin(sample.theta),
+                    );
+                    (x + off * normal_x, y + off * normal_y)
+                }
+                // On a sample.
+                1 => (sample.x, sample.y),
+                // On the bisector of the two segments at a sample.
+                2 => {
+                    let off = random.within(-50.0, 50.0);
+                    (sample.x + off * normal_x, sample.y + off * normal_y)
+                }
+                // Anywhere around the course.
+                3 => (
+                    random.within(x_min - 50.0, x_max + 50.0),
+                    random.within(y_min - 50.0, y_max + 50.0),
+                ),
+                // Far from it.
+                4 => (random.within(-1e5, 1e5), random.within(-1e5, 1e5)),
+                // Past the ends, and anywhere beside the first or last sample.
+                _ => {
+                    let end = if random.unit() < 0.5 {
+                        samples[0]
+                    } else {
+                        *samples.last().unwrap()
+                    };
+                    (
+                        end.x + random.within(-30.0, 30.0),
+                        end.y + random.within(-30.0, 30.0),
+                    )
+                }
+            };
+            points.push(point);
+        }
+        points
+    }
+
+    /// Asserts that the chunked search and the exhaustive one project each
+    /// point to the same bits.
+    fn assert_same_projections(course: &Course, points: &[(f64, f64)]) {
+        let bits = |p: Projection| (p.s.to_bits(), p.e.to_bits(), p.theta.to_bits());
+        for &(x, y) in points {
+            let (fast, reference) = (course.project(x, y), course.project_exhaustively(x, y));
+            assert_eq!(
+                bits(fast),
+                bits(reference),
+                "({x}, {y}): {fast:?} and, searched exhaustively, {reference:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_chunked_search_projects_as_the_exhaustive_one_on_the_lane_change() {
+        let course = Course::of(&Parameters::default()).unwrap();
+        let mut random = Random(1);
+        assert_same_projections(&course, &hard_points(&course, &mut random, POINTS));
+        // The ends of the straight start, and points equidistant from the
+        // two transitions' middle lanes.
+        let lane_change = lane_change();
+        let y_3 = lane_change.y_3();
+        let points: Vec<(f64, f64)> = (0..1000)
+            .map(|k| {
+                (
+                    random.within(-60.0, 210.0),
+                    if k % 2 == 0 { y_3 / 2.0 } else { y_3 },
+                )
+            })
+            .collect();
+        assert_same_projections(&course, &points);
+    }
+
+    #[test]
+    fn the_chunked_search_projects_as_the_exhaustive_one_on_the_closed_track() {
+        let parameters = Parameters {
+            course: 2,
+            ..Parameters::default()
+        };
+        let course = Course::of(&parameters).unwrap();
+        let mut random = Random(2);
+        assert_same_projections(&course, &hard_points(&course, &mut random, POINTS));
+        // The centre of each arc is equidistant from all its segments; the
+        // line half way between two parallel straights from both; a square
+        // corner's bisector from two straights meeting there.
+        let (pieces, _) = track().pieces();
+        let mut points = Vec::new();
+        for piece in pieces.iter().filter(|piece| piece.radius.is_some()) {
+            let r = piece.radius.unwrap();
+            let (sin, cos) = (libm::sin(piece.theta), libm::cos(piece.theta));
+            let (centre_x, centre_y) = (piece.x - r * sin, piece.y + r * cos);
+            points.push((centre_x, centre_y));
+            for _ in 0..200 {
+                let (reach, angle) = (random.within(0.0, 2.0 * r), random.within(0.0, 2.0 * PI));
+                points.push((
+                    centre_x + reach * libm::cos(angle),
+                    centre_y + reach * libm::sin(angle),
+                ));
+            }
+        }
+        let (top, right) = (pieces[4].y, pieces[2].x);
+        for _ in 0..2000 {
+            points.push((random.within(-50.0, right + 50.0), top / 2.0));
+            let along = random.within(-100.0, 100.0);
+            points.push((along, along));
+        }
+        assert_same_projections(&course, &points);
+    }
+
+    #[test]
+    fn the_chunked_search_projects_as_the_exhaustive_one_on_other_courses() {
+        // A track of other radii, and a square of four straights whose
+        // corners lie on one sample each: points on the diagonals are
+        // equidistant from two sides.
+        let course = Course::of(&Parameters {
+            course: 2,
+            R_1: 5.0,
+            R_2: 80.0,
+            ..Parameters::default()
+        })
+        .unwrap();
+        let mut random = Random(3);
+        assert_same_projections(&course, &hard_points(&course, &mut random, POINTS / 4));
+        let side = 1000;
+        let corners = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
+        let samples: Vec<Sample> = (0..=4 * side)
+            .map(|k| {
+                let (edge, step) = ((k / side) % 4, f64::from((k % side) as u32) * DS);
+                let ((x0, y0), (x1, y1)) = (corners[edge], corners[(edge + 1) % 4]);
+                let length = side as f64 * DS;
+                Sample {
+                    s: f64::from(k as u32) * DS,
+                    x: length * x0 + step * (x1 - x0),
+                    y: length * y0 + step * (y1 - y0),
+                    theta: PI / 2.0 * edge as f64,
+                    kappa: 0.0,
+                }
+            })
+            .collect();
+        let square = Course::new(samples, true);
+        let mut points = hard_points(&square, &mut random, POINTS / 4);
+        for _ in 0..5000 {
+            let along = random.within(-50.0, 150.0);
+            points.push((along, along));
+            points.push((along, 100.0 - along));
+            points.push((along, 50.0));
+            points.push((50.0, along));
+        }
+        assert_same_projections(&square, &points);
     }
 
     /// docs/driver.md, "Target speed": with a_y_max = 4.5 m/s2, in R_1 the
