@@ -149,9 +149,8 @@ pub fn show_fmi3_version(archive: &Path, unpack_to: &Path) -> Result<(), String>
 /// driver's commands once a second and the largest distance of the front
 /// axle from the course.
 ///
-/// The master is Jacobi's, as libcosim's fixed-step algorithm: at each
-/// communication point every connected output is read, then every input
-/// set, then both FMUs step.
+/// The master is [`master::run`], Jacobi's, as libcosim's fixed-step
+/// algorithm, the one the platform driver runs on every platform.
 pub fn drive_system(
     car_archive: &Path,
     driver_archive: &Path,
@@ -185,23 +184,21 @@ pub fn drive_system(
     };
     let step = number(STEP_SIZE)?;
     let stop = number(system.scenario().stop_time)?;
-    // Each connection as (from FMU, its value reference, to FMU, its value
-    // reference, whether an Integer).
     let mut links = Vec::new();
     for (from, output, to, input) in CONNECTIONS {
         let (from, to) = (index(from), index(to));
-        let is_integer = fmus[from]
+        let integer = fmus[from]
             .description
             .variables
             .iter()
             .any(|variable| variable.name == output && variable.kind == "Integer");
-        links.push((
+        links.push(master::Link {
             from,
-            fmus[from].value_reference(output)?,
+            output: fmus[from].value_reference(output)?,
             to,
-            fmus[to].value_reference(input)?,
-            is_integer,
-        ));
+            input: fmus[to].value_reference(input)?,
+            integer,
+        });
     }
     let shown = [
         (0, "x"),
@@ -210,7 +207,6 @@ pub fn drive_system(
         (1, "delta"),
         (1, "phi"),
         (1, "F_B"),
-        (1, "e_lat"),
     ];
     let shown_references: Vec<(usize, u32)> = shown
         .iter()
@@ -219,145 +215,177 @@ pub fn drive_system(
     let gear = driver.value_reference("gear")?;
     let e_lat = driver.value_reference("e_lat")?;
 
-    // SAFETY: each function is declared with its signature in the FMI 2.0
-    // headers, and none is called after `car` and `driver` are dropped at
-    // the end; the value arrays hold as many elements as the calls say.
-    unsafe {
-        let mut instances = Vec::new();
-        for fmu in fmus {
-            instances.push(fmu.instantiate_silently(c"xtask")?);
+    let mut units = Vec::new();
+    for (at, fmu) in fmus.iter().enumerate() {
+        let unit = Unit::new(fmu)?;
+        for (name, kind, value) in system.values(at) {
+            let reference = fmu.value_reference(name)?;
+            match kind {
+                "Integer" => {
+                    let value: fmi2Integer = value
+                        .parse()
+                        .map_err(|_| format!("{name} = {value} is no Integer"))?;
+                    master::Unit::set_integer(&unit, reference, value)
+                }
+                _ => master::Unit::set_real(&unit, reference, number(value)?),
+            }
+            .map_err(|e| format!("setting {name} = {value}: {e}"))?;
         }
-        let run = || -> Result<(), String> {
-            for (at, fmu) in fmus.iter().enumerate() {
-                let c = instances[at];
-                let set_real: SetReal = fmu.function("fmi2SetReal")?;
-                let set_integer: SetInteger = fmu.function("fmi2SetInteger")?;
-                for (name, kind, value) in system.values(at) {
-                    let reference = fmu.value_reference(name)?;
-                    let status = match kind {
-                        "Integer" => {
-                            let value: fmi2Integer = value
-                                .parse()
-                                .map_err(|_| format!("{name} = {value} is no Integer"))?;
-                            set_integer(c, &reference, 1, &value)
-                        }
-                        _ => set_real(c, &reference, 1, &number(value)?),
-                    };
-                    check(status, &format!("setting {name} = {value}"))?;
-                }
-                let setup: SetupExperiment = fmu.function("fmi2SetupExperiment")?;
-                let enter: Lifecycle = fmu.function("fmi2EnterInitializationMode")?;
-                let exit: Lifecycle = fmu.function("fmi2ExitInitializationMode")?;
-                check(
-                    setup(c, fmi2False, 0.0, 0.0, fmi2True, stop),
-                    "fmi2SetupExperiment",
-                )?;
-                check(enter(c), "fmi2EnterInitializationMode")?;
-                check(exit(c), "fmi2ExitInitializationMode")?;
+        unit.initialize(stop)?;
+        units.push(unit);
+    }
+    println!(
+        "\nthe system {}, 0 s to {stop} s in communication steps of {step} s:",
+        system.scenario().name
+    );
+    println!(
+        "{:>6} {}{:>11}{:>6}",
+        "t [s]",
+        shown.map(|(_, n)| format!("{n:>11}")).join(""),
+        "e_lat",
+        "gear"
+    );
+    let steps = master::steps_to(stop, step);
+    let per_second = (1.0 / step).round().max(1.0) as u64;
+    let mut largest_e_lat: f64 = 0.0;
+    let unit_refs: Vec<&dyn master::Unit> =
+        units.iter().map(|unit| unit as &dyn master::Unit).collect();
+    master::run(&unit_refs, &links, step, steps, &mut |k, t| {
+        let e = unit_refs[1].get_real(e_lat)?;
+        largest_e_lat = largest_e_lat.max(e.abs());
+        if k % per_second == 0 || k == steps {
+            let mut row = String::new();
+            for (at, reference) in &shown_references {
+                row.push_str(&format!("{:>11.4}", unit_refs[*at].get_real(*reference)?));
             }
-            let get_reals: Vec<GetReal> = of_each(&fmus, "fmi2GetReal")?;
-            let get_integers: Vec<GetInteger> = of_each(&fmus, "fmi2GetInteger")?;
-            let set_reals: Vec<SetReal> = of_each(&fmus, "fmi2SetReal")?;
-            let set_integers: Vec<SetInteger> = of_each(&fmus, "fmi2SetInteger")?;
-            let do_steps: Vec<DoStep> = of_each(&fmus, "fmi2DoStep")?;
-            println!(
-                "\nthe system {}, 0 s to {stop} s in communication steps of {step} s:",
-                system.scenario().name
-            );
-            println!(
-                "{:>6} {}{:>6}",
-                "t [s]",
-                shown.map(|(_, n)| format!("{n:>11}")).join(""),
-                "gear"
-            );
-            let steps = (stop / step).round() as u64;
-            let per_second = (1.0 / step).round().max(1.0) as u64;
-            let mut largest_e_lat: f64 = 0.0;
-            for k in 0..=steps {
-                let t = k as f64 * step;
-                let mut e = 0.0;
-                check(get_reals[1](instances[1], &e_lat, 1, &mut e), "fmi2GetReal")?;
-                largest_e_lat = largest_e_lat.max(e.abs());
-                if k % per_second == 0 || k == steps {
-                    let mut row = String::new();
-                    for (at, reference) in &shown_references {
-                        let mut value = 0.0;
-                        check(
-                            get_reals[*at](instances[*at], reference, 1, &mut value),
-                            "fmi2GetReal",
-                        )?;
-                        row.push_str(&format!("{value:>11.4}"));
-                    }
-                    let mut selected = 0;
-                    check(
-                        get_integers[1](instances[1], &gear, 1, &mut selected),
-                        "fmi2GetInteger",
-                    )?;
-                    println!("{t:>6.2} {row}{selected:>6}");
-                }
-                if k == steps {
-                    break;
-                }
-                let mut reals = Vec::new();
-                let mut integers = Vec::new();
-                for (from, output, _, _, is_integer) in &links {
-                    if *is_integer {
-                        let mut value = 0;
-                        check(
-                            get_integers[*from](instances[*from], output, 1, &mut value),
-                            "fmi2GetInteger",
-                        )?;
-                        integers.push(value);
-                    } else {
-                        let mut value = 0.0;
-                        check(
-                            get_reals[*from](instances[*from], output, 1, &mut value),
-                            "fmi2GetReal",
-                        )?;
-                        reals.push(value);
-                    }
-                }
-                let (mut reals, mut integers) = (reals.into_iter(), integers.into_iter());
-                for (_, _, to, input, is_integer) in &links {
-                    let status = if *is_integer {
-                        let value = integers.next().unwrap_or_default();
-                        set_integers[*to](instances[*to], input, 1, &value)
-                    } else {
-                        let value = reals.next().unwrap_or_default();
-                        set_reals[*to](instances[*to], input, 1, &value)
-                    };
-                    check(status, "setting a connected input")?;
-                }
-                for (at, do_step) in do_steps.iter().enumerate() {
-                    check(do_step(instances[at], t, step, fmi2True), "fmi2DoStep")?;
-                }
-            }
-            println!(
-                "the front axle was at most {largest_e_lat:.3} m from the course's centre line"
-            );
-            for (at, fmu) in fmus.iter().enumerate() {
-                let terminate: Lifecycle = fmu.function("fmi2Terminate")?;
-                check(terminate(instances[at]), "fmi2Terminate")?;
-            }
-            Ok(())
-        };
-        let result = run();
-        for (at, fmu) in fmus.iter().enumerate() {
-            let free: FreeInstance = fmu.function("fmi2FreeInstance")?;
-            free(instances[at]);
+            let selected = unit_refs[1].get_integer(gear)?;
+            println!("{t:>6.2} {row}{e:>11.4}{selected:>6}");
         }
-        result
+        Ok(())
+    })?;
+    println!("the front axle was at most {largest_e_lat:.3} m from the course's centre line");
+    for unit in &units {
+        unit.terminate()?;
+    }
+    Ok(())
+}
+
+/// The shared fixed-step master of the car and the driver.
+#[path = "../../tests/platform_driver/src/master.rs"]
+mod master;
+
+/// A Co-Simulation instance of a packaged FMU's Linux x86_64 binary, with
+/// the functions the master calls; freed when dropped.
+struct Unit<'a> {
+    fmu: &'a PackagedFmu,
+    c: fmi2Component,
+    get_real: GetReal,
+    get_integer: GetInteger,
+    set_real: SetReal,
+    set_integer: SetInteger,
+    do_step: DoStep,
+}
+
+// The contract of every call below: `self.c` is a live instance of the
+// binary, whose functions have the signatures of the FMI 2.0 headers; every
+// pointer passed points at one value, which the FMU does not keep.
+impl<'a> Unit<'a> {
+    fn new(fmu: &'a PackagedFmu) -> Result<Unit<'a>, String> {
+        // SAFETY: each function is declared with its signature in the FMI
+        // 2.0 headers; none is called after `fmu` is dropped, which
+        // outlives the unit.
+        unsafe {
+            let c = fmu.instantiate_silently(c"xtask")?;
+            Ok(Unit {
+                fmu,
+                c,
+                get_real: fmu.function("fmi2GetReal")?,
+                get_integer: fmu.function("fmi2GetInteger")?,
+                set_real: fmu.function("fmi2SetReal")?,
+                set_integer: fmu.function("fmi2SetInteger")?,
+                do_step: fmu.function("fmi2DoStep")?,
+            })
+        }
+    }
+
+    /// Sets up the experiment from 0 to `stop` and initialises.
+    fn initialize(&self, stop: f64) -> Result<(), String> {
+        // SAFETY: the contract above.
+        unsafe {
+            let setup: SetupExperiment = self.fmu.function("fmi2SetupExperiment")?;
+            let enter: Lifecycle = self.fmu.function("fmi2EnterInitializationMode")?;
+            let exit: Lifecycle = self.fmu.function("fmi2ExitInitializationMode")?;
+            check(
+                setup(self.c, fmi2False, 0.0, 0.0, fmi2True, stop),
+                "fmi2SetupExperiment",
+            )?;
+            check(enter(self.c), "fmi2EnterInitializationMode")?;
+            check(exit(self.c), "fmi2ExitInitializationMode")
+        }
+    }
+
+    fn terminate(&self) -> Result<(), String> {
+        // SAFETY: the contract above.
+        unsafe {
+            let terminate: Lifecycle = self.fmu.function("fmi2Terminate")?;
+            check(terminate(self.c), "fmi2Terminate")
+        }
     }
 }
 
-/// The exported function `name` of each of `fmus`, in their order.
-///
-/// # Safety
-/// As [`PackagedFmu::function`]: `F` is the function's signature in the FMI
-/// 2.0 headers, and no pointer is called after its FMU is dropped.
-unsafe fn of_each<F: Copy>(fmus: &[&PackagedFmu], name: &str) -> Result<Vec<F>, String> {
-    fmus.iter()
-        // SAFETY: the caller guarantees the type and the lifetime.
-        .map(|fmu| unsafe { fmu.function(name) })
-        .collect()
+impl Drop for Unit<'_> {
+    fn drop(&mut self) {
+        // SAFETY: `c` came from fmi2Instantiate and is freed only here.
+        unsafe {
+            if let Ok(free) = self.fmu.function::<FreeInstance>("fmi2FreeInstance") {
+                free(self.c);
+            }
+        }
+    }
+}
+
+impl master::Unit for Unit<'_> {
+    fn get_real(&self, reference: u32) -> Result<f64, String> {
+        let mut value = 0.0;
+        // SAFETY: the contract above.
+        check(
+            unsafe { (self.get_real)(self.c, &reference, 1, &mut value) },
+            "fmi2GetReal",
+        )?;
+        Ok(value)
+    }
+
+    fn get_integer(&self, reference: u32) -> Result<i32, String> {
+        let mut value = 0;
+        // SAFETY: the contract above.
+        check(
+            unsafe { (self.get_integer)(self.c, &reference, 1, &mut value) },
+            "fmi2GetInteger",
+        )?;
+        Ok(value)
+    }
+
+    fn set_real(&self, reference: u32, value: f64) -> Result<(), String> {
+        // SAFETY: the contract above.
+        check(
+            unsafe { (self.set_real)(self.c, &reference, 1, &value) },
+            "fmi2SetReal",
+        )
+    }
+
+    fn set_integer(&self, reference: u32, value: i32) -> Result<(), String> {
+        // SAFETY: the contract above.
+        check(
+            unsafe { (self.set_integer)(self.c, &reference, 1, &value) },
+            "fmi2SetInteger",
+        )
+    }
+
+    fn step(&self, t: f64, h: f64) -> Result<(), String> {
+        // SAFETY: the contract above.
+        check(
+            unsafe { (self.do_step)(self.c, t, h, fmi2True) },
+            &format!("fmi2DoStep at t = {t}"),
+        )
+    }
 }

@@ -10,6 +10,12 @@
 //!   the test and put beside the driver; it is never packed.
 //! - Linux aarch64: under qemu-user, with Debian's aarch64 glibc.
 //!
+//! Beside the car's checks, each driver runs the car and the driver FMU
+//! (`SingleTrackDriver`) in the closed loop of each system of
+//! `target/system` (the lane change, and the first [`TRACK_PIECE`] seconds
+//! of the track) in a plain fixed-step master, through the FMI 2.0 and the
+//! FMI 3.0 functions of both binaries.
+//!
 //! Each driver writes its records and the FMU state it serialized halfway
 //! through the default experiment; then each platform's driver reads every
 //! other platform's state and runs the rest of the experiment from it. Every
@@ -34,6 +40,10 @@ use crate::workspace::Workspace;
 /// x86_64 one, relative to the largest magnitude the quantity takes in that
 /// run.
 pub const LARGEST_DIFFERENCE: f64 = 0.0;
+
+/// How much of the track's lap the closed loop runs [s]: enough for the
+/// driver to steer into the first curve, brake and shift.
+pub const TRACK_PIECE: f64 = 10.0;
 
 /// The driver's package.
 const DRIVER_PACKAGE: &str = "platform-driver";
@@ -68,6 +78,8 @@ struct Run<'a> {
     folder: PathBuf,
     driver: PathBuf,
     library: PathBuf,
+    /// The driver FMU's binary for the platform.
+    driver_library: PathBuf,
 }
 
 impl Run<'_> {
@@ -99,14 +111,38 @@ pub fn run(workspace: &Workspace, archive: &Path) -> Result<String, String> {
     let description = ModelDescription::parse(&String::from_utf8_lossy(&xml))?;
     let plan_path = workspace.platforms_dir().join("plan.txt");
     write(&plan_path, plan(&description)?.as_bytes())?;
+    let driver_archive = match std::env::var_os(crate::fmus::DRIVER.fmi2_variable) {
+        Some(path) => PathBuf::from(path),
+        None => workspace.fmu_archive(crate::fmus::DRIVER.model_identifier),
+    };
+    let xml = read_entry(&driver_archive, "modelDescription.xml")?;
+    let driver_description = ModelDescription::parse(&String::from_utf8_lossy(&xml))?;
+    let driver_plan_path = workspace.platforms_dir().join("driver-plan.txt");
+    write(&driver_plan_path, plan(&driver_description)?.as_bytes())?;
+    let system_path = workspace.platforms_dir().join("system.txt");
+    let system = system_plan(
+        [&description, &driver_description],
+        [archive, &driver_archive],
+    )?;
+    write(&system_path, system.as_bytes())?;
 
     let mut runs = Vec::new();
     for platform in &runnable {
-        runs.push(prepare(workspace, archive, platform)?);
+        runs.push(prepare(workspace, [archive, &driver_archive], platform)?);
     }
+    let files = |run: &Run, results: PathBuf| -> Vec<PathBuf> {
+        vec![
+            run.library.clone(),
+            plan_path.clone(),
+            run.driver_library.clone(),
+            driver_plan_path.clone(),
+            system_path.clone(),
+            results,
+        ]
+    };
     for run in &runs {
         let mut driver = driver_command(workspace, run);
-        driver.arg(&run.library).arg(&plan_path).arg(run.results());
+        driver.args(files(run, run.results()));
         process::run(&mut driver)
             .map_err(|error| format!("the {} driver failed: {error}", run.platform.tuple))?;
     }
@@ -117,9 +153,7 @@ pub fn run(workspace: &Workspace, archive: &Path) -> Result<String, String> {
         {
             let mut driver = driver_command(workspace, run);
             driver
-                .arg(&run.library)
-                .arg(&plan_path)
-                .arg(run.resumed_from(other.platform))
+                .args(files(run, run.resumed_from(other.platform)))
                 .arg(other.state());
             process::run(&mut driver).map_err(|error| {
                 format!(
@@ -175,31 +209,112 @@ fn plan(description: &ModelDescription) -> Result<String, String> {
     Ok(plan)
 }
 
-/// Builds the platform's driver and puts it, the platform's binary from the
-/// archive, and what the runner needs, into the platform's folder.
-fn prepare<'a>(
+/// The systems as the platform driver reads them (tests/platform_driver's
+/// `system` module): the communication step, the connections, every output
+/// of both FMUs recorded, and each scenario with every value the system
+/// sets, from [`crate::systems`], the source of `target/system`. The track
+/// runs for its first [`TRACK_PIECE`] seconds.
+fn system_plan(
+    descriptions: [&ModelDescription; 2],
+    archives: [&Path; 2],
+) -> Result<String, String> {
+    use crate::systems::{CAR, CONNECTIONS, Component, DRIVER, SCENARIOS, STEP_SIZE, System};
+    let names = [CAR, DRIVER];
+    let kind = |at: usize, name: &str| -> Result<&str, String> {
+        let variable = descriptions[at]
+            .variables
+            .iter()
+            .find(|variable| variable.name == name)
+            .ok_or(format!("{} has no variable {name}", names[at]))?;
+        match variable.kind.as_str() {
+            "Real" => Ok("Real"),
+            "Integer" => Ok("Integer"),
+            other => Err(format!(
+                "{}.{name} is a {other}: the closed loop moves and records Reals and Integers",
+                names[at]
+            )),
+        }
+    };
+    let at = |name: &str| usize::from(name == DRIVER);
+    let mut text = format!("step {STEP_SIZE}\n");
+    for (from, output, to, input) in CONNECTIONS {
+        let _ = writeln!(
+            text,
+            "connect {from} {output} {to} {input} {}",
+            kind(at(from), output)?
+        );
+    }
+    for (unit, description) in descriptions.iter().enumerate() {
+        for variable in description
+            .variables
+            .iter()
+            .filter(|v| v.causality == "output")
+        {
+            let _ = writeln!(
+                text,
+                "record {} {} {}",
+                names[unit],
+                variable.name,
+                kind(unit, &variable.name)?
+            );
+        }
+    }
+    for scenario in &SCENARIOS {
+        let components = [0, 1].map(|unit| Component {
+            name: names[unit],
+            file: archives[unit].display().to_string(),
+            description: descriptions[unit],
+        });
+        let system = System::new(scenario, components)?;
+        let stop: f64 = scenario
+            .stop_time
+            .parse()
+            .map_err(|_| format!("the stop time {} is no number", scenario.stop_time))?;
+        let _ = writeln!(text, "scenario {} {}", scenario.name, stop.min(TRACK_PIECE));
+        for unit in 0..2 {
+            for (name, kind, value) in system.values(unit) {
+                let _ = writeln!(
+                    text,
+                    "value {} {} {name} {kind} {value}",
+                    scenario.name, names[unit]
+                );
+            }
+        }
+    }
+    Ok(text)
+}
+
+/// The binary of `fmu` for `platform`: from the archive, or from beside it
+/// for a platform the archive does not hold.
+fn binary(
     workspace: &Workspace,
     archive: &Path,
+    fmu: &crate::fmus::Fmu,
+    platform: &Platform,
+) -> Result<Vec<u8>, String> {
+    let name = platform.library_name(fmu);
+    match platform.fmi2_folder {
+        Some(fmi2_folder) => read_entry(archive, &format!("binaries/{fmi2_folder}/{name}")),
+        None => read(&workspace.side_binaries(platform.tuple).join(name)),
+    }
+}
+
+/// Builds the platform's driver and puts it, the platform's binaries of the
+/// car and the driver FMU from their `archives`, and what the runner needs,
+/// into the platform's folder.
+fn prepare<'a>(
+    workspace: &Workspace,
+    archives: [&Path; 2],
     platform: &'a Platform,
 ) -> Result<Run<'a>, String> {
     let folder = workspace.platforms_dir().join(platform.tuple);
     fs::create_dir_all(&folder).map_err(|e| format!("{}: {e}", folder.display()))?;
     let library = folder.join(platform.library_name(&crate::fmus::CAR));
-    let bytes = match platform.fmi2_folder {
-        Some(fmi2_folder) => read_entry(
-            archive,
-            &format!(
-                "binaries/{fmi2_folder}/{}",
-                platform.library_name(&crate::fmus::CAR)
-            ),
-        )?,
-        None => read(
-            &workspace
-                .side_binaries(platform.tuple)
-                .join(platform.library_name(&crate::fmus::CAR)),
-        )?,
-    };
+    let bytes = binary(workspace, archives[0], &crate::fmus::CAR, platform)?;
     write(&library, &bytes)?;
+    let driver_library = folder.join(platform.library_name(&crate::fmus::DRIVER));
+    let bytes = binary(workspace, archives[1], &crate::fmus::DRIVER, platform)?;
+    write(&driver_library, &bytes)?;
 
     let (mut cargo, output) = match platform.runner {
         Runner::Native => {
@@ -248,6 +363,7 @@ fn prepare<'a>(
         folder,
         driver,
         library,
+        driver_library,
     })
 }
 
@@ -370,13 +486,15 @@ fn differences(expected: &Records, found: &Records) -> Result<BTreeMap<String, f
 }
 
 /// The checks, by the series that make them up.
-const CHECKS: [(&str, &str); 7] = [
+const CHECKS: [(&str, &str); 9] = [
     ("default experiment (Co-Simulation)", "default"),
     ("maneuvers (Co-Simulation)", "cs."),
     ("Model Exchange with events", "me"),
     ("FMU state get, set, serialize, deserialize", "state."),
     ("bad calls and their statuses", "status."),
     ("the same through the FMI 3.0 functions", "fmi3."),
+    ("car + driver FMU, closed loop (FMI 2.0)", "system."),
+    ("car + driver FMU, closed loop (FMI 3.0)", "fmi3.system."),
     ("resumed from a serialized state", "resumed"),
 ];
 

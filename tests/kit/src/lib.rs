@@ -11,7 +11,8 @@
 //! - [`call_sequence`]: the random FMI call-sequence model and the reference
 //!   state machine that predicts each call's status;
 //! - [`scenario`]: what an importer does with every function, one cycle at a
-//!   time, which the leak check repeats under valgrind.
+//!   time, which the leak check repeats under valgrind;
+//! - [`driver`]: the same for the driver FMU, `SingleTrackDriver`.
 //!
 //! Nothing here uses the FMU crate's Rust types: the kit sees the FMU through
 //! its C ABI only.
@@ -23,6 +24,7 @@
 
 pub mod c_api;
 pub mod call_sequence;
+pub mod driver;
 pub mod fmi2;
 pub mod fmi3;
 pub mod instance;

@@ -8,6 +8,8 @@ use std::ptr::{null, null_mut};
 use crate::fmi2_types::fmi2Integer;
 use crate::fmi3_types::fmi3Status::{fmi3Error, fmi3OK};
 use crate::fmi3_types::*;
+use crate::master::Unit;
+use crate::system::{self, System};
 use crate::{
     Face, INDICATORS, MANEUVER_STEP, Plan, Records, STATES, Start, maneuvers, model_exchange,
 };
@@ -25,6 +27,7 @@ functions! {
     fmi3GetFloat64: fn(fmi3Instance, *const fmi3ValueReference, usize, *mut f64, usize) -> fmi3Status;
     fmi3SetFloat64: fn(fmi3Instance, *const fmi3ValueReference, usize, *const f64, usize) -> fmi3Status;
     fmi3SetInt32: fn(fmi3Instance, *const fmi3ValueReference, usize, *const i32, usize) -> fmi3Status;
+    fmi3GetInt32: fn(fmi3Instance, *const fmi3ValueReference, usize, *mut i32, usize) -> fmi3Status;
     fmi3SetInt64: fn(fmi3Instance, *const fmi3ValueReference, usize, *const i64, usize) -> fmi3Status;
     fmi3DoStep: fn(fmi3Instance, f64, f64, fmi3Boolean, *mut fmi3Boolean, *mut fmi3Boolean,
         *mut fmi3Boolean, *mut f64) -> fmi3Status;
@@ -368,14 +371,78 @@ impl Face for Instance3<'_> {
     }
 }
 
-/// The FMI 3.0 checks on the binary at `library`, recorded as `fmi3.*`.
-pub(crate) fn run(library: &str, plan: &Plan, records: &mut Records) -> Result<(), String> {
-    let api = Api3::load(library)?;
+/// The closed loop's calls, by value reference, on either binary's
+/// Co-Simulation instance.
+impl Unit for Instance3<'_> {
+    fn get_real(&self, reference: u32) -> Result<f64, String> {
+        let mut value = 0.0;
+        // SAFETY: the contract above.
+        let status = unsafe { (self.api.fmi3GetFloat64)(self.c, &reference, 1, &mut value, 1) };
+        ok(status, &format!("fmi3GetFloat64({reference})"))?;
+        Ok(value)
+    }
+
+    fn get_integer(&self, reference: u32) -> Result<i32, String> {
+        let mut value = 0;
+        // SAFETY: the contract above.
+        let status = unsafe { (self.api.fmi3GetInt32)(self.c, &reference, 1, &mut value, 1) };
+        ok(status, &format!("fmi3GetInt32({reference})"))?;
+        Ok(value)
+    }
+
+    fn set_real(&self, reference: u32, value: f64) -> Result<(), String> {
+        // SAFETY: the contract above.
+        let status = unsafe { (self.api.fmi3SetFloat64)(self.c, &reference, 1, &value, 1) };
+        ok(status, &format!("fmi3SetFloat64({reference})"))
+    }
+
+    fn set_integer(&self, reference: u32, value: i32) -> Result<(), String> {
+        // SAFETY: the contract above.
+        let status = unsafe { (self.api.fmi3SetInt32)(self.c, &reference, 1, &value, 1) };
+        ok(status, &format!("fmi3SetInt32({reference})"))
+    }
+
+    fn step(&self, t: f64, h: f64) -> Result<(), String> {
+        Face::step(self, t, h)
+    }
+}
+
+/// The car's binary at `library` with its plan, and the driver's with its
+/// plan and the system they make.
+pub(crate) struct Binaries<'a> {
+    pub library: &'a str,
+    pub plan: &'a Plan,
+    pub driver_library: &'a str,
+    pub driver_plan: &'a Plan,
+    pub system: &'a System,
+}
+
+/// The FMI 3.0 checks on the binaries, recorded as `fmi3.*`.
+pub(crate) fn run(binaries: &Binaries, records: &mut Records) -> Result<(), String> {
+    let plan = binaries.plan;
+    let api = Api3::load(binaries.library)?;
     let start: Box<Start> = Box::new(|model_exchange, reals, integers| {
         Ok(Box::new(Instance3::new(&api, plan, model_exchange, reals, integers)?) as Box<dyn Face>)
     });
     maneuvers(&start, "fmi3.", records)?;
     model_exchange(&start, "fmi3.", records)?;
+    let driver_api = Api3::load(binaries.driver_library)?;
+    let apis = [&api, &driver_api];
+    let plans = [plan, binaries.driver_plan];
+    let start_unit: Box<system::Start> = Box::new(|at, scenario| {
+        let reals: Vec<(&str, f64)> = scenario.reals[at]
+            .iter()
+            .map(|(n, v)| (n.as_str(), *v))
+            .collect();
+        let integers: Vec<(&str, fmi2Integer)> = scenario.integers[at]
+            .iter()
+            .map(|(n, v)| (n.as_str(), *v))
+            .collect();
+        Ok(Box::new(Instance3::new(
+            apis[at], plans[at], false, &reals, &integers,
+        )?) as Box<dyn Unit>)
+    });
+    system::run(binaries.system, plans, &start_unit, "fmi3.", records)?;
     same_as_fmi2(records)?;
     round_trip(&api, plan, records)?;
     derivatives(&api, plan, records)?;
@@ -418,7 +485,7 @@ fn round_trip(api: &Api3, plan: &Plan, records: &mut Records) -> Result<(), Stri
         for k in from..from + 100 {
             let t = k as f64 * MANEUVER_STEP;
             instance.put_real("delta", crate::rounded(0.05 * (2.0 * t).sin()))?;
-            instance.step(t, MANEUVER_STEP)?;
+            Face::step(&instance, t, MANEUVER_STEP)?;
             bits.extend(instance.read_outputs()?.iter().map(|v| v.to_bits()));
         }
         Ok(bits)
@@ -459,7 +526,7 @@ fn derivatives(api: &Api3, plan: &Plan, records: &mut Records) -> Result<(), Str
     let instance = Instance3::new(api, plan, false, &[("v", 20.0)], &[])?;
     for k in 0..100 {
         instance.put_real("delta", 0.03)?;
-        instance.step(k as f64 * MANEUVER_STEP, MANEUVER_STEP)?;
+        Face::step(&instance, k as f64 * MANEUVER_STEP, MANEUVER_STEP)?;
     }
     let knowns: Vec<fmi3ValueReference> =
         ["delta", "phi", "F_B"].map(|n| plan.reference(n)).to_vec();

@@ -5,13 +5,17 @@
 //! computes with what the Linux x86_64 one does.
 //!
 //! ```text
-//! platform-driver LIBRARY PLAN RESULTS [STATE]
+//! platform-driver LIBRARY PLAN DRIVER_LIBRARY DRIVER_PLAN SYSTEM RESULTS [STATE]
 //! ```
 //!
-//! - `LIBRARY`: the FMU's binary for this platform.
+//! - `LIBRARY`: the car FMU's binary for this platform.
 //! - `PLAN`: what the driver needs of the model description, written by the
 //!   xtask (which reads it): `guid GUID`, `experiment START STOP STEP
-//!   TOLERANCE`, and `variable NAME VALUE_REFERENCE` lines.
+//!   TOLERANCE`, and `variable NAME VALUE_REFERENCE CAUSALITY` lines.
+//! - `DRIVER_LIBRARY`, `DRIVER_PLAN`: the same of the driver FMU
+//!   (`SingleTrackDriver`).
+//! - `SYSTEM`: the systems of the car and the driver, as [`system`] reads
+//!   them: connections, recorded outputs, scenarios and their values.
 //! - `RESULTS`: written, one record a line, `KEY VALUE...`, every number as
 //!   Rust prints an `f64` (shortest text that reads back to the same bits);
 //!   the serialized FMU state taken halfway through the default experiment
@@ -34,8 +38,13 @@
 //!   each repeat must give the same bits, which the driver checks itself;
 //! - `status.*`: the status of each of a set of bad calls, each checked
 //!   against the status docs/fmu.md promises;
+//! - `system.<scenario>.*`: the car and the driver FMU in the closed loop of
+//!   each system (the lane change, a piece of the track) in a plain
+//!   fixed-step master ([`master`]), every output of both at every
+//!   communication point;
 //! - `fmi3.*`: the maneuvers and the Model Exchange run again through the
-//!   binary's FMI 3.0 functions (`fmi3.cs.<maneuver>.*`, `fmi3.me.*`), which
+//!   binary's FMI 3.0 functions (`fmi3.cs.<maneuver>.*`, `fmi3.me.*`), and
+//!   the closed loops through both binaries' (`fmi3.system.*`), which
 //!   the driver checks are the FMI 2.0 records bit for bit, and the FMI 3.0
 //!   state round trip and bad calls (`fmi3.state.*`, `fmi3.status.*`).
 //!
@@ -94,8 +103,10 @@ macro_rules! functions {
     };
 }
 
-// After the macro, which it uses.
+// After the macro, which they use.
 mod fmi3;
+mod master;
+mod system;
 
 functions! {
     Api, "The FMI 2.0 functions the driver calls, resolved from the binary.";
@@ -142,15 +153,26 @@ const TYRES_PACEJKA: fmi2Integer = 2;
 
 fn main() -> ExitCode {
     let arguments: Vec<String> = std::env::args().skip(1).collect();
-    let (library, plan, results, state) = match arguments.as_slice() {
-        [library, plan, results] => (library, plan, results, None),
-        [library, plan, results, state] => (library, plan, results, Some(state)),
+    let (files, state) = match arguments.as_slice() {
+        [files @ .., state] if files.len() == 6 => (files, Some(state.as_str())),
+        files if files.len() == 6 => (files, None),
         _ => {
-            eprintln!("usage: platform-driver LIBRARY PLAN RESULTS [STATE]");
+            eprintln!(
+                "usage: platform-driver LIBRARY PLAN DRIVER_LIBRARY DRIVER_PLAN SYSTEM RESULTS \
+                 [STATE]"
+            );
             return ExitCode::from(2);
         }
     };
-    match run(library, plan, results, state.map(String::as_str)) {
+    let files = Files {
+        library: &files[0],
+        plan: &files[1],
+        driver_library: &files[2],
+        driver_plan: &files[3],
+        system: &files[4],
+        results: &files[5],
+    };
+    match run(&files, state) {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
             eprintln!("platform-driver: {error}");
@@ -159,9 +181,20 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(library: &str, plan: &str, results: &str, state: Option<&str>) -> Result<(), String> {
-    let plan = Plan::read(plan)?;
-    let api = Api::load(library)?;
+/// The files of the command line but the state.
+struct Files<'a> {
+    library: &'a str,
+    plan: &'a str,
+    driver_library: &'a str,
+    driver_plan: &'a str,
+    system: &'a str,
+    results: &'a str,
+}
+
+fn run(files: &Files, state: Option<&str>) -> Result<(), String> {
+    let results = files.results;
+    let plan = Plan::read(files.plan)?;
+    let api = Api::load(files.library)?;
     let fmu = Fmu {
         api: &api,
         plan: &plan,
@@ -176,7 +209,22 @@ fn run(library: &str, plan: &str, results: &str, state: Option<&str>) -> Result<
             maneuvers(&fmi2_start(&fmu), "", &mut records)?;
             model_exchange(&fmi2_start(&fmu), "", &mut records)?;
             bad_calls(&fmu, &mut records)?;
-            fmi3::run(library, &plan, &mut records)?;
+            let driver_plan = Plan::read(files.driver_plan)?;
+            let system = system::System::read(files.system)?;
+            system::run_fmi2(
+                [files.library, files.driver_library],
+                [&plan, &driver_plan],
+                &system,
+                &mut records,
+            )?;
+            let binaries = fmi3::Binaries {
+                library: files.library,
+                plan: &plan,
+                driver_library: files.driver_library,
+                driver_plan: &driver_plan,
+                system: &system,
+            };
+            fmi3::run(&binaries, &mut records)?;
         }
     }
     std::fs::write(results, records.text).map_err(|e| format!("cannot write {results}: {e}"))

@@ -1,17 +1,23 @@
 //! The loop that `cargo xtask memcheck` runs under valgrind: the kit's
-//! scenario, cycle after cycle, on the packaged FMUs of both versions.
+//! scenario, cycle after cycle, on the packaged FMUs of both versions, then
+//! as many cycles of the driver FMU ([`fmu_test_kit::driver`]).
 //!
-//! `memcheck-loop [--cycles N] [--fmu PATH] [--fmu3 PATH]`: N cycles
-//! (default 1000), each on the FMI 2.0 archive at `--fmu` (default
-//! `$SINGLETRACK_FMU`, else `target/fmu/SingleTrack.fmu`) and then on the FMI
-//! 3.0 archive at `--fmu3` (default `$SINGLETRACK_FMU3`, else
-//! `target/fmu/SingleTrack-fmi3.fmu`). Prints what the cycles did; exits with
-//! 1 and the reason on the first call that answers other than expected.
+//! `memcheck-loop [--cycles N] [--fmu PATH] [--fmu3 PATH] [--driver PATH]
+//! [--driver3 PATH]`: N cycles (default 1000), each on the FMI 2.0 archive
+//! at `--fmu` (default `$SINGLETRACK_FMU`, else
+//! `target/fmu/SingleTrack.fmu`) and then on the FMI 3.0 archive at `--fmu3`
+//! (default `$SINGLETRACK_FMU3`, else `target/fmu/SingleTrack-fmi3.fmu`),
+//! and N cycles of the driver of the archives at `--driver` and `--driver3`
+//! (defaults `$SINGLETRACK_DRIVER_FMU`, `$SINGLETRACK_DRIVER_FMU3`, else
+//! `target/fmu/SingleTrackDriver.fmu` and `SingleTrackDriver-fmi3.fmu`).
+//! Prints what the cycles did; exits with 1 and the reason on the first call
+//! that answers other than expected.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::OnceLock;
 
+use fmu_test_kit::driver::{Driver, driver_path, driver3_path};
 use fmu_test_kit::{Fmu, Fmu3, fmu_path, fmu3_path, scenario};
 
 fn main() -> ExitCode {
@@ -19,13 +25,22 @@ fn main() -> ExitCode {
     // that valgrind's leak check at exit counts them as still reachable.
     static FMU: OnceLock<Fmu> = OnceLock::new();
     static FMU3: OnceLock<Fmu3> = OnceLock::new();
-    match options().and_then(|(cycles, archive, archive3)| {
-        let fmu = Fmu::open(&archive)?;
-        let fmu3 = Fmu3::open(&archive3)?;
-        scenario::run_both(FMU.get_or_init(|| fmu), FMU3.get_or_init(|| fmu3), cycles)
+    static DRIVER: OnceLock<Driver> = OnceLock::new();
+    match options().and_then(|options| {
+        let fmu = Fmu::open(&options.archive)?;
+        let fmu3 = Fmu3::open(&options.archive3)?;
+        let driver = Driver::open(&options.driver, &options.driver3)?;
+        let tally = scenario::run_both(
+            FMU.get_or_init(|| fmu),
+            FMU3.get_or_init(|| fmu3),
+            options.cycles,
+        )?;
+        let driver_tally = DRIVER.get_or_init(|| driver).run(options.cycles)?;
+        Ok((tally, driver_tally))
     }) {
-        Ok(tally) => {
+        Ok((tally, driver_tally)) => {
             println!("memcheck-loop: {tally}");
+            println!("memcheck-loop: {driver_tally}");
             ExitCode::SUCCESS
         }
         Err(error) => {
@@ -35,11 +50,23 @@ fn main() -> ExitCode {
     }
 }
 
-/// `--cycles N`, `--fmu PATH` and `--fmu3 PATH`.
-fn options() -> Result<(u64, PathBuf, PathBuf), String> {
+/// The command line's options.
+struct Options {
+    cycles: u64,
+    archive: PathBuf,
+    archive3: PathBuf,
+    driver: PathBuf,
+    driver3: PathBuf,
+}
+
+/// `--cycles N`, `--fmu PATH`, `--fmu3 PATH`, `--driver PATH` and
+/// `--driver3 PATH`.
+fn options() -> Result<Options, String> {
     let mut cycles = 1000;
     let mut archive = fmu_path();
     let mut archive3 = fmu3_path();
+    let mut driver = driver_path();
+    let mut driver3 = driver3_path();
     let mut arguments = std::env::args().skip(1);
     while let Some(option) = arguments.next() {
         let value = arguments.next().ok_or(format!("{option} needs a value"))?;
@@ -56,12 +83,21 @@ fn options() -> Result<(u64, PathBuf, PathBuf), String> {
             }
             "--fmu" => archive = PathBuf::from(value),
             "--fmu3" => archive3 = PathBuf::from(value),
+            "--driver" => driver = PathBuf::from(value),
+            "--driver3" => driver3 = PathBuf::from(value),
             _ => {
                 return Err(format!(
-                    "unknown option `{option}`; expected --cycles N, --fmu PATH or --fmu3 PATH"
+                    "unknown option `{option}`; expected --cycles N, --fmu PATH, --fmu3 PATH, \
+                     --driver PATH or --driver3 PATH"
                 ));
             }
         }
     }
-    Ok((cycles, archive, archive3))
+    Ok(Options {
+        cycles,
+        archive,
+        archive3,
+        driver,
+        driver3,
+    })
 }
