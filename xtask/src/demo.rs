@@ -348,44 +348,34 @@ impl master::Unit for Unit<'_> {
     fn get_real(&self, reference: u32) -> Result<f64, String> {
         let mut value = 0.0;
         // SAFETY: the contract above.
-        check(
-            unsafe { (self.get_real)(self.c, &reference, 1, &mut value) },
-            "fmi2GetReal",
-        )?;
+        let status = unsafe { (self.get_real)(self.c, &reference, 1, &mut value) };
+        check(status, "fmi2GetReal")?;
         Ok(value)
     }
 
     fn get_integer(&self, reference: u32) -> Result<i32, String> {
         let mut value = 0;
         // SAFETY: the contract above.
-        check(
-            unsafe { (self.get_integer)(self.c, &reference, 1, &mut value) },
-            "fmi2GetInteger",
-        )?;
+        let status = unsafe { (self.get_integer)(self.c, &reference, 1, &mut value) };
+        check(status, "fmi2GetInteger")?;
         Ok(value)
     }
 
     fn set_real(&self, reference: u32, value: f64) -> Result<(), String> {
         // SAFETY: the contract above.
-        check(
-            unsafe { (self.set_real)(self.c, &reference, 1, &value) },
-            "fmi2SetReal",
-        )
+        let status = unsafe { (self.set_real)(self.c, &reference, 1, &value) };
+        check(status, "fmi2SetReal")
     }
 
     fn set_integer(&self, reference: u32, value: i32) -> Result<(), String> {
         // SAFETY: the contract above.
-        check(
-            unsafe { (self.set_integer)(self.c, &reference, 1, &value) },
-            "fmi2SetInteger",
-        )
+        let status = unsafe { (self.set_integer)(self.c, &reference, 1, &value) };
+        check(status, "fmi2SetInteger")
     }
 
     fn step(&self, t: f64, h: f64) -> Result<(), String> {
         // SAFETY: the contract above.
-        check(
-            unsafe { (self.do_step)(self.c, t, h, fmi2True) },
-            &format!("fmi2DoStep at t = {t}"),
-        )
+        let status = unsafe { (self.do_step)(self.c, t, h, fmi2True) };
+        check(status, &format!("fmi2DoStep at t = {t}"))
     }
 }

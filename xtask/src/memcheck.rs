@@ -6,7 +6,11 @@
 //!
 //! The loop is built with cargo and loads the binary of the packaged FMU from
 //! each archive: the FMI 2.0 one it is given, and the FMI 3.0 one
-//! (`$SINGLETRACK_FMU3`, else `<name>-fmi3.fmu` beside the FMI 2.0 one). Valgrind's own output
+//! (`$SINGLETRACK_FMU3`, else `<name>-fmi3.fmu` beside the FMI 2.0 one).
+//! Each cycle of the loop runs the driver FMU as well (its FMI 2.0 and 3.0
+//! archives `$SINGLETRACK_DRIVER_FMU` and `$SINGLETRACK_DRIVER_FMU3`, else
+//! beside the car's): instances of both versions, steps through shifts,
+//! FMU states, the bad calls of its tests. Valgrind's own output
 //! goes to `target/memcheck/valgrind.log`; its summaries are parsed from there
 //! and printed, and the whole log is printed when the check fails.
 
@@ -107,8 +111,28 @@ fn fmi3_archive(archive: &Path) -> PathBuf {
     }
 }
 
+/// The driver FMU's FMI 2.0 and FMI 3.0 archives that go with the car's
+/// `archive`: those the driver's variables name, else beside it.
+fn driver_archives(archive: &Path) -> [PathBuf; 2] {
+    let driver = &crate::fmus::DRIVER;
+    [
+        (
+            driver.fmi2_variable,
+            format!("{}.fmu", driver.model_identifier),
+        ),
+        (
+            driver.fmi3_variable,
+            format!("{}-fmi3.fmu", driver.model_identifier),
+        ),
+    ]
+    .map(|(variable, file)| match env::var_os(variable) {
+        Some(path) => PathBuf::from(path),
+        None => archive.with_file_name(file),
+    })
+}
+
 /// Runs the loop for `cycles` cycles on the FMUs of `archive` (and
-/// [`fmi3_archive`]) under valgrind,
+/// [`fmi3_archive`], and the driver's [`driver_archives`]) under valgrind,
 /// prints valgrind's summaries, and fails on any leak or memory error.
 /// Returns a one-line account for the test suite's summary.
 pub fn run(workspace: &Workspace, archive: &Path, cycles: u64) -> Result<String, String> {
@@ -117,9 +141,12 @@ pub fn run(workspace: &Workspace, archive: &Path, cycles: u64) -> Result<String,
          (`cargo xtask test` installs it itself when run as root)",
     )?;
     let archive3 = fmi3_archive(archive);
+    let [driver, driver3] = driver_archives(archive);
     for (path, variable) in [
         (archive, "SINGLETRACK_FMU"),
         (archive3.as_path(), "SINGLETRACK_FMU3"),
+        (driver.as_path(), crate::fmus::DRIVER.fmi2_variable),
+        (driver3.as_path(), crate::fmus::DRIVER.fmi3_variable),
     ] {
         if !path.is_file() {
             return Err(format!(
@@ -133,15 +160,19 @@ pub fn run(workspace: &Workspace, archive: &Path, cycles: u64) -> Result<String,
         fs::create_dir_all(folder).map_err(|e| format!("{}: {e}", folder.display()))?;
     }
     let _ = fs::remove_file(&log);
-    let driver = build_loop(workspace)?;
+    let program = build_loop(workspace)?;
     let mut command = Command::new(valgrind);
     command
         .args(valgrind_arguments(&log))
-        .arg(driver)
+        .arg(program)
         .args(["--cycles", &cycles.to_string(), "--fmu"])
         .arg(archive)
         .arg("--fmu3")
-        .arg(&archive3);
+        .arg(&archive3)
+        .arg("--driver")
+        .arg(&driver)
+        .arg("--driver3")
+        .arg(&driver3);
     let started = Instant::now();
     let status = process::run_for_status(&mut command)?;
     let elapsed = started.elapsed().as_secs_f64();
@@ -192,7 +223,7 @@ pub fn run(workspace: &Workspace, archive: &Path, cycles: u64) -> Result<String,
         println!("the long run: cargo xtask memcheck --cycles {LONG_RUN_CYCLES}");
     }
     Ok(format!(
-        "{cycles} cycles in {elapsed:.0} s: {} allocations, {} frees, nothing lost, no memory error",
+        "{cycles} cycles of the car and of the driver in {elapsed:.0} s: {} allocations, {} frees, nothing lost, no memory error",
         summary.allocations, summary.frees
     ))
 }

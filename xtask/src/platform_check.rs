@@ -271,12 +271,12 @@ fn system_plan(
             .parse()
             .map_err(|_| format!("the stop time {} is no number", scenario.stop_time))?;
         let _ = writeln!(text, "scenario {} {}", scenario.name, stop.min(TRACK_PIECE));
-        for unit in 0..2 {
+        for (unit, unit_name) in names.iter().enumerate() {
             for (name, kind, value) in system.values(unit) {
                 let _ = writeln!(
                     text,
-                    "value {} {} {name} {kind} {value}",
-                    scenario.name, names[unit]
+                    "value {} {unit_name} {name} {kind} {value}",
+                    scenario.name
                 );
             }
         }

@@ -480,8 +480,8 @@ impl Driver {
         // returned fmi2Error may only be freed.
         let fresh = |tally: &mut Tally| self.initialized2(log, tally, true);
         let instance = self.initialized2(log, tally, false)?;
-        // SAFETY: `instance.c` is live; no step in initialization mode.
         expect(
+            // SAFETY: `instance.c` is live; no step in initialization mode.
             unsafe { (api.fmi2DoStep)(instance.c, 0.0, STEP, fmi2True) },
             fmi2Error,
             "fmi2DoStep in initialization mode",
@@ -489,22 +489,22 @@ impl Driver {
         let unknown = 999_999u32;
         let mut value = 0.0;
         let instance = fresh(tally)?;
-        // SAFETY: `instance.c` is live; one value reference and one value.
         expect(
+            // SAFETY: `instance.c` is live; one value reference and one value.
             unsafe { (api.fmi2GetReal)(instance.c, &unknown, 1, &mut value) },
             fmi2Error,
             "fmi2GetReal of an unknown value reference",
         )?;
         let instance = fresh(tally)?;
-        // SAFETY: as above.
         expect(
+            // SAFETY: as above.
             unsafe { (api.fmi2SetReal)(instance.c, &r.inputs[0], 1, &f64::NAN) },
             fmi2Error,
             "fmi2SetReal(x = NaN)",
         )?;
         let instance = fresh(tally)?;
-        // SAFETY: `instance.c` is live; a negative step is refused.
         expect(
+            // SAFETY: `instance.c` is live; a negative step is refused.
             unsafe { (api.fmi2DoStep)(instance.c, 0.0, -STEP, fmi2True) },
             fmi2Error,
             "fmi2DoStep of a negative step",
@@ -513,8 +513,8 @@ impl Driver {
         let middle = bytes.len() / 2;
         bytes[middle] ^= 0x55;
         let mut state = null_mut();
-        // SAFETY: `instance.c` is live; `bytes` holds `bytes.len()` bytes.
         expect(
+            // SAFETY: `instance.c` is live; `bytes` holds `bytes.len()` bytes.
             unsafe {
                 (api.fmi2DeSerializeFMUstate)(
                     instance.c,
@@ -528,8 +528,8 @@ impl Driver {
         )?;
         bytes[middle] ^= 0x55;
         let instance = fresh(tally)?;
-        // SAFETY: as above, one byte fewer.
         expect(
+            // SAFETY: as above, one byte fewer.
             unsafe {
                 (api.fmi2DeSerializeFMUstate)(
                     instance.c,
@@ -542,15 +542,15 @@ impl Driver {
             "fmi2DeSerializeFMUstate of truncated bytes",
         )?;
         let instance = fresh(tally)?;
-        // SAFETY: `instance.c` is live; the null state is refused.
         expect(
+            // SAFETY: `instance.c` is live; the null state is refused.
             unsafe { (api.fmi2SetFMUstate)(instance.c, null_mut()) },
             fmi2Error,
             "fmi2SetFMUstate(null)",
         )?;
         drop(instance);
-        // SAFETY: a null instance, which the FMU refuses without reading it.
         expect(
+            // SAFETY: a null instance, which the FMU refuses without reading it.
             unsafe { (api.fmi2DoStep)(null_mut(), 0.0, STEP, fmi2True) },
             fmi2Error,
             "fmi2DoStep(null)",
@@ -699,8 +699,8 @@ impl Driver {
                 gear = now;
             }
             if k + 1 == STEPS / 2 {
-                // SAFETY: `c` is live; `saved` is writable.
                 expect(
+                    // SAFETY: `c` is live; `saved` is writable.
                     unsafe { (api.fmi3GetFMUState)(c, &mut saved) },
                     fmi3OK,
                     "fmi3GetFMUState",

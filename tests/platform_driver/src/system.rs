@@ -126,7 +126,11 @@ impl System {
                 _ => return Err(format!("{path}: unexpected line `{line}`")),
             }
         }
-        if !(system.step > 0.0) || system.scenarios.is_empty() || system.connections.is_empty() {
+        if system.step.is_nan()
+            || system.step <= 0.0
+            || system.scenarios.is_empty()
+            || system.connections.is_empty()
+        {
             return Err(format!(
                 "{path} needs a positive step, a connection and a scenario"
             ));
