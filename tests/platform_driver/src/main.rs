@@ -109,7 +109,8 @@ mod master;
 mod system;
 
 functions! {
-    Api, "The FMI 2.0 functions the driver calls, resolved from the binary.";
+    Api, "The FMI 2.0 common and Co-Simulation functions the driver calls, resolved from the \
+        binary: those of the car's and of the driver FMU's.";
     fmi2Instantiate: fn(fmi2String, fmi2Type, fmi2String, fmi2String,
         *const fmi2CallbackFunctions, fmi2Boolean, fmi2Boolean) -> fmi2Component;
     fmi2FreeInstance: fn(fmi2Component);
@@ -120,6 +121,8 @@ functions! {
     fmi2Terminate: fn(fmi2Component) -> fmi2Status;
     fmi2GetReal: fn(fmi2Component, *const fmi2ValueReference, usize, *mut f64) -> fmi2Status;
     fmi2SetReal: fn(fmi2Component, *const fmi2ValueReference, usize, *const f64) -> fmi2Status;
+    fmi2GetInteger: fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer)
+        -> fmi2Status;
     fmi2SetInteger: fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer)
         -> fmi2Status;
     fmi2GetFMUstate: fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
@@ -129,6 +132,12 @@ functions! {
     fmi2SerializeFMUstate: fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status;
     fmi2DeSerializeFMUstate: fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate)
         -> fmi2Status;
+    fmi2DoStep: fn(fmi2Component, f64, f64, fmi2Boolean) -> fmi2Status;
+}
+
+functions! {
+    ModelExchange, "The FMI 2.0 Model Exchange functions the driver calls, which only the car \
+        exports.";
     fmi2EnterEventMode: fn(fmi2Component) -> fmi2Status;
     fmi2NewDiscreteStates: fn(fmi2Component, *mut fmi2EventInfo) -> fmi2Status;
     fmi2EnterContinuousTimeMode: fn(fmi2Component) -> fmi2Status;
@@ -137,7 +146,6 @@ functions! {
     fmi2GetDerivatives: fn(fmi2Component, *mut f64, usize) -> fmi2Status;
     fmi2GetEventIndicators: fn(fmi2Component, *mut f64, usize) -> fmi2Status;
     fmi2GetContinuousStates: fn(fmi2Component, *mut f64, usize) -> fmi2Status;
-    fmi2DoStep: fn(fmi2Component, f64, f64, fmi2Boolean) -> fmi2Status;
 }
 
 /// The continuous states and event indicators of the model (docs/fmu.md).
@@ -195,8 +203,10 @@ fn run(files: &Files, state: Option<&str>) -> Result<(), String> {
     let results = files.results;
     let plan = Plan::read(files.plan)?;
     let api = Api::load(files.library)?;
+    let me = ModelExchange::load(files.library)?;
     let fmu = Fmu {
         api: &api,
+        me: &me,
         plan: &plan,
     };
     let mut records = Records::default();
@@ -326,6 +336,7 @@ impl Records {
 /// The loaded binary and the plan, with the calls the checks are made of.
 struct Fmu<'a> {
     api: &'a Api,
+    me: &'a ModelExchange,
     plan: &'a Plan,
 }
 
@@ -395,6 +406,10 @@ impl Drop for Instance<'_> {
 impl Instance<'_> {
     fn api(&self) -> &Api {
         self.fmu.api
+    }
+
+    fn me(&self) -> &ModelExchange {
+        self.fmu.me
     }
 
     fn reference(&self, name: &str) -> fmi2ValueReference {
@@ -575,25 +590,25 @@ impl Instance<'_> {
             nextEventTimeDefined: fmi2False,
             nextEventTime: 0.0,
         };
-        let api = self.api();
+        let me = self.me();
         // SAFETY: `self.c` is live, `x` holds STATES values and `z` INDICATORS.
         unsafe {
             ok(
-                (api.fmi2NewDiscreteStates)(self.c, &mut info),
+                (me.fmi2NewDiscreteStates)(self.c, &mut info),
                 "fmi2NewDiscreteStates",
             )?;
             ok(
-                (api.fmi2EnterContinuousTimeMode)(self.c),
+                (me.fmi2EnterContinuousTimeMode)(self.c),
                 "fmi2EnterContinuousTimeMode",
             )?;
             if read_states || info.valuesOfContinuousStatesChanged == fmi2True {
                 ok(
-                    (api.fmi2GetContinuousStates)(self.c, x.as_mut_ptr(), STATES),
+                    (me.fmi2GetContinuousStates)(self.c, x.as_mut_ptr(), STATES),
                     "fmi2GetContinuousStates",
                 )?;
             }
             ok(
-                (api.fmi2GetEventIndicators)(self.c, z.as_mut_ptr(), INDICATORS),
+                (me.fmi2GetEventIndicators)(self.c, z.as_mut_ptr(), INDICATORS),
                 "fmi2GetEventIndicators",
             )
         }
@@ -844,14 +859,14 @@ impl Face for Instance<'_> {
 
     fn put_time(&self, t: f64) -> Result<(), String> {
         // SAFETY: `self.c` is live (the contract of `Instance`).
-        unsafe { ok((self.api().fmi2SetTime)(self.c, t), "fmi2SetTime") }
+        unsafe { ok((self.me().fmi2SetTime)(self.c, t), "fmi2SetTime") }
     }
 
     fn put_states(&self, x: &[f64; STATES]) -> Result<(), String> {
         // SAFETY: `self.c` is live and `x` holds STATES values.
         unsafe {
             ok(
-                (self.api().fmi2SetContinuousStates)(self.c, x.as_ptr(), STATES),
+                (self.me().fmi2SetContinuousStates)(self.c, x.as_ptr(), STATES),
                 "fmi2SetContinuousStates",
             )
         }
@@ -862,7 +877,7 @@ impl Face for Instance<'_> {
         // SAFETY: `self.c` is live and `dx` holds STATES values.
         unsafe {
             ok(
-                (self.api().fmi2GetDerivatives)(self.c, dx.as_mut_ptr(), STATES),
+                (self.me().fmi2GetDerivatives)(self.c, dx.as_mut_ptr(), STATES),
                 "fmi2GetDerivatives",
             )?
         };
@@ -874,7 +889,7 @@ impl Face for Instance<'_> {
         // SAFETY: `self.c` is live and `z` holds INDICATORS values.
         unsafe {
             ok(
-                (self.api().fmi2GetEventIndicators)(self.c, z.as_mut_ptr(), INDICATORS),
+                (self.me().fmi2GetEventIndicators)(self.c, z.as_mut_ptr(), INDICATORS),
                 "fmi2GetEventIndicators",
             )?
         };
@@ -883,12 +898,7 @@ impl Face for Instance<'_> {
 
     fn enter_event(&self) -> Result<(), String> {
         // SAFETY: `self.c` is live.
-        unsafe {
-            ok(
-                (self.api().fmi2EnterEventMode)(self.c),
-                "fmi2EnterEventMode",
-            )
-        }
+        unsafe { ok((self.me().fmi2EnterEventMode)(self.c), "fmi2EnterEventMode") }
     }
 
     fn iterate(
@@ -1131,7 +1141,7 @@ fn bad_calls(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
         "set_continuous_states_in_co_simulation",
         // SAFETY: `instance.c` is live and `wrong_length` holds `len()` values.
         unsafe {
-            (api.fmi2SetContinuousStates)(instance.c, wrong_length.as_ptr(), wrong_length.len())
+            (fmu.me.fmi2SetContinuousStates)(instance.c, wrong_length.as_ptr(), wrong_length.len())
         },
         fmi2Error,
     )?;

@@ -25,7 +25,7 @@ use std::ptr::{null, null_mut};
 use crate::fmi2_types::fmi2Status::fmi2OK;
 use crate::fmi2_types::*;
 use crate::master::{self, Link, Unit};
-use crate::{Plan, Records, ok};
+use crate::{Api, Plan, Records, ok};
 
 /// The units' names, in the order of the master's units.
 pub(crate) const UNITS: [&str; 2] = ["car", "driver"];
@@ -195,26 +195,9 @@ pub(crate) fn run(
     Ok(())
 }
 
-functions! {
-    Cs2, "The FMI 2.0 Co-Simulation functions the closed loop calls, which both binaries export.";
-    fmi2Instantiate: fn(fmi2String, fmi2Type, fmi2String, fmi2String,
-        *const fmi2CallbackFunctions, fmi2Boolean, fmi2Boolean) -> fmi2Component;
-    fmi2FreeInstance: fn(fmi2Component);
-    fmi2SetupExperiment: fn(fmi2Component, fmi2Boolean, f64, f64, fmi2Boolean, f64) -> fmi2Status;
-    fmi2EnterInitializationMode: fn(fmi2Component) -> fmi2Status;
-    fmi2ExitInitializationMode: fn(fmi2Component) -> fmi2Status;
-    fmi2GetReal: fn(fmi2Component, *const fmi2ValueReference, usize, *mut f64) -> fmi2Status;
-    fmi2SetReal: fn(fmi2Component, *const fmi2ValueReference, usize, *const f64) -> fmi2Status;
-    fmi2GetInteger: fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer)
-        -> fmi2Status;
-    fmi2SetInteger: fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer)
-        -> fmi2Status;
-    fmi2DoStep: fn(fmi2Component, f64, f64, fmi2Boolean) -> fmi2Status;
-}
-
 /// A live FMI 2.0 Co-Simulation instance of either binary, freed when dropped.
 struct Unit2<'a> {
-    api: &'a Cs2,
+    api: &'a Api,
     c: fmi2Component,
 }
 
@@ -234,7 +217,7 @@ impl<'a> Unit2<'a> {
     /// closed loop, so that both versions compute the same), initialised
     /// with the values given.
     fn new(
-        api: &'a Cs2,
+        api: &'a Api,
         plan: &Plan,
         reals: &[(String, f64)],
         integers: &[(String, fmi2Integer)],
@@ -340,7 +323,7 @@ pub(crate) fn run_fmi2(
     system: &System,
     records: &mut Records,
 ) -> Result<(), String> {
-    let apis = [Cs2::load(libraries[0])?, Cs2::load(libraries[1])?];
+    let apis = [Api::load(libraries[0])?, Api::load(libraries[1])?];
     let start: Box<Start> = Box::new(|at, scenario| {
         Ok(Box::new(Unit2::new(
             &apis[at],
