@@ -327,6 +327,36 @@ impl Driver {
         Ok(instance)
     }
 
+    /// One FMI 2.0 step of the live instance `c` at `t` with the cycle's
+    /// inputs; returns the gear and the Real outputs.
+    fn step2(&self, c: fmi2Component, t: f64) -> Result<(i32, Vec<f64>), String> {
+        let api = &self.api;
+        let r = &self.references;
+        let values = inputs(t);
+        let mut gear = 0;
+        let mut outputs = vec![0.0; r.outputs.len()];
+        // SAFETY: `c` is live; each array holds the count passed.
+        unsafe {
+            expect(
+                (api.fmi2SetReal)(c, r.inputs.as_ptr(), 5, values.as_ptr()),
+                fmi2OK,
+                "fmi2SetReal(inputs)",
+            )?;
+            expect((api.fmi2DoStep)(c, t, STEP, fmi2True), fmi2OK, "fmi2DoStep")?;
+            expect(
+                (api.fmi2GetInteger)(c, &r.gear, 1, &mut gear),
+                fmi2OK,
+                "fmi2GetInteger(gear)",
+            )?;
+            expect(
+                (api.fmi2GetReal)(c, r.outputs.as_ptr(), r.outputs.len(), outputs.as_mut_ptr()),
+                fmi2OK,
+                "fmi2GetReal(outputs)",
+            )?;
+        }
+        Ok((gear, outputs))
+    }
+
     fn fmi2_cycle(&self, log: &Log, tally: &mut Tally) -> Result<(), String> {
         let api = &self.api;
         let r = &self.references;
@@ -351,76 +381,32 @@ impl Driver {
         let mut history = Vec::new();
         let mut saved = null_mut();
         for k in 0..STEPS {
-            let t = k as f64 * STEP;
-            let values = inputs(t);
-            // SAFETY: `c` is live; each array holds the count passed.
-            unsafe {
-                expect(
-                    (api.fmi2SetReal)(c, r.inputs.as_ptr(), 5, values.as_ptr()),
-                    fmi2OK,
-                    "fmi2SetReal(inputs)",
-                )?;
-                expect((api.fmi2DoStep)(c, t, STEP, fmi2True), fmi2OK, "fmi2DoStep")?;
-                let mut now = 0;
-                expect(
-                    (api.fmi2GetInteger)(c, &r.gear, 1, &mut now),
-                    fmi2OK,
-                    "fmi2GetInteger(gear)",
-                )?;
-                if now != gear {
-                    tally.shifts += 1;
-                    gear = now;
-                }
-                let mut outputs = vec![0.0; r.outputs.len()];
-                expect(
-                    (api.fmi2GetReal)(c, r.outputs.as_ptr(), r.outputs.len(), outputs.as_mut_ptr()),
-                    fmi2OK,
-                    "fmi2GetReal(outputs)",
-                )?;
-                if k >= STEPS / 2 {
-                    history.extend(outputs.iter().map(|v| v.to_bits()));
-                }
-                if k + 1 == STEPS / 2 {
-                    expect(
-                        (api.fmi2GetFMUstate)(c, &mut saved),
-                        fmi2OK,
-                        "fmi2GetFMUstate",
-                    )?;
-                    tally.states_created += 1;
-                }
+            let (now, outputs) = self.step2(c, k as f64 * STEP)?;
+            if now != gear {
+                tally.shifts += 1;
+                gear = now;
+            }
+            if k >= STEPS / 2 {
+                history.extend(outputs.iter().map(|v| v.to_bits()));
+            }
+            if k + 1 == STEPS / 2 {
+                // SAFETY: `c` is live; `saved` is writable.
+                let status = unsafe { (api.fmi2GetFMUstate)(c, &mut saved) };
+                expect(status, fmi2OK, "fmi2GetFMUstate")?;
+                tally.states_created += 1;
             }
             tally.steps += 1;
         }
         // The second half again from the state restored, then from its
         // serialized copy: the same bits.
         let rerun = |state| -> Result<Vec<u64>, String> {
+            // SAFETY: `c` is live and `state` one of its states.
+            let status = unsafe { (api.fmi2SetFMUstate)(c, state) };
+            expect(status, fmi2OK, "fmi2SetFMUstate")?;
             let mut bits = Vec::new();
-            // SAFETY: `c` is live, `state` one of its states; each array
-            // holds the count passed.
-            unsafe {
-                expect((api.fmi2SetFMUstate)(c, state), fmi2OK, "fmi2SetFMUstate")?;
-                for k in STEPS / 2..STEPS {
-                    let t = k as f64 * STEP;
-                    let values = inputs(t);
-                    expect(
-                        (api.fmi2SetReal)(c, r.inputs.as_ptr(), 5, values.as_ptr()),
-                        fmi2OK,
-                        "fmi2SetReal(inputs)",
-                    )?;
-                    expect((api.fmi2DoStep)(c, t, STEP, fmi2True), fmi2OK, "fmi2DoStep")?;
-                    let mut outputs = vec![0.0; r.outputs.len()];
-                    expect(
-                        (api.fmi2GetReal)(
-                            c,
-                            r.outputs.as_ptr(),
-                            r.outputs.len(),
-                            outputs.as_mut_ptr(),
-                        ),
-                        fmi2OK,
-                        "fmi2GetReal(outputs)",
-                    )?;
-                    bits.extend(outputs.iter().map(|v| v.to_bits()));
-                }
+            for k in STEPS / 2..STEPS {
+                let (_, outputs) = self.step2(c, k as f64 * STEP)?;
+                bits.extend(outputs.iter().map(|v| v.to_bits()));
             }
             Ok(bits)
         };

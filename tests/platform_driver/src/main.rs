@@ -349,29 +349,35 @@ fn ok(status: fmi2Status, what: &str) -> Result<(), String> {
     }
 }
 
+/// A new instance of `kind` of the binary of `api` without a logger, or
+/// null if the FMU refuses.
+fn instantiate(api: &Api, kind: fmi2Type, guid: &CString) -> fmi2Component {
+    let callbacks = fmi2CallbackFunctions {
+        logger: None,
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: null_mut(),
+    };
+    // SAFETY: the strings are NUL-terminated and, like the callbacks, live
+    // for the call, which copies what it keeps.
+    unsafe {
+        (api.fmi2Instantiate)(
+            c"platform".as_ptr(),
+            kind,
+            guid.as_ptr(),
+            null::<c_char>(),
+            &callbacks,
+            fmi2False,
+            fmi2False,
+        )
+    }
+}
+
 impl Fmu<'_> {
     /// A new instance of `kind` without a logger, or null if the FMU refuses.
     fn instantiate_with_guid(&self, kind: fmi2Type, guid: &CString) -> fmi2Component {
-        let callbacks = fmi2CallbackFunctions {
-            logger: None,
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: null_mut(),
-        };
-        // SAFETY: the strings are NUL-terminated and, like the callbacks, live
-        // for the call, which copies what it keeps.
-        unsafe {
-            (self.api.fmi2Instantiate)(
-                c"platform".as_ptr(),
-                kind,
-                guid.as_ptr(),
-                null::<c_char>(),
-                &callbacks,
-                fmi2False,
-                fmi2False,
-            )
-        }
+        instantiate(self.api, kind, guid)
     }
 
     fn instantiate(&self, kind: fmi2Type) -> Result<Instance<'_>, String> {

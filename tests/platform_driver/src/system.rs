@@ -19,9 +19,6 @@
 //!
 //! Units are named `car` and `driver`, as in the systems.
 
-use std::ffi::c_char;
-use std::ptr::{null, null_mut};
-
 use crate::fmi2_types::fmi2Status::fmi2OK;
 use crate::fmi2_types::*;
 use crate::master::{self, Link, Unit};
@@ -222,26 +219,7 @@ impl<'a> Unit2<'a> {
         reals: &[(String, f64)],
         integers: &[(String, fmi2Integer)],
     ) -> Result<Unit2<'a>, String> {
-        let callbacks = fmi2CallbackFunctions {
-            logger: None,
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: null_mut(),
-        };
-        // SAFETY: the strings are NUL-terminated and, like the callbacks,
-        // live for the call, which copies what it keeps.
-        let c = unsafe {
-            (api.fmi2Instantiate)(
-                c"system".as_ptr(),
-                fmi2CoSimulation,
-                plan.guid.as_ptr(),
-                null::<c_char>(),
-                &callbacks,
-                fmi2False,
-                fmi2False,
-            )
-        };
+        let c = crate::instantiate(api, fmi2CoSimulation, &plan.guid);
         if c.is_null() {
             return Err("fmi2Instantiate returned null".into());
         }
