@@ -464,8 +464,12 @@ impl Driver {
 
         // The bad calls, each on an instance of its own, as one that
         // returned fmi2Error may only be freed.
-        let fresh = |tally: &mut Tally| self.initialized2(log, tally, true);
-        let instance = self.initialized2(log, tally, false)?;
+        // All but the negative step in initialization mode, which they may
+        // be called in: building the course at its end is the costly part
+        // of an instance, and what valgrind sees of it the driven instance
+        // has shown.
+        let fresh = |tally: &mut Tally| self.initialized2(log, tally, false);
+        let instance = fresh(tally)?;
         expect(
             // SAFETY: `instance.c` is live; no step in initialization mode.
             unsafe { (api.fmi2DoStep)(instance.c, 0.0, STEP, fmi2True) },
@@ -488,7 +492,7 @@ impl Driver {
             fmi2Error,
             "fmi2SetReal(x = NaN)",
         )?;
-        let instance = fresh(tally)?;
+        let instance = self.initialized2(log, tally, true)?;
         expect(
             // SAFETY: `instance.c` is live; a negative step is refused.
             unsafe { (api.fmi2DoStep)(instance.c, 0.0, -STEP, fmi2True) },
@@ -545,9 +549,15 @@ impl Driver {
         Ok(())
     }
 
-    /// An FMI 3.0 Co-Simulation instance logging into `log`, initialised
-    /// with the lane change and the start gear.
-    fn initialized3(&self, log: &Log, tally: &mut Tally) -> Result<Instance3<'_>, String> {
+    /// An FMI 3.0 Co-Simulation instance logging into `log`, in
+    /// initialization mode with the lane change and the start gear set, or
+    /// the exited one if `exit`.
+    fn initialized3(
+        &self,
+        log: &Log,
+        tally: &mut Tally,
+        exit: bool,
+    ) -> Result<Instance3<'_>, String> {
         let api = &self.api3;
         let r = &self.references;
         // SAFETY: the strings are NUL-terminated and live for the call;
@@ -590,11 +600,13 @@ impl Driver {
                 fmi3OK,
                 "fmi3SetInt32(gear_start)",
             )?;
-            expect(
-                (api.fmi3ExitInitializationMode)(c),
-                fmi3OK,
-                "fmi3ExitInitializationMode",
-            )?;
+            if exit {
+                expect(
+                    (api.fmi3ExitInitializationMode)(c),
+                    fmi3OK,
+                    "fmi3ExitInitializationMode",
+                )?;
+            }
         }
         Ok(instance)
     }
@@ -674,7 +686,7 @@ impl Driver {
             tally.refused_calls += 1;
         }
 
-        let instance = self.initialized3(log, tally)?;
+        let instance = self.initialized3(log, tally, true)?;
         let c = instance.c;
         let mut gear = GEAR_START;
         let mut saved: *mut c_void = null_mut();
@@ -751,7 +763,7 @@ impl Driver {
             )?;
         }
         drop(instance);
-        let instance = self.initialized3(log, tally)?;
+        let instance = self.initialized3(log, tally, false)?;
         // SAFETY: as above.
         unsafe {
             expect(
@@ -760,7 +772,7 @@ impl Driver {
                 "fmi3GetFloat64 of an unknown value reference",
             )?;
         }
-        let instance = self.initialized3(log, tally)?;
+        let instance = self.initialized3(log, tally, false)?;
         // SAFETY: as above.
         unsafe {
             expect(
