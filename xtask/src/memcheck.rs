@@ -25,13 +25,16 @@ use crate::system_packages;
 use crate::workspace::Workspace;
 
 /// Cycles for `cargo xtask test` and the default of `cargo xtask memcheck`:
-/// about 85 s under valgrind on two busy cores (100 cycles: 8.6 s, against
-/// 7.3 s for the xtask's former driver), and enough that a leak of one cycle
-/// shows as a thousand blocks.
+/// enough that a leak of one cycle shows as a thousand blocks. The car's
+/// scenario takes about 85 s of them under valgrind on two busy cores; with
+/// the driver's cycles the 1000 took 542 s (2.63 million allocations), the
+/// driver's share mostly the course it builds at the end of each of its
+/// three initialisations a cycle.
 pub const TEST_SUITE_CYCLES: u64 = 1000;
 
 /// Cycles for the long run documented in the README: about 10 minutes
-/// (35.7 million allocations).
+/// (35.7 million allocations) of the car's scenario alone; the driver's
+/// cycles make it some hours.
 pub const LONG_RUN_CYCLES: u64 = 100_000;
 
 /// The test kit's package and its binary that loops over the scenario.
