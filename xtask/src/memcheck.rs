@@ -34,7 +34,7 @@ pub const TEST_SUITE_CYCLES: u64 = 1000;
 
 /// Cycles for the long run documented in the README: about 10 minutes
 /// (35.7 million allocations) of the car's scenario alone; the driver's
-/// cycles make it some hours.
+/// cycles make it about 15 hours at the rate of the 1000 above.
 pub const LONG_RUN_CYCLES: u64 = 100_000;
 
 /// The test kit's package and its binary that loops over the scenario.
