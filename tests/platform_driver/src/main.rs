@@ -5,13 +5,17 @@
 //! computes with what the Linux x86_64 one does.
 //!
 //! ```text
-//! platform-driver LIBRARY PLAN RESULTS [STATE]
+//! platform-driver LIBRARY PLAN DRIVER_LIBRARY DRIVER_PLAN SYSTEM RESULTS [STATE]
 //! ```
 //!
-//! - `LIBRARY`: the FMU's binary for this platform.
+//! - `LIBRARY`: the car FMU's binary for this platform.
 //! - `PLAN`: what the driver needs of the model description, written by the
 //!   xtask (which reads it): `guid GUID`, `experiment START STOP STEP
-//!   TOLERANCE`, and `variable NAME VALUE_REFERENCE` lines.
+//!   TOLERANCE`, and `variable NAME VALUE_REFERENCE CAUSALITY` lines.
+//! - `DRIVER_LIBRARY`, `DRIVER_PLAN`: the same of the driver FMU
+//!   (`SingleTrackDriver`).
+//! - `SYSTEM`: the systems of the car and the driver, as [`system`] reads
+//!   them: connections, recorded outputs, scenarios and their values.
 //! - `RESULTS`: written, one record a line, `KEY VALUE...`, every number as
 //!   Rust prints an `f64` (shortest text that reads back to the same bits);
 //!   the serialized FMU state taken halfway through the default experiment
@@ -34,8 +38,13 @@
 //!   each repeat must give the same bits, which the driver checks itself;
 //! - `status.*`: the status of each of a set of bad calls, each checked
 //!   against the status docs/fmu.md promises;
+//! - `system.<scenario>.*`: the car and the driver FMU in the closed loop of
+//!   each system (the lane change, a piece of the track) in a plain
+//!   fixed-step master ([`master`]), every output of both at every
+//!   communication point;
 //! - `fmi3.*`: the maneuvers and the Model Exchange run again through the
-//!   binary's FMI 3.0 functions (`fmi3.cs.<maneuver>.*`, `fmi3.me.*`), which
+//!   binary's FMI 3.0 functions (`fmi3.cs.<maneuver>.*`, `fmi3.me.*`), and
+//!   the closed loops through both binaries' (`fmi3.system.*`), which
 //!   the driver checks are the FMI 2.0 records bit for bit, and the FMI 3.0
 //!   state round trip and bad calls (`fmi3.state.*`, `fmi3.status.*`).
 //!
@@ -94,11 +103,14 @@ macro_rules! functions {
     };
 }
 
-// After the macro, which it uses.
+// After the macro, which they use.
 mod fmi3;
+mod master;
+mod system;
 
 functions! {
-    Api, "The FMI 2.0 functions the driver calls, resolved from the binary.";
+    Api, "The FMI 2.0 common and Co-Simulation functions the driver calls, resolved from the \
+        binary: those of the car's and of the driver FMU's.";
     fmi2Instantiate: fn(fmi2String, fmi2Type, fmi2String, fmi2String,
         *const fmi2CallbackFunctions, fmi2Boolean, fmi2Boolean) -> fmi2Component;
     fmi2FreeInstance: fn(fmi2Component);
@@ -109,6 +121,8 @@ functions! {
     fmi2Terminate: fn(fmi2Component) -> fmi2Status;
     fmi2GetReal: fn(fmi2Component, *const fmi2ValueReference, usize, *mut f64) -> fmi2Status;
     fmi2SetReal: fn(fmi2Component, *const fmi2ValueReference, usize, *const f64) -> fmi2Status;
+    fmi2GetInteger: fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer)
+        -> fmi2Status;
     fmi2SetInteger: fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer)
         -> fmi2Status;
     fmi2GetFMUstate: fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
@@ -118,6 +132,12 @@ functions! {
     fmi2SerializeFMUstate: fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status;
     fmi2DeSerializeFMUstate: fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate)
         -> fmi2Status;
+    fmi2DoStep: fn(fmi2Component, f64, f64, fmi2Boolean) -> fmi2Status;
+}
+
+functions! {
+    ModelExchange, "The FMI 2.0 Model Exchange functions the driver calls, which only the car \
+        exports.";
     fmi2EnterEventMode: fn(fmi2Component) -> fmi2Status;
     fmi2NewDiscreteStates: fn(fmi2Component, *mut fmi2EventInfo) -> fmi2Status;
     fmi2EnterContinuousTimeMode: fn(fmi2Component) -> fmi2Status;
@@ -126,7 +146,6 @@ functions! {
     fmi2GetDerivatives: fn(fmi2Component, *mut f64, usize) -> fmi2Status;
     fmi2GetEventIndicators: fn(fmi2Component, *mut f64, usize) -> fmi2Status;
     fmi2GetContinuousStates: fn(fmi2Component, *mut f64, usize) -> fmi2Status;
-    fmi2DoStep: fn(fmi2Component, f64, f64, fmi2Boolean) -> fmi2Status;
 }
 
 /// The continuous states and event indicators of the model (docs/fmu.md).
@@ -142,15 +161,26 @@ const TYRES_PACEJKA: fmi2Integer = 2;
 
 fn main() -> ExitCode {
     let arguments: Vec<String> = std::env::args().skip(1).collect();
-    let (library, plan, results, state) = match arguments.as_slice() {
-        [library, plan, results] => (library, plan, results, None),
-        [library, plan, results, state] => (library, plan, results, Some(state)),
+    let (files, state) = match arguments.as_slice() {
+        [files @ .., state] if files.len() == 6 => (files, Some(state.as_str())),
+        files if files.len() == 6 => (files, None),
         _ => {
-            eprintln!("usage: platform-driver LIBRARY PLAN RESULTS [STATE]");
+            eprintln!(
+                "usage: platform-driver LIBRARY PLAN DRIVER_LIBRARY DRIVER_PLAN SYSTEM RESULTS \
+                 [STATE]"
+            );
             return ExitCode::from(2);
         }
     };
-    match run(library, plan, results, state.map(String::as_str)) {
+    let files = Files {
+        library: &files[0],
+        plan: &files[1],
+        driver_library: &files[2],
+        driver_plan: &files[3],
+        system: &files[4],
+        results: &files[5],
+    };
+    match run(&files, state) {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
             eprintln!("platform-driver: {error}");
@@ -159,11 +189,24 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(library: &str, plan: &str, results: &str, state: Option<&str>) -> Result<(), String> {
-    let plan = Plan::read(plan)?;
-    let api = Api::load(library)?;
+/// The files of the command line but the state.
+struct Files<'a> {
+    library: &'a str,
+    plan: &'a str,
+    driver_library: &'a str,
+    driver_plan: &'a str,
+    system: &'a str,
+    results: &'a str,
+}
+
+fn run(files: &Files, state: Option<&str>) -> Result<(), String> {
+    let results = files.results;
+    let plan = Plan::read(files.plan)?;
+    let api = Api::load(files.library)?;
+    let me = ModelExchange::load(files.library)?;
     let fmu = Fmu {
         api: &api,
+        me: &me,
         plan: &plan,
     };
     let mut records = Records::default();
@@ -176,7 +219,22 @@ fn run(library: &str, plan: &str, results: &str, state: Option<&str>) -> Result<
             maneuvers(&fmi2_start(&fmu), "", &mut records)?;
             model_exchange(&fmi2_start(&fmu), "", &mut records)?;
             bad_calls(&fmu, &mut records)?;
-            fmi3::run(library, &plan, &mut records)?;
+            let driver_plan = Plan::read(files.driver_plan)?;
+            let system = system::System::read(files.system)?;
+            system::run_fmi2(
+                [files.library, files.driver_library],
+                [&plan, &driver_plan],
+                &system,
+                &mut records,
+            )?;
+            let binaries = fmi3::Binaries {
+                library: files.library,
+                plan: &plan,
+                driver_library: files.driver_library,
+                driver_plan: &driver_plan,
+                system: &system,
+            };
+            fmi3::run(&binaries, &mut records)?;
         }
     }
     std::fs::write(results, records.text).map_err(|e| format!("cannot write {results}: {e}"))
@@ -278,6 +336,7 @@ impl Records {
 /// The loaded binary and the plan, with the calls the checks are made of.
 struct Fmu<'a> {
     api: &'a Api,
+    me: &'a ModelExchange,
     plan: &'a Plan,
 }
 
@@ -290,29 +349,35 @@ fn ok(status: fmi2Status, what: &str) -> Result<(), String> {
     }
 }
 
+/// A new instance of `kind` of the binary of `api` without a logger, or
+/// null if the FMU refuses.
+fn instantiate(api: &Api, kind: fmi2Type, guid: &CString) -> fmi2Component {
+    let callbacks = fmi2CallbackFunctions {
+        logger: None,
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: null_mut(),
+    };
+    // SAFETY: the strings are NUL-terminated and, like the callbacks, live
+    // for the call, which copies what it keeps.
+    unsafe {
+        (api.fmi2Instantiate)(
+            c"platform".as_ptr(),
+            kind,
+            guid.as_ptr(),
+            null::<c_char>(),
+            &callbacks,
+            fmi2False,
+            fmi2False,
+        )
+    }
+}
+
 impl Fmu<'_> {
     /// A new instance of `kind` without a logger, or null if the FMU refuses.
     fn instantiate_with_guid(&self, kind: fmi2Type, guid: &CString) -> fmi2Component {
-        let callbacks = fmi2CallbackFunctions {
-            logger: None,
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: null_mut(),
-        };
-        // SAFETY: the strings are NUL-terminated and, like the callbacks, live
-        // for the call, which copies what it keeps.
-        unsafe {
-            (self.api.fmi2Instantiate)(
-                c"platform".as_ptr(),
-                kind,
-                guid.as_ptr(),
-                null::<c_char>(),
-                &callbacks,
-                fmi2False,
-                fmi2False,
-            )
-        }
+        instantiate(self.api, kind, guid)
     }
 
     fn instantiate(&self, kind: fmi2Type) -> Result<Instance<'_>, String> {
@@ -347,6 +412,10 @@ impl Drop for Instance<'_> {
 impl Instance<'_> {
     fn api(&self) -> &Api {
         self.fmu.api
+    }
+
+    fn me(&self) -> &ModelExchange {
+        self.fmu.me
     }
 
     fn reference(&self, name: &str) -> fmi2ValueReference {
@@ -527,25 +596,25 @@ impl Instance<'_> {
             nextEventTimeDefined: fmi2False,
             nextEventTime: 0.0,
         };
-        let api = self.api();
+        let me = self.me();
         // SAFETY: `self.c` is live, `x` holds STATES values and `z` INDICATORS.
         unsafe {
             ok(
-                (api.fmi2NewDiscreteStates)(self.c, &mut info),
+                (me.fmi2NewDiscreteStates)(self.c, &mut info),
                 "fmi2NewDiscreteStates",
             )?;
             ok(
-                (api.fmi2EnterContinuousTimeMode)(self.c),
+                (me.fmi2EnterContinuousTimeMode)(self.c),
                 "fmi2EnterContinuousTimeMode",
             )?;
             if read_states || info.valuesOfContinuousStatesChanged == fmi2True {
                 ok(
-                    (api.fmi2GetContinuousStates)(self.c, x.as_mut_ptr(), STATES),
+                    (me.fmi2GetContinuousStates)(self.c, x.as_mut_ptr(), STATES),
                     "fmi2GetContinuousStates",
                 )?;
             }
             ok(
-                (api.fmi2GetEventIndicators)(self.c, z.as_mut_ptr(), INDICATORS),
+                (me.fmi2GetEventIndicators)(self.c, z.as_mut_ptr(), INDICATORS),
                 "fmi2GetEventIndicators",
             )
         }
@@ -796,14 +865,14 @@ impl Face for Instance<'_> {
 
     fn put_time(&self, t: f64) -> Result<(), String> {
         // SAFETY: `self.c` is live (the contract of `Instance`).
-        unsafe { ok((self.api().fmi2SetTime)(self.c, t), "fmi2SetTime") }
+        unsafe { ok((self.me().fmi2SetTime)(self.c, t), "fmi2SetTime") }
     }
 
     fn put_states(&self, x: &[f64; STATES]) -> Result<(), String> {
         // SAFETY: `self.c` is live and `x` holds STATES values.
         unsafe {
             ok(
-                (self.api().fmi2SetContinuousStates)(self.c, x.as_ptr(), STATES),
+                (self.me().fmi2SetContinuousStates)(self.c, x.as_ptr(), STATES),
                 "fmi2SetContinuousStates",
             )
         }
@@ -814,7 +883,7 @@ impl Face for Instance<'_> {
         // SAFETY: `self.c` is live and `dx` holds STATES values.
         unsafe {
             ok(
-                (self.api().fmi2GetDerivatives)(self.c, dx.as_mut_ptr(), STATES),
+                (self.me().fmi2GetDerivatives)(self.c, dx.as_mut_ptr(), STATES),
                 "fmi2GetDerivatives",
             )?
         };
@@ -826,7 +895,7 @@ impl Face for Instance<'_> {
         // SAFETY: `self.c` is live and `z` holds INDICATORS values.
         unsafe {
             ok(
-                (self.api().fmi2GetEventIndicators)(self.c, z.as_mut_ptr(), INDICATORS),
+                (self.me().fmi2GetEventIndicators)(self.c, z.as_mut_ptr(), INDICATORS),
                 "fmi2GetEventIndicators",
             )?
         };
@@ -835,12 +904,7 @@ impl Face for Instance<'_> {
 
     fn enter_event(&self) -> Result<(), String> {
         // SAFETY: `self.c` is live.
-        unsafe {
-            ok(
-                (self.api().fmi2EnterEventMode)(self.c),
-                "fmi2EnterEventMode",
-            )
-        }
+        unsafe { ok((self.me().fmi2EnterEventMode)(self.c), "fmi2EnterEventMode") }
     }
 
     fn iterate(
@@ -1083,7 +1147,7 @@ fn bad_calls(fmu: &Fmu, records: &mut Records) -> Result<(), String> {
         "set_continuous_states_in_co_simulation",
         // SAFETY: `instance.c` is live and `wrong_length` holds `len()` values.
         unsafe {
-            (api.fmi2SetContinuousStates)(instance.c, wrong_length.as_ptr(), wrong_length.len())
+            (fmu.me.fmi2SetContinuousStates)(instance.c, wrong_length.as_ptr(), wrong_length.len())
         },
         fmi2Error,
     )?;
