@@ -25,16 +25,14 @@ use crate::system_packages;
 use crate::workspace::Workspace;
 
 /// Cycles for `cargo xtask test` and the default of `cargo xtask memcheck`:
-/// enough that a leak of one cycle shows as a thousand blocks. The car's
-/// scenario takes about 85 s of them under valgrind on two busy cores; with
-/// the driver's cycles the 1000 took 542 s (2.63 million allocations), the
-/// driver's share mostly the course it builds at the end of each of its
-/// three initialisations a cycle.
+/// enough that a leak of one cycle shows as a thousand blocks (the driver's,
+/// one cycle in ten of the car's, as a hundred). The car's scenario takes
+/// about 85 s of them under valgrind on two busy cores; a driver cycle costs
+/// several car cycles, mostly the course it builds at the end of each of its
+/// three initialisations.
 pub const TEST_SUITE_CYCLES: u64 = 1000;
 
-/// Cycles for the long run documented in the README: about 10 minutes
-/// (35.7 million allocations) of the car's scenario alone; the driver's
-/// cycles make it about 15 hours at the rate of the 1000 above.
+/// Cycles for the long run documented in the README.
 pub const LONG_RUN_CYCLES: u64 = 100_000;
 
 /// The test kit's package and its binary that loops over the scenario.
@@ -226,8 +224,10 @@ pub fn run(workspace: &Workspace, archive: &Path, cycles: u64) -> Result<String,
         println!("the long run: cargo xtask memcheck --cycles {LONG_RUN_CYCLES}");
     }
     Ok(format!(
-        "{cycles} cycles of the car and of the driver in {elapsed:.0} s: {} allocations, {} frees, nothing lost, no memory error",
-        summary.allocations, summary.frees
+        "{cycles} cycles of the car and {} of the driver in {elapsed:.0} s: {} allocations, {} frees, nothing lost, no memory error",
+        cycles.div_ceil(10),
+        summary.allocations,
+        summary.frees
     ))
 }
 

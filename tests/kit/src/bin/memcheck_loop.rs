@@ -7,7 +7,8 @@
 //! at `--fmu` (default `$SINGLETRACK_FMU`, else
 //! `target/fmu/SingleTrack.fmu`) and then on the FMI 3.0 archive at `--fmu3`
 //! (default `$SINGLETRACK_FMU3`, else `target/fmu/SingleTrack-fmi3.fmu`),
-//! and N cycles of the driver of the archives at `--driver` and `--driver3`
+//! and N / 10 cycles (rounded up) of the driver of the archives at
+//! `--driver` and `--driver3`
 //! (defaults `$SINGLETRACK_DRIVER_FMU`, `$SINGLETRACK_DRIVER_FMU3`, else
 //! `target/fmu/SingleTrackDriver.fmu` and `SingleTrackDriver-fmi3.fmu`).
 //! Prints what the cycles did; exits with 1 and the reason on the first call
@@ -19,6 +20,12 @@ use std::sync::OnceLock;
 
 use fmu_test_kit::driver::{Driver, driver_path, driver3_path};
 use fmu_test_kit::{Fmu, Fmu3, fmu_path, fmu3_path, scenario};
+
+/// One driver cycle for this many of the car's. A driver cycle builds its
+/// course at each of its three initialisations, which under valgrind costs
+/// as much as several car cycles, and the tenth of them still runs every
+/// path of the driver's C boundary hundreds of times in a default run.
+const CAR_CYCLES_PER_DRIVER_CYCLE: u64 = 10;
 
 fn main() -> ExitCode {
     // The FMUs stay loaded until the process exits, reachable from here, so
@@ -35,7 +42,9 @@ fn main() -> ExitCode {
             FMU3.get_or_init(|| fmu3),
             options.cycles,
         )?;
-        let driver_tally = DRIVER.get_or_init(|| driver).run(options.cycles)?;
+        let driver_tally = DRIVER
+            .get_or_init(|| driver)
+            .run(options.cycles.div_ceil(CAR_CYCLES_PER_DRIVER_CYCLE))?;
         Ok((tally, driver_tally))
     }) {
         Ok((tally, driver_tally)) => {
