@@ -2,7 +2,9 @@
 //! same run the peers a user would pick instead of driving the FMU natively,
 //! on one maneuver, at one tolerance, on one output grid; the table of all of
 //! them with the performance targets, printed and written to `BENCHMARKS.md`,
-//! and the scaling figure `benches/scaling.png`.
+//! and the scaling figure `benches/scaling.png`; then the batch runner's
+//! part ([`crate::batch_bench`]), which writes the section "Batch studies"
+//! (`--only batch` runs that part alone).
 //!
 //! The maneuver is the 60 s sine steer of the targets: 0.03 rad at 0.5 Hz
 //! from 20 m/s in third gear with the pedal at 0.3, communication step 1 ms,
@@ -19,6 +21,8 @@ use std::time::Instant;
 
 use crate::fmi2_types::*;
 
+use crate::batch_bench;
+use crate::fmus;
 use crate::package;
 use crate::packaged_fmu::*;
 use crate::process;
@@ -121,9 +125,64 @@ const CRITERION_TABLE: [(&str, &str); 19] = [
     ),
 ];
 
-/// `cargo xtask bench [--runs N]`.
-pub fn run(workspace: &Workspace, runs: usize) -> Result<(), String> {
-    let [car, _driver] = package::package_fmu(workspace, package::Selection::All)?;
+/// What `cargo xtask bench` was asked to run.
+#[derive(Debug, PartialEq)]
+pub struct Options {
+    /// Runs of each peer, of which the median counts.
+    pub runs: usize,
+    /// The batch part alone (`--only batch`).
+    pub only_batch: bool,
+}
+
+/// `[--runs N] [--only batch]`, in any order.
+pub fn parse_options(options: &[&str]) -> Result<Options, String> {
+    let mut parsed = Options {
+        runs: DEFAULT_RUNS,
+        only_batch: false,
+    };
+    let mut rest = options;
+    loop {
+        rest = match rest {
+            [] => return Ok(parsed),
+            ["--runs", n, tail @ ..] => {
+                parsed.runs = n
+                    .parse::<usize>()
+                    .ok()
+                    .filter(|&n| n > 0)
+                    .ok_or(format!("--runs takes a positive number, not `{n}`"))?;
+                tail
+            }
+            ["--only", "batch", tail @ ..] => {
+                parsed.only_batch = true;
+                tail
+            }
+            ["--only", part, ..] => {
+                return Err(format!(
+                    "--only takes `batch` (the batch runner's part), not `{part}`"
+                ));
+            }
+            _ => {
+                return Err(format!(
+                    "unknown options `{}` for bench; expected `--runs N` and `--only batch`",
+                    options.join(" ")
+                ));
+            }
+        }
+    }
+}
+
+/// `cargo xtask bench [--runs N] [--only batch]`.
+pub fn run(workspace: &Workspace, options: Options) -> Result<(), String> {
+    let path = workspace.root().join("BENCHMARKS.md");
+    if options.only_batch {
+        let fmus = batch_bench::Fmus {
+            car: packaged_or_variable(workspace, &fmus::CAR),
+            driver: packaged_or_variable(workspace, &fmus::DRIVER),
+        };
+        return run_batch(workspace, &python_env::prepare(workspace)?, &fmus, &path);
+    }
+    let runs = options.runs;
+    let [car, driver] = package::package_fmu(workspace, package::Selection::All)?;
     let archive = car.fmi2;
     run_criterion(workspace)?;
     let criterion = CRITERION_TABLE
@@ -173,12 +232,50 @@ pub fn run(workspace: &Workspace, runs: usize) -> Result<(), String> {
         scaling,
         figure_written: figure,
     };
-    let text = report.markdown(&machine());
+    let mut text = report.markdown(&machine());
     println!("\n{text}");
-    let path = workspace.root().join("BENCHMARKS.md");
+    // the previous batch section stays until the batch part replaces it
+    if let Some(batch) = fs::read_to_string(&path)
+        .ok()
+        .as_deref()
+        .and_then(|old| batch_bench::find_section(old, batch_bench::SECTION))
+    {
+        text = batch_bench::replace_section(&text, batch_bench::SECTION, batch);
+    }
     fs::write(&path, &text).map_err(|e| format!("{}: {e}", path.display()))?;
     println!("written to {}", path.display());
+    let fmus = batch_bench::Fmus {
+        car: archive,
+        driver: driver.fmi2,
+    };
+    run_batch(workspace, &python, &fmus, &path)
+}
+
+/// The batch part: measured, run, and written as its section of `path`.
+fn run_batch(
+    workspace: &Workspace,
+    python: &Path,
+    fmus: &batch_bench::Fmus,
+    path: &Path,
+) -> Result<(), String> {
+    let section = batch_bench::run(workspace, python, fmus, &machine())?;
+    println!("\n{section}");
+    batch_bench::write_section(path, &section)?;
+    println!(
+        "section \"{}\" written to {}",
+        &batch_bench::SECTION[3..],
+        path.display()
+    );
     Ok(())
+}
+
+/// The FMI 2.0 archive of `fmu` that its variable names
+/// (`$SINGLETRACK_FMU`, `$SINGLETRACK_DRIVER_FMU`), else where `cargo xtask
+/// fmu` writes it.
+fn packaged_or_variable(workspace: &Workspace, fmu: &fmus::Fmu) -> std::path::PathBuf {
+    std::env::var_os(fmu.fmi2_variable)
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| workspace.fmu_archive(fmu.model_identifier))
 }
 
 /// `cargo bench` of the FMU crate's criterion benchmarks, with measurement
@@ -620,6 +717,30 @@ mod tests {
             .and_then(|rest| number_after(rest, "\"point_estimate\":"))
             .and_then(leading_number);
         assert_eq!(value, Some(75.90871137954387));
+    }
+
+    #[test]
+    fn the_options_are_read_in_any_order() {
+        assert_eq!(
+            parse_options(&[]),
+            Ok(Options {
+                runs: DEFAULT_RUNS,
+                only_batch: false
+            })
+        );
+        assert_eq!(
+            parse_options(&["--only", "batch", "--runs", "3"]),
+            Ok(Options {
+                runs: 3,
+                only_batch: true
+            })
+        );
+        assert!(
+            parse_options(&["--only", "criterion"])
+                .unwrap_err()
+                .contains("`batch`")
+        );
+        assert!(parse_options(&["--runs", "0"]).is_err());
     }
 
     #[test]

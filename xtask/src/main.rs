@@ -12,11 +12,13 @@
 //! - `test` installs what the tests need and runs every test of the project
 //!   ([`test_suite`]).
 //! - `bench` runs the criterion benchmarks and the peers, and writes
-//!   `BENCHMARKS.md` ([`bench`]).
+//!   `BENCHMARKS.md` ([`bench`]), with the batch runner's throughput and the
+//!   batch studies ([`batch_bench`]).
 //! - `memcheck` runs the test kit's loop over the FMU's functions
 //!   (`tests/kit`) under valgrind and fails on a leak or a memory error
 //!   ([`memcheck`]).
 
+mod batch_bench;
 mod bench;
 mod binaries;
 mod cross_build;
@@ -84,11 +86,19 @@ Tasks:
           SINGLETRACK_FMU, SINGLETRACK_FMU3, SINGLETRACK_DRIVER_FMU, SINGLETRACK_DRIVER_FMU3
           set to the packaged FMUs and SINGLETRACK_SYSTEMS to target/system; the summary gives
           each step's time
-  bench [--runs N]
+  bench [--runs N] [--only batch]
           Run the criterion benchmarks (cargo bench), the packaged FMU natively,
           through fmpy, and the same model in NumPy + scipy on a 60 s sine steer
           (median of N runs, default 5), and the scaling sweeps; print the table
-          and write it to BENCHMARKS.md, the figure to benches/scaling.png
+          and write it to BENCHMARKS.md, the figure to benches/scaling.png. Then the
+          batch runner: its throughput (serial loop, Dask with 1 and 2 workers, the
+          overhead per task, the memory per worker, a 100 000-run projection) and
+          the two studies of examples/studies/ at full size on 2 workers into
+          target/batch/, their plots into examples/img/, written as BENCHMARKS.md's
+          section \"Batch studies\".
+          --only batch runs the batch part alone (on the FMUs of $SINGLETRACK_FMU and
+          $SINGLETRACK_DRIVER_FMU, else target/fmu/, without packaging) and rewrites
+          that section only
   memcheck [--cycles N]
           Run N cycles (default 1000) of instantiate, initialise, step (Co-Simulation)
           or integrate through events (Model Exchange), directional derivatives, FMU
@@ -185,19 +195,9 @@ fn run_test() -> ExitCode {
 }
 
 fn run_bench(options: &[&str]) -> ExitCode {
-    let runs = match options {
-        [] => Ok(bench::DEFAULT_RUNS),
-        ["--runs", n] => n
-            .parse::<usize>()
-            .ok()
-            .filter(|&n| n > 0)
-            .ok_or(format!("--runs takes a positive number, not `{n}`")),
-        _ => Err(format!(
-            "unknown options `{}` for bench; expected `--runs N`",
-            options.join(" ")
-        )),
-    };
-    match runs.and_then(|runs| bench::run(&Workspace::locate()?, runs)) {
+    match bench::parse_options(options)
+        .and_then(|options| bench::run(&Workspace::locate()?, options))
+    {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => fail(&error),
     }

@@ -1,0 +1,218 @@
+"""The batch runner's throughput for `cargo xtask bench`: how many lane
+changes (car + driver, 9 s at 10 ms steps, the Monte Carlo study's variants)
+a plain serial loop and a Dask cluster of 1 and 2 worker processes run per
+second, what Dask costs per task, how much memory a worker holds, and from
+those the projected wall time of a 100 000-run study on N workers.
+
+    python batch_bench.py CAR_FMU DRIVER_FMU [--samples S] [--repeats R] [--tasks T]
+
+Each measurement runs the shipped Monte Carlo study with S samples per speed
+(7 speeds: 7 S runs) through `batch_runner.run_study`, into a fresh folder
+each time, R times; the figures are the medians. What is measured:
+
+- `serial`: the runner's serial mode (this process, one instance per FMU,
+  reset between runs), Parquet output included.
+- `dask_1`, `dask_2`: the runner on a `distributed.LocalCluster` of 1 and 2
+  worker processes (one thread each) started once beforehand (its start-up
+  time is reported apart); the runner ships the FMUs in its worker plugin
+  and collects the results into Parquet in this process, the client.
+- the overhead per task: Dask's time per run with 1 worker minus the serial
+  loop's; the scheduler's own cost per task: T trivial tasks (`client.map`
+  of a function that returns its argument) per second on each cluster.
+- memory: each worker's resident set (psutil) before the first study and
+  after each repeat, so its growth over the runs shows; the client's.
+- the client's CPU time per run (psutil) during the Dask runs: the one
+  process that receives every result and writes the Parquet files.
+
+The projection for n runs on N workers is
+
+    T(N) = n * max(c / N, s, k)
+
+with c the time per run of one Dask worker (the runner's own fixed costs per
+study included), s the scheduler's time per trivial task (the throughput
+above which adding workers gains nothing) and k the client's CPU time per
+run (it handles every result in one process); the cluster's start-up is not
+included. Prints one JSON object (a single line) on stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import statistics
+import sys
+import tempfile
+import time
+
+import psutil
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO / "examples"))
+import batch_runner  # noqa: E402
+
+STUDY = REPO / "examples" / "studies" / "lane_change_monte_carlo.toml"
+#: The study sizes of the projection, and its worker counts.
+PROJECTED_RUNS = 100_000
+PROJECTED_WORKERS = (1, 2, 8, 32, 128)
+MB = 1024 * 1024
+
+
+def rss_mb() -> float:
+    """This process's resident set [MB] (run in a worker by `client.run`)."""
+    return psutil.Process().memory_info().rss / MB
+
+
+def identity(x):
+    """A task that does nothing: what the scheduler costs by itself."""
+    return x
+
+
+def cpu_seconds() -> float:
+    """This process's CPU time so far (user + system, all threads) [s]."""
+    times = psutil.Process().cpu_times()
+    return times.user + times.system
+
+
+def run_once(study, fmus: dict, scratch: pathlib.Path, label: str, **options) -> dict:
+    """One run of the study into a fresh folder: wall time [s], runs, and the
+    client's CPU time [s]; fails unless every run is ok (a benchmark of
+    failing runs would measure the wrong thing)."""
+    out = pathlib.Path(tempfile.mkdtemp(prefix=f"{label}_", dir=scratch))
+    cpu = cpu_seconds()
+    start = time.perf_counter()
+    batch_runner.run_study(study, out, fmus=fmus, progress=False, **options)
+    wall = time.perf_counter() - start
+    cpu = cpu_seconds() - cpu
+    runs = batch_runner.read_runs(out)
+    statuses = runs.column("status").to_pylist()
+    bad = [s for s in statuses if s != "ok"]
+    if bad:
+        messages = [m for m in runs.column("message").to_pylist() if m][:3]
+        raise SystemExit(f"{label}: {len(bad)} of {len(statuses)} runs did not finish ok "
+                         f"(first messages: {messages}); the benchmark needs them all ok")
+    return {"wall_s": wall, "runs": len(statuses), "client_cpu_s": cpu}
+
+
+def measure_serial(study, fmus, scratch, repeats: int) -> dict:
+    rounds = [run_once(study, fmus, scratch, "serial", serial=True) for _ in range(repeats)]
+    return summarise(rounds)
+
+
+def summarise(rounds: list[dict]) -> dict:
+    """The medians of the repeats: wall time, time per run, runs per second."""
+    runs = rounds[0]["runs"]
+    wall = statistics.median(r["wall_s"] for r in rounds)
+    return {"runs": runs, "repeats": len(rounds), "wall_s": wall,
+            "walls_s": [r["wall_s"] for r in rounds],
+            "per_run_s": wall / runs, "runs_per_s": runs / wall,
+            "client_cpu_per_run_s": statistics.median(r["client_cpu_s"] for r in rounds) / runs}
+
+
+def measure_dask(study, fmus, scratch, workers: int, repeats: int, tasks: int) -> dict:
+    """The study `repeats` times on a LocalCluster of `workers` processes,
+    the trivial tasks, and the memory of the workers and the client."""
+    from distributed import Client, LocalCluster
+
+    start = time.perf_counter()
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           dashboard_address=None)
+    client = Client(cluster)
+    client.wait_for_workers(workers)
+    startup = time.perf_counter() - start
+    try:
+        def worker_rss() -> list[float]:
+            return sorted(client.run(rss_mb).values())
+
+        before = worker_rss()
+        rounds, after = [], []
+        for _ in range(repeats):
+            rounds.append(run_once(study, fmus, scratch, f"dask{workers}",
+                                   scheduler=cluster.scheduler_address, workers=workers))
+            after.append(worker_rss())
+        trivial = []
+        for _ in range(repeats):
+            begin = time.perf_counter()
+            client.gather(client.map(identity, range(tasks), pure=False))
+            trivial.append((time.perf_counter() - begin) / tasks)
+        result = summarise(rounds)
+        runs = result["runs"]
+        result.update({
+            "workers": workers,
+            "startup_s": startup,
+            "trivial_tasks": tasks,
+            "scheduler_per_task_s": statistics.median(trivial),
+            "worker_rss_before_mb": before,
+            "worker_rss_after_mb": after[-1],
+            "worker_rss_after_each_repeat_mb": after,
+            # from the end of the first study to the end of the last: what
+            # the instances and the runner keep growing by, run after run
+            "worker_growth_mb_per_1000_runs": (
+                1000 * statistics.mean(after[-1][w] - after[0][w] for w in range(workers))
+                / (runs * (repeats - 1) / workers) if repeats > 1 else float("nan")),
+            "client_rss_mb": rss_mb(),
+        })
+        return result
+    finally:
+        client.close()
+        cluster.close()
+
+
+def projection(per_run_s: float, scheduler_s: float, client_s: float) -> list[dict]:
+    """T(N) = n max(c / N, s, k) for the projected worker counts, and which
+    term sets it."""
+    rows = []
+    for n_workers in PROJECTED_WORKERS:
+        terms = {"workers": per_run_s / n_workers, "scheduler": scheduler_s, "client": client_s}
+        bound = max(terms, key=terms.get)
+        seconds = PROJECTED_RUNS * terms[bound]
+        rows.append({"workers": n_workers, "seconds": seconds, "bound": bound})
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("car", help="the car's FMU (SingleTrack.fmu)")
+    parser.add_argument("driver", help="the driver's FMU (SingleTrackDriver.fmu)")
+    parser.add_argument("--samples", type=int, default=20,
+                        help="Monte Carlo samples per speed (7 speeds; default 20: 140 runs)")
+    parser.add_argument("--repeats", type=int, default=3, help="repeats of each measurement")
+    parser.add_argument("--tasks", type=int, default=2000, help="trivial tasks per repeat")
+    arguments = parser.parse_args()
+    fmus = {"car": str(pathlib.Path(arguments.car).resolve()),
+            "driver": str(pathlib.Path(arguments.driver).resolve())}
+    study = batch_runner.load_study(STUDY, samples=arguments.samples)
+    with tempfile.TemporaryDirectory(prefix="batch_bench_") as scratch:
+        scratch = pathlib.Path(scratch)
+        dask_1 = measure_dask(study, fmus, scratch, 1, arguments.repeats, arguments.tasks)
+        dask_2 = measure_dask(study, fmus, scratch, 2, arguments.repeats, arguments.tasks)
+        serial = measure_serial(study, fmus, scratch, arguments.repeats)
+    overhead = dask_1["per_run_s"] - serial["per_run_s"]
+    scheduler = min(dask_1["scheduler_per_task_s"], dask_2["scheduler_per_task_s"])
+    client = statistics.median([dask_1["client_cpu_per_run_s"], dask_2["client_cpu_per_run_s"]])
+    report = {
+        "maneuver": "lane_change",
+        "study": STUDY.name,
+        "samples_per_speed": arguments.samples,
+        "cores": os.cpu_count(),
+        "serial": serial,
+        "dask_1": dask_1,
+        "dask_2": dask_2,
+        "overhead_per_task_s": overhead,
+        "scheduler_per_task_s": scheduler,
+        "client_cpu_per_run_s": client,
+        "projection": {
+            "runs": PROJECTED_RUNS,
+            "model": "T(N) = n * max(c / N, s, k)",
+            "c_per_run_s": dask_1["per_run_s"],
+            "s_scheduler_per_task_s": scheduler,
+            "k_client_per_run_s": client,
+            "rows": projection(dask_1["per_run_s"], scheduler, client),
+        },
+    }
+    print(json.dumps(report), flush=True)
+
+
+if __name__ == "__main__":
+    main()
