@@ -43,42 +43,44 @@ STEERING_RATE = 0.5  # rad/s
 INTO = 5.0  # m
 
 
-def lanes() -> list[tuple[float, float, float, float]]:
-    """The cone lanes as (x_start, x_end, y_right, y_left) [m]."""
-    w1, w3, w5 = 1.1 * WIDTH + 0.25, 1.2 * WIDTH + 0.25, 1.3 * WIDTH + 0.25
+def lanes(width: float = WIDTH, offset: float = OFFSET) -> list[tuple[float, float, float, float]]:
+    """The cone lanes as (x_start, x_end, y_right, y_left) [m], laid out for
+    a car `width` wide with the middle lane's right cone row `offset` to the
+    left (the driver FMU's w_car and lane_offset)."""
+    w1, w3, w5 = 1.1 * width + 0.25, 1.2 * width + 0.25, 1.3 * width + 0.25
     right = -w1 / 2
     return [(0.0, 15.0, right, right + w1),
-            (45.0, 70.0, right + OFFSET, right + OFFSET + w3),
+            (45.0, 70.0, right + offset, right + offset + w3),
             (95.0, 125.0, right, right + w5)]
 
 
-def cones() -> np.ndarray:
+def cones(width: float = WIDTH, offset: float = OFFSET) -> np.ndarray:
     """Cone positions (x, y): five along each side of the 15 m and 25 m
     lanes, nine along the 30 m exit lane."""
     points = []
-    for x0, x1, y_right, y_left in lanes():
+    for x0, x1, y_right, y_left in lanes(width, offset):
         count = 9 if x1 - x0 > 25 else 5
         for x in np.linspace(x0, x1, count):
             points += [(x, y_right), (x, y_left)]
     return np.array(points)
 
 
-def centre_line(x):
+def centre_line(x, width: float = WIDTH, offset: float = OFFSET, into: float = INTO):
     """The reference path y(x) [m]: the lane centres joined by half-cosine
     transitions that begin INTO before a lane ends and end INTO after the
     next begins (a driver uses the lanes' width: the transitions over the
     sections 2 and 4 alone would need more lateral acceleration than the
     tyres give)."""
     x = np.asarray(x, dtype=float)
-    (a0, a1, ar, al), (b0, b1, br, bl), (c0, c1, cr, cl) = lanes()
+    (a0, a1, ar, al), (b0, b1, br, bl), (c0, c1, cr, cl) = lanes(width, offset)
     ya, yb, yc = (ar + al) / 2, (br + bl) / 2, (cr + cl) / 2
 
     def blend(x, x0, x1, y0, y1):
         s = np.clip((x - x0) / (x1 - x0), 0.0, 1.0)
         return y0 + (y1 - y0) * (1 - np.cos(math.pi * s)) / 2
 
-    return np.where(x < (b0 + b1) / 2, blend(x, a1 - INTO, b0 + INTO, ya, yb),
-                    blend(x, b1 - INTO, c0 + INTO, yb, yc))
+    return np.where(x < (b0 + b1) / 2, blend(x, a1 - into, b0 + into, ya, yb),
+                    blend(x, b1 - into, c0 + into, yb, yc))
 
 
 def slope(x: float, h: float = 0.01) -> float:
@@ -139,17 +141,18 @@ def body_corners(x, y, psi) -> np.ndarray:
     return np.array(corners)
 
 
-def cones_hit(run: dict) -> int:
-    """How many cones the car's body touched at some sample."""
+def cones_hit(run: dict, width: float = WIDTH, offset: float = OFFSET) -> int:
+    """How many cones the car's body (`width` wide, the cones laid out for
+    it) touched at some sample."""
     x, y, psi = run["x"], run["y"], run["psi"]
     front, rear = LENGTH / 2 + 0.1, LENGTH / 2 - 0.1
     hit = 0
-    for cx, cy in cones():
+    for cx, cy in cones(width, offset):
         near = np.abs(x - cx) < LENGTH
         dx, dy = cx - x[near], cy - y[near]
         along = dx * np.cos(psi[near]) + dy * np.sin(psi[near])
         across = -dx * np.sin(psi[near]) + dy * np.cos(psi[near])
-        inside = (along <= front) & (along >= -rear) & (np.abs(across) <= WIDTH / 2)
+        inside = (along <= front) & (along >= -rear) & (np.abs(across) <= width / 2)
         hit += bool(inside.any())
     return hit
 
