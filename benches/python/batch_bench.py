@@ -1,5 +1,5 @@
 """The batch runner's throughput for `cargo xtask bench`: how many lane
-changes (car + driver, 9 s at 10 ms steps, the Monte Carlo study's variants)
+changes (car + driver, the Monte Carlo study's variants and time steps)
 a plain serial loop and a Dask cluster of 1 and 2 worker processes run per
 second, what Dask costs per task, how much memory a worker holds, and from
 those the projected wall time of a 100 000-run study on N workers.
@@ -45,11 +45,13 @@ import statistics
 import sys
 import tempfile
 import time
+import tomllib
 
 import psutil
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "examples"))
+import batch_maneuvers  # noqa: E402
 import batch_runner  # noqa: E402
 
 STUDY = REPO / "examples" / "studies" / "lane_change_monte_carlo.toml"
@@ -183,6 +185,9 @@ def main() -> None:
     fmus = {"car": str(pathlib.Path(arguments.car).resolve()),
             "driver": str(pathlib.Path(arguments.driver).resolve())}
     study = batch_runner.load_study(STUDY, samples=arguments.samples)
+    with open(STUDY, "rb") as file:
+        fixed = tomllib.load(file).get("fixed", {})
+    settings = {**batch_maneuvers.MANEUVERS["lane_change"].settings, **fixed}
     with tempfile.TemporaryDirectory(prefix="batch_bench_") as scratch:
         scratch = pathlib.Path(scratch)
         dask_1 = measure_dask(study, fmus, scratch, 1, arguments.repeats, arguments.tasks)
@@ -195,6 +200,8 @@ def main() -> None:
         "maneuver": "lane_change",
         "study": STUDY.name,
         "samples_per_speed": arguments.samples,
+        "step_s": settings["step_s"],
+        "stop_s": settings["stop_s"],
         "cores": os.cpu_count(),
         "serial": serial,
         "dask_1": dask_1,

@@ -111,6 +111,7 @@ pub fn run(
         let results = run_json(
             Command::new(python)
                 .arg(workspace.root().join("benches/python/batch_results.py"))
+                .arg(study_file(workspace, name))
                 .arg(&out),
         )?;
         studies.push(StudyRun {
@@ -121,6 +122,15 @@ pub fn run(
         });
     }
     section(&bench, &studies, machine)
+}
+
+/// `examples/studies/<study>.toml`.
+fn study_file(workspace: &Workspace, study: &str) -> PathBuf {
+    workspace
+        .root()
+        .join("examples")
+        .join("studies")
+        .join(format!("{study}.toml"))
 }
 
 /// `target/batch/<study>/`: where a study's results go, fresh at each run.
@@ -237,11 +247,13 @@ fn section(bench: &Value, studies: &[StudyRun], machine: &str) -> Result<String,
     let _ = writeln!(md, "### Throughput\n");
     let _ = writeln!(
         md,
-        "The lane change (car and driver FMUs, 9 s at 10 ms communication steps) over the \
+        "The lane change (car and driver FMUs, {} s at {} ms communication steps) over the \
          variants of `{}` with {} samples per speed: {runs} runs per measurement, each into a \
          fresh output folder (Parquet written), the median of {repeats} \
          (`benches/python/batch_bench.py`). The clusters are `LocalCluster`s of one-thread \
          worker processes, started beforehand.\n",
+        number(bench, "stop_s")?,
+        number(bench, "step_s")? * 1e3,
         bench["study"].as_str().unwrap_or("?"),
         number(bench, "samples_per_speed")?
     );
