@@ -712,9 +712,16 @@ def claim_folder(out, study: Study, fmus: dict) -> None:
 def renumber(store: Store, done: pa.Table, variants: list[Variant]) -> None:
     """Gives the earlier results their run index in this expansion (a grown
     study reorders its variants): the series folders moved, the rows
-    written again with the new index (they supersede the old ones)."""
+    written again with the new index (they supersede the old ones). Results
+    of variants this study does not have (a grid cut with --grid, say) go
+    after this study's, in their earlier order, so that no two results in
+    the folder share a run index."""
     index = {v.key: v.run for v in variants}
-    rows = [r for r in done.to_pylist() if r["key"] in index and r["run"] != index[r["key"]]]
+    earlier = sorted(done.to_pylist(), key=lambda r: r["run"])
+    for r in earlier:
+        if r["key"] not in index:
+            index[r["key"]] = len(index)
+    rows = [r for r in earlier if r["run"] != index[r["key"]]]
     if not rows:
         return
     series = store.out / "series"

@@ -33,6 +33,7 @@ import pyarrow.parquet as pq
 import pytest
 
 import fmpy
+from fmpy.fmi1 import FMICallException
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLES = REPO / "examples"
@@ -176,7 +177,10 @@ def restore_the_suites_fmu_logger():
     callbacks = fmi2CallbackFunctions()
     callbacks.logger = fmu_helpers._LOGGER
     addLoggerProxy(ctypes.byref(callbacks))
-    restore_the_suites_fmu_logger.kept = callbacks
+    _KEPT.append(callbacks)  # the native proxy keeps a bare pointer into it
+
+
+_KEPT: list = []
 
 
 @pytest.fixture(scope="module")
@@ -238,6 +242,25 @@ def test_a_the_study_expands_in_the_documented_order_with_common_draws(tmp_path)
     import hashlib
     assert [v.key for v in variants] == [
         hashlib.sha256(json.dumps(e, sort_keys=True).encode()).hexdigest()[:16] for e in expected]
+
+
+def test_a_an_instance_that_cannot_be_reset_is_instantiated_again(tmp_path):
+    folder = tmp_path / "car"
+    fmpy.extract(str(FMU), unzipdir=str(folder))
+    car = br.Instance("car", str(folder))
+    loads = br.LOADS["car"]
+    try:
+        variant = {**SETTINGS, "stop_s": 0.1}
+        reference = swerve({"car": car}, variant, lambda t: None)[0]
+
+        def refuse():
+            raise FMICallException("fmi2Reset", 3)
+        car.slave.reset = refuse
+        car.reset()
+        assert swerve({"car": car}, variant, lambda t: None)[0] == reference
+        assert br.LOADS["car"] == loads  # the same library, no new load
+    finally:
+        car.free()
 
 
 # --- (b), (c) Failure isolation --------------------------------------------------------
@@ -380,6 +403,28 @@ def test_d_a_grown_study_runs_only_its_new_samples(tmp_path):
     run(grown, fresh)
     same_rows(results(out), results(fresh))
     same_series(out, fresh, range(8))
+
+
+def test_d_a_cut_grid_keeps_the_other_results_apart(tmp_path):
+    path = write_study(tmp_path, """
+name = "cut"
+maneuver = "swerve"
+[grid]
+speed_kmh = [40, 50, 60]
+""")
+    out = tmp_path / "out"
+    run(br.load_study(path), out)
+    by_speed = {r["speed_kmh"]: r for r in results(out)}
+    summary = run(br.load_study(path, grid_overrides={"speed_kmh": [60, 70]}), out)
+    assert (summary.skipped, summary.ok) == (1, 1)
+    rows = results(out)
+    # This study's variants first (60, 70), then the earlier ones it does not have (40, 50).
+    assert [(r["run"], r["speed_kmh"]) for r in rows] == [(0, 60), (1, 70), (2, 40), (3, 50)]
+    for r in rows:
+        if r["speed_kmh"] in by_speed:
+            assert r["final_v_mps"] == by_speed[r["speed_kmh"]]["final_v_mps"]
+        series = br.read_series(out, r["run"])
+        assert series["v"][0] == r["speed_kmh"] / 3.6 and series["v"][-1] == r["final_v_mps"]
 
 
 # --- (e) Another maneuver into the same folder ---------------------------------------------
