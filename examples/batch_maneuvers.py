@@ -104,7 +104,7 @@ def shaped_car(car, variant: dict) -> dict:
         raise ValueError(
             f"cog_shift = {shift!r} m moves the centre of gravity past an axle: l_f + cog_shift = "
             f"{l_f:.5g} m and l_r - cog_shift = {l_r:.5g} m must both be at least {least:g} m, "
-            f"so cog_shift must lie in [{least - p['l_f']:.5g}, {p['l_r'] - least:.5g}] m "
+            f"so cog_shift must lie in [{least - p['l_f']:.6g}, {p['l_r'] - least:.6g}] m "
             f"for a wheelbase of {p['l_f'] + p['l_r']:.5g} m")
     if not (math.isfinite(peak) and peak > 0):
         raise ValueError(f"tyre_peak = {peak!r} leaves the tyres no lateral force: it scales "

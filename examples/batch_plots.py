@@ -49,6 +49,8 @@ def read_results(out) -> tuple[dict, int]:
     """The completed runs of a results folder as {column: numpy array}, and
     how many runs failed (status "error" or "timeout")."""
     table = batch_runner.read_runs(out).to_pydict()
+    if "status" not in table:  # no run recorded yet
+        return {}, 0
     ok = np.array([status == "ok" for status in table["status"]], dtype=bool)
     columns = {}
     for name, values in table.items():
@@ -116,6 +118,7 @@ def plot_monte_carlo(runs: dict, failed: int, path) -> None:
 
     spread.boxplot([r["deviation"] for r in rows], positions=speed, widths=2.5, whis=(5, 95),
                    showfliers=False, manage_ticks=False)
+    spread.set_yscale("log")  # a car that spins leaves the course by metres
     spread.set(xlabel="speed [km/h]", ylabel="largest distance of the CoG from the centre line [m]",
                title="the path: median, quartiles, 5 .. 95 %")
 
@@ -131,7 +134,7 @@ def plot_monte_carlo(runs: dict, failed: int, path) -> None:
                  label="no cone hit")
     cars.scatter(mass[hit], shift[hit], s=size[hit], color="tab:red", alpha=0.7, label="cone hit")
     cars.set(xlabel="mass [kg]", ylabel="CoG shift towards the rear axle [m]",
-             title=f"at {middle['speed']:g} km/h: each car (marker size: tyre peak force)")
+             title=f"at {middle['speed']:g} km/h: each car (the larger, the stronger its tyres)")
     cars.legend(loc="upper right", fontsize=8)
     st.save_figure(fig, path)
 
