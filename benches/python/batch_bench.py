@@ -22,7 +22,9 @@ each time, R times; the figures are the medians. What is measured:
 - memory: each worker's resident set (psutil) before the first study and
   after each repeat, so its growth over the runs shows; the client's.
 - the client's CPU time per run (psutil) during the Dask runs: the one
-  process that receives every result and writes the Parquet files.
+  process that receives every result and writes the Parquet files (with a
+  LocalCluster it hosts the scheduler too), and of that its main thread's,
+  where the runner stores the results.
 
 The projection for n runs on N workers is
 
@@ -31,19 +33,22 @@ The projection for n runs on N workers is
 with c the time per run of one Dask worker (the runner's own fixed costs per
 study included), s the scheduler's time per trivial task (the throughput
 above which adding workers gains nothing) and k the client's CPU time per
-run (it handles every result in one process); the cluster's start-up is not
-included. Prints one JSON object (a single line) on stdout.
+run (it handles every result in one process; with a LocalCluster, k holds
+the scheduler's share too, so the bound is on the safe side); the cluster's
+start-up is not included. Prints one JSON object (a single line) on stdout.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import pathlib
 import statistics
 import sys
 import tempfile
+import threading
 import time
 import tomllib
 
@@ -71,10 +76,16 @@ def identity(x):
     return x
 
 
-def cpu_seconds() -> float:
-    """This process's CPU time so far (user + system, all threads) [s]."""
-    times = psutil.Process().cpu_times()
-    return times.user + times.system
+def cpu_seconds() -> tuple[float, float]:
+    """This process's CPU time so far (user + system) [s]: all threads, and
+    the main thread's alone (where the runner stores each result; the other
+    threads run Dask's event loop: the client's communication and, with a
+    LocalCluster, the scheduler)."""
+    process = psutil.Process()
+    times = process.cpu_times()
+    main = threading.main_thread().native_id
+    own = next((t.user_time + t.system_time for t in process.threads() if t.id == main), math.nan)
+    return times.user + times.system, own
 
 
 def run_once(study, fmus: dict, scratch: pathlib.Path, label: str, **options) -> dict:
@@ -82,11 +93,11 @@ def run_once(study, fmus: dict, scratch: pathlib.Path, label: str, **options) ->
     client's CPU time [s]; fails unless every run is ok (a benchmark of
     failing runs would measure the wrong thing)."""
     out = pathlib.Path(tempfile.mkdtemp(prefix=f"{label}_", dir=scratch))
-    cpu = cpu_seconds()
+    cpu, main_cpu = cpu_seconds()
     start = time.perf_counter()
     batch_runner.run_study(study, out, fmus=fmus, progress=False, **options)
     wall = time.perf_counter() - start
-    cpu = cpu_seconds() - cpu
+    cpu_after, main_after = cpu_seconds()
     runs = batch_runner.read_runs(out)
     statuses = runs.column("status").to_pylist()
     bad = [s for s in statuses if s != "ok"]
@@ -94,7 +105,8 @@ def run_once(study, fmus: dict, scratch: pathlib.Path, label: str, **options) ->
         messages = [m for m in runs.column("message").to_pylist() if m][:3]
         raise SystemExit(f"{label}: {len(bad)} of {len(statuses)} runs did not finish ok "
                          f"(first messages: {messages}); the benchmark needs them all ok")
-    return {"wall_s": wall, "runs": len(statuses), "client_cpu_s": cpu}
+    return {"wall_s": wall, "runs": len(statuses), "client_cpu_s": cpu_after - cpu,
+            "client_main_thread_cpu_s": main_after - main_cpu}
 
 
 def measure_serial(study, fmus, scratch, repeats: int) -> dict:
@@ -109,7 +121,9 @@ def summarise(rounds: list[dict]) -> dict:
     return {"runs": runs, "repeats": len(rounds), "wall_s": wall,
             "walls_s": [r["wall_s"] for r in rounds],
             "per_run_s": wall / runs, "runs_per_s": runs / wall,
-            "client_cpu_per_run_s": statistics.median(r["client_cpu_s"] for r in rounds) / runs}
+            "client_cpu_per_run_s": statistics.median(r["client_cpu_s"] for r in rounds) / runs,
+            "client_main_thread_cpu_per_run_s":
+                statistics.median(r["client_main_thread_cpu_s"] for r in rounds) / runs}
 
 
 def measure_dask(study, fmus, scratch, workers: int, repeats: int, tasks: int) -> dict:
@@ -130,8 +144,7 @@ def measure_dask(study, fmus, scratch, workers: int, repeats: int, tasks: int) -
         before = worker_rss()
         rounds, after = [], []
         for _ in range(repeats):
-            rounds.append(run_once(study, fmus, scratch, f"dask{workers}",
-                                   scheduler=cluster.scheduler_address, workers=workers))
+            rounds.append(run_once(study, fmus, scratch, f"dask{workers}", client=client))
             after.append(worker_rss())
         trivial = []
         for _ in range(repeats):
@@ -180,7 +193,7 @@ def main() -> None:
     parser.add_argument("--samples", type=int, default=20,
                         help="Monte Carlo samples per speed (7 speeds; default 20: 140 runs)")
     parser.add_argument("--repeats", type=int, default=3, help="repeats of each measurement")
-    parser.add_argument("--tasks", type=int, default=2000, help="trivial tasks per repeat")
+    parser.add_argument("--tasks", type=int, default=1000, help="trivial tasks per repeat")
     arguments = parser.parse_args()
     fmus = {"car": str(pathlib.Path(arguments.car).resolve()),
             "driver": str(pathlib.Path(arguments.driver).resolve())}
@@ -196,6 +209,8 @@ def main() -> None:
     overhead = dask_1["per_run_s"] - serial["per_run_s"]
     scheduler = min(dask_1["scheduler_per_task_s"], dask_2["scheduler_per_task_s"])
     client = statistics.median([dask_1["client_cpu_per_run_s"], dask_2["client_cpu_per_run_s"]])
+    client_main = statistics.median([dask_1["client_main_thread_cpu_per_run_s"],
+                                     dask_2["client_main_thread_cpu_per_run_s"]])
     report = {
         "maneuver": "lane_change",
         "study": STUDY.name,
@@ -209,6 +224,7 @@ def main() -> None:
         "overhead_per_task_s": overhead,
         "scheduler_per_task_s": scheduler,
         "client_cpu_per_run_s": client,
+        "client_main_thread_cpu_per_run_s": client_main,
         "projection": {
             "runs": PROJECTED_RUNS,
             "model": "T(N) = n * max(c / N, s, k)",

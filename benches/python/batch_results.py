@@ -5,9 +5,8 @@ figures, from the study file and the runner's Parquet results.
     python batch_results.py STUDY.toml OUT
 
 - `lane_change_monte_carlo`: per speed, the runs that finished, how many hit
-  at least one cone, P(cone hit) and its 95 % Wilson score interval (the
-  interval for a binomial proportion that stays inside [0, 1] and is not
-  degenerate at 0 or n hits).
+  at least one cone, P(cone hit) and its 95 % Wilson score interval (as
+  examples/batch_plots.py draws it).
 - `handling_map`: per tyre model and speed, for each steering amplitude the
   steady lateral acceleration and the yaw rate's overshoot, or "spun" where
   the car did not settle (maneuver step_steer's `spun`), or the status of a
@@ -30,20 +29,9 @@ from collections import defaultdict
 REPO = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "examples"))
 import batch_runner  # noqa: E402
+from batch_plots import wilson_interval  # noqa: E402
 
-#: The normal quantile of a two-sided 95 % interval.
-Z_95 = 1.959963984540054
 TYRE_NAMES = {1: "AT", 2: "Pacejka"}
-
-
-def wilson_interval(hits: int, n: int, z: float = Z_95) -> tuple[float, float]:
-    """The Wilson score interval of a proportion hits / n."""
-    if n == 0:
-        return math.nan, math.nan
-    p = hits / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def number(value: float, digits: int = 3) -> str:

@@ -99,7 +99,7 @@ pub fn run(
                 .current_dir(workspace.root())
                 .arg(workspace.root().join("examples/batch_plots.py"))
                 .arg(&out)
-                .arg("--image")
+                .arg("--out")
                 .arg(&image),
         ) {
             Ok(()) => true,
@@ -293,14 +293,16 @@ fn section(bench: &Value, studies: &[StudyRun], machine: &str) -> Result<String,
          on this {}-core machine it includes the contention of the workers, the scheduler and the \
          client for the cores. The scheduler's own cost per task, from {} trivial tasks \
          (`client.map` of a function returning its argument): {} with 1 worker, {} with 2. The \
-         client (the process that receives every result and writes the Parquet files) spends \
-         {} of CPU per run; its RSS is {:.0} MB. The workers' RSS before the first study: {} MB \
+         client (the process that receives every result and writes the Parquet files, and with a \
+         `LocalCluster` also runs the scheduler) spends {} of CPU per run, {} of it in its main \
+         thread, where the runner stores the results; its RSS is {:.0} MB. The workers' RSS before the first study: {} MB \
          (1 worker), {} MB (2 workers). Starting the cluster takes {} (1 worker), {} (2 workers).\n",
         number(bench, "cores")?,
         number(&bench["dask_1"], "trivial_tasks")?,
         duration(number(&bench["dask_1"], "scheduler_per_task_s")?),
         duration(number(&bench["dask_2"], "scheduler_per_task_s")?),
         duration(number(bench, "client_cpu_per_run_s")?),
+        duration(number(bench, "client_main_thread_cpu_per_run_s")?),
         number(&bench["dask_2"], "client_rss_mb")?,
         megabytes(&bench["dask_1"]["worker_rss_before_mb"]),
         megabytes(&bench["dask_2"]["worker_rss_before_mb"]),
@@ -319,7 +321,8 @@ fn section(bench: &Value, studies: &[StudyRun], machine: &str) -> Result<String,
         "Projected as T(N) = n · max(c / N, s, k): n = {projected_runs} runs, c = {} per run on \
          one Dask worker (measured above, the runner's fixed costs per study included), s = {} \
          the scheduler's time per task (the throughput no number of workers exceeds), k = {} the \
-         client's CPU time per run (every result passes through it). It assumes one core per \
+         client's CPU time per run (every result passes through it; measured with the scheduler \
+         in the same process, so on the safe side). It assumes one core per \
          worker and a network that carries each run's results (about a time series of 900 rows) \
          without delay; the cluster's start-up is not included.\n",
         duration(c),
