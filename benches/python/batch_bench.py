@@ -10,6 +10,10 @@ Each measurement runs the shipped Monte Carlo study with S samples per speed
 (7 speeds: 7 S runs) through `batch_runner.run_study`, into a fresh folder
 each time, R times; the figures are the medians. What is measured:
 
+Besides the wall time per run, the runs' own times (the runner's `seconds`:
+the maneuver alone, where it ran) show what the worker process costs the
+maneuver itself.
+
 - `serial`: the runner's serial mode (this process, one instance per FMU,
   reset between runs), Parquet output included.
 - `dask_1`, `dask_2`: the runner on a `distributed.LocalCluster` of 1 and 2
@@ -105,7 +109,9 @@ def run_once(study, fmus: dict, scratch: pathlib.Path, label: str, **options) ->
         messages = [m for m in runs.column("message").to_pylist() if m][:3]
         raise SystemExit(f"{label}: {len(bad)} of {len(statuses)} runs did not finish ok "
                          f"(first messages: {messages}); the benchmark needs them all ok")
-    return {"wall_s": wall, "runs": len(statuses), "client_cpu_s": cpu_after - cpu,
+    return {"wall_s": wall, "runs": len(statuses),
+            "run_s": statistics.median(runs.column("seconds").to_pylist()),
+            "client_cpu_s": cpu_after - cpu,
             "client_main_thread_cpu_s": main_after - main_cpu}
 
 
@@ -121,6 +127,8 @@ def summarise(rounds: list[dict]) -> dict:
     return {"runs": runs, "repeats": len(rounds), "wall_s": wall,
             "walls_s": [r["wall_s"] for r in rounds],
             "per_run_s": wall / runs, "runs_per_s": runs / wall,
+            # the maneuver alone, as the runner times it where it runs
+            "run_median_s": statistics.median(r["run_s"] for r in rounds),
             "client_cpu_per_run_s": statistics.median(r["client_cpu_s"] for r in rounds) / runs,
             "client_main_thread_cpu_per_run_s":
                 statistics.median(r["client_main_thread_cpu_s"] for r in rounds) / runs}

@@ -218,6 +218,23 @@ fn duration(seconds: f64) -> String {
     }
 }
 
+/// A whole number with its thousands apart: 100 000.
+fn thousands(value: f64) -> String {
+    let digits = format!("{:.0}", value.abs());
+    let mut grouped = String::new();
+    for (i, digit) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            grouped.push(' ');
+        }
+        grouped.push(digit);
+    }
+    if value < 0.0 {
+        format!("-{grouped}")
+    } else {
+        grouped
+    }
+}
+
 /// The worker processes' resident sets [MB], as "a" or "a, b".
 fn megabytes(list: &Value) -> String {
     list.as_array()
@@ -259,15 +276,16 @@ fn section(bench: &Value, studies: &[StudyRun], machine: &str) -> Result<String,
     );
     let _ = writeln!(
         md,
-        "| mode | runs/s | per run | overhead per task | memory per worker (RSS after the runs) | growth per 1000 runs |\n\
-         |---|---:|---:|---:|---:|---:|"
+        "| mode | runs/s | per run | one run alone (median) | overhead per task | memory per worker (RSS after the runs) | growth per 1000 runs |\n\
+         |---|---:|---:|---:|---:|---:|---:|"
     );
     let serial_per_run = number(serial, "per_run_s")?;
     let _ = writeln!(
         md,
-        "| serial loop (this process, one instance per FMU, reset between runs) | {:.2} | {} | — | — | — |",
+        "| serial loop (this process, one instance per FMU, reset between runs) | {:.2} | {} | {} | — | — | — |",
         number(serial, "runs_per_s")?,
-        duration(serial_per_run)
+        duration(serial_per_run),
+        duration(number(serial, "run_median_s")?)
     );
     for key in ["dask_1", "dask_2"] {
         let dask = &bench[key];
@@ -276,10 +294,11 @@ fn section(bench: &Value, studies: &[StudyRun], machine: &str) -> Result<String,
         let overhead = workers * number(dask, "per_run_s")? - serial_per_run;
         let _ = writeln!(
             md,
-            "| Dask, {workers} worker process{} | {:.2} | {} | {} | {} MB | {:+.1} MB |",
+            "| Dask, {workers} worker process{} | {:.2} | {} | {} | {} | {} MB | {:+.1} MB |",
             if workers > 1.0 { "es" } else { "" },
             number(dask, "runs_per_s")?,
             duration(number(dask, "per_run_s")?),
+            duration(number(dask, "run_median_s")?),
             duration(overhead),
             megabytes(&dask["worker_rss_after_mb"]),
             number(dask, "worker_growth_mb_per_1000_runs")?
@@ -287,7 +306,9 @@ fn section(bench: &Value, studies: &[StudyRun], machine: &str) -> Result<String,
     }
     let _ = writeln!(
         md,
-        "\nThe overhead per task is N × (time per run) − the serial loop's time per run: with \
+        "\n\"One run alone\" is the maneuver's own time where it ran (the runner's `seconds`: \
+         reset, initialisation and steps, without storing the result). The overhead per task is \
+         N × (time per run) − the serial loop's time per run: with \
          one worker, what Dask adds to each run (sending the variant, running it in the worker, \
          shipping its figures and time series back to the client, which writes them); with two \
          on this {}-core machine it includes the contention of the workers, the scheduler and the \
@@ -315,19 +336,25 @@ fn section(bench: &Value, studies: &[StudyRun], machine: &str) -> Result<String,
     let c = number(projection, "c_per_run_s")?;
     let s = number(projection, "s_scheduler_per_task_s")?;
     let k = number(projection, "k_client_per_run_s")?;
-    let _ = writeln!(md, "### A study of {projected_runs} runs on N workers\n");
     let _ = writeln!(
         md,
-        "Projected as T(N) = n · max(c / N, s, k): n = {projected_runs} runs, c = {} per run on \
+        "### A study of {} runs on N workers\n",
+        thousands(projected_runs)
+    );
+    let _ = writeln!(
+        md,
+        "Projected as T(N) = n · max(c / N, s, k): n = {} runs, c = {} per run on \
          one Dask worker (measured above, the runner's fixed costs per study included), s = {} \
          the scheduler's time per task (the throughput no number of workers exceeds), k = {} the \
          client's CPU time per run (every result passes through it; measured with the scheduler \
          in the same process, so on the safe side). It assumes one core per \
-         worker and a network that carries each run's results (about a time series of 900 rows) \
+         worker and a network that carries each run's results (its time series: {:.0} rows) \
          without delay; the cluster's start-up is not included.\n",
+        thousands(projected_runs),
         duration(c),
         duration(s),
-        duration(k)
+        duration(k),
+        number(bench, "stop_s")? / number(bench, "step_s")? + 1.0
     );
     let _ = writeln!(
         md,
@@ -368,8 +395,9 @@ fn section(bench: &Value, studies: &[StudyRun], machine: &str) -> Result<String,
 fn counts(results: &Value, wall_s: f64) -> Result<String, String> {
     let runs = number(results, "runs")?;
     Ok(format!(
-        "{runs} runs in {} on {STUDY_WORKERS} workers ({:.1} runs/s, cluster start-up \
+        "{} runs in {} on {STUDY_WORKERS} workers ({:.1} runs/s, cluster start-up \
          included): {} ok, {} failed (fmi2Error or a refused value), {} past the time limit.",
+        thousands(runs),
         duration(wall_s),
         runs / wall_s,
         number(results, "ok")?,
@@ -406,7 +434,10 @@ fn study_section(md: &mut String, study: &StudyRun) -> Result<(), String> {
     let _ = writeln!(
         md,
         "|{}|",
-        cells.iter().map(|_| "---:").collect::<Vec<_>>().join("|")
+        (0..cells.len())
+            .map(|column| if column == 0 { "---" } else { "---:" })
+            .collect::<Vec<_>>()
+            .join("|")
     );
     for row in array(results, "rows")? {
         let cells: Vec<String> = row
@@ -507,6 +538,14 @@ mod tests {
             find_section(BEFORE, SECTION),
             Some("## Batch studies\n\nold\n\n### Throughput\n\nold table")
         );
+    }
+
+    #[test]
+    fn thousands_are_set_apart() {
+        assert_eq!(thousands(100_000.0), "100 000");
+        assert_eq!(thousands(1400.0), "1 400");
+        assert_eq!(thousands(999.0), "999");
+        assert_eq!(thousands(-1_234_567.0), "-1 234 567");
     }
 
     #[test]

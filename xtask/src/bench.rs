@@ -179,6 +179,11 @@ pub fn run(workspace: &Workspace, options: Options) -> Result<(), String> {
             car: packaged_or_variable(workspace, &fmus::CAR),
             driver: packaged_or_variable(workspace, &fmus::DRIVER),
         };
+        println!(
+            "the batch part alone, on {} and {}",
+            fmus.car.display(),
+            fmus.driver.display()
+        );
         return run_batch(workspace, &python_env::prepare(workspace)?, &fmus, &path);
     }
     let runs = options.runs;
