@@ -95,13 +95,14 @@ def stop_on_sigterm(*_):
 def main(argv=None) -> int:
     arguments = parse_arguments(argv)
     signal.signal(signal.SIGTERM, stop_on_sigterm)
+    out = arguments.out
     try:
         grid = {name: [br.parse_value(v) for v in values.split(",")]
                 for name, values in arguments.grid}
         values = {name: br.parse_value(value) for name, value in arguments.set}
         study = br.load_study(arguments.study, samples=arguments.samples,
                               grid_overrides=grid, set_values=values)
-        out = arguments.out or REPO / "target" / "batch" / study.name
+        out = out or REPO / "target" / "batch" / study.name
         summary = br.run_study(study, out, fmus=fmu_files(arguments),
                                scheduler=arguments.scheduler, workers=arguments.workers,
                                time_limit=arguments.time_limit, serial=arguments.serial,
@@ -112,6 +113,10 @@ def main(argv=None) -> int:
     except br.StudyError as error:
         print(f"batch: {error}", file=sys.stderr)
         return 2
+    except (KeyboardInterrupt, SystemExit):
+        print(f"batch: stopped; the results so far are in {out}: the same command again "
+              "runs the rest", file=sys.stderr)
+        raise
     print(summary.format())
     return 0
 

@@ -203,10 +203,11 @@ def test_a_local_cluster_gives_the_serial_results_bit_for_bit(tmp_path, client):
     same_series(tmp_path / "serial", tmp_path / "dask", range(8))
     workers = set(br.read_runs(tmp_path / "dask").column("worker").to_pylist())
     assert workers <= set(client.nthreads()) and "serial" not in workers
-    # Each worker process unzipped the FMU once and made one car instance,
-    # whatever number of runs it did.
-    for state in client.run(br.process_state).values():
-        assert state["unzips"] <= 1 and state["loads"].get("car", 0) <= 1
+    # Each worker process that ran variants unzipped the FMU once and made
+    # one car instance, whatever number of runs it did.
+    states = client.run(br.process_state)
+    for worker in workers:
+        assert states[worker]["unzips"] == 1 and states[worker]["loads"] == {"car": 1}, states
 
     # A reset instance behaves as a new one: each variant on an instance of
     # its own, never reset, gives the same figures and series.
