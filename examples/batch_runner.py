@@ -590,7 +590,9 @@ def read_runs(out) -> pa.Table:
     tables = [pq.read_table(p) for p in _parts(out)]
     if not tables:
         return pa.table({"run": pa.array([], pa.int64()), "key": pa.array([], pa.string())})
-    table = pa.concat_tables(tables, promote_options="default")
+    # Parts of grown or changed studies may lack columns (null there) or
+    # have a value column as int64 in one part and float64 in another.
+    table = pa.concat_tables(tables, promote_options="permissive")
     keys = table.column("key").to_pylist()
     latest = {key: i for i, key in enumerate(keys)}
     table = table.take(sorted(latest.values()))
@@ -651,10 +653,13 @@ class Store:
         if len(self.rows) >= self.chunk or time.monotonic() - self.last_flush >= self.seconds:
             self.flush()
 
-    def add_rows(self, rows: list[dict]) -> None:
-        """Rows as they are (e.g. earlier results with a new run index)."""
-        self.rows.extend(rows)
+    def add_rows(self, rows: list[dict], schema: pa.Schema) -> None:
+        """Rows written as they are, in their own schema (earlier results
+        with a new run index, whose columns may be another study's)."""
         self.flush()
+        table = pa.Table.from_pylist(rows, schema=schema)
+        _write_atomically(table, self.out / "runs" / f"part-{self.next_part:05d}.parquet")
+        self.next_part += 1
 
     def write_series(self, run: int, series: dict) -> None:
         table = pa.table({n: pa.array(np.asarray(a, dtype=np.float64)) for n, a in series.items()})
@@ -738,7 +743,7 @@ def renumber(store: Store, done: pa.Table, variants: list[Variant]) -> None:
             shutil.rmtree(series / f"run={r['run']}", ignore_errors=True)
             parked.rename(series / f"run={r['run']}")
     shutil.rmtree(moving, ignore_errors=True)
-    store.add_rows(rows)
+    store.add_rows(rows, done.schema)
 
 
 # --- The summary ---------------------------------------------------------------------
@@ -866,8 +871,11 @@ def run_serial(maneuver, fmus: dict, todo: list[Variant], store: Store, bar, tim
 
 
 def record(store: Store, variant: Variant, result: dict, bar, summary: Summary) -> None:
+    """One result stored, counted in the summary and shown on the progress bar."""
     store.add(variant, result)
     setattr(summary, result["status"], getattr(summary, result["status"]) + 1)
+    if result["status"] != "ok":
+        bar.set_postfix(error=summary.error, timeout=summary.timeout, refresh=False)
     bar.update(1)
 
 
