@@ -377,7 +377,7 @@ stop_s = [0.2, 0.3, 0.4, 0.5, 0.6]
     assert process.returncode == -signal.SIGKILL, "the study finished before it was killed"
     done = len(br.read_runs(out))
     assert 0 < done < 200
-    finished = cli(path, "--out", out, "--workers", "2", "--no-progress")
+    finished = cli(path, "--out", out, "--serial", "--no-progress")
     assert finished.returncode == 0, finished.stderr
     assert f"skipped {done}" in finished.stdout and f"ok {200 - done}," in finished.stdout
     keys = [k for p in (out / "runs").glob("part-*.parquet") for k in pq.read_table(p).column("key").to_pylist()]
