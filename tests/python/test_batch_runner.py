@@ -480,6 +480,7 @@ def test_f_an_external_cluster_gets_the_code_and_the_fmu_and_loads_it_once_per_p
             for state in states.values():
                 assert state["unzips"] == 1 and state["loads"] == {"car": 1}, state
             assert set(br.read_runs(out).column("pid").to_pylist()) <= {s["pid"] for s in states.values()}
+            client.shutdown()  # the scheduler and its workers, in order
     finally:
         for process in reversed(processes):
             process.terminate()
