@@ -228,6 +228,39 @@ def test_a_local_cluster_gives_the_serial_results_bit_for_bit(tmp_path, client):
             np.testing.assert_array_equal(values, stored[name])
 
 
+def test_a_a_few_tasks_per_worker_thread_are_in_flight_not_the_whole_study(tmp_path, client, monkeypatch):
+    study = br.load_study(write_study(tmp_path, """
+name = "window"
+maneuver = "swerve"
+[grid]
+speed_kmh = [40, 45, 50, 55, 60, 65, 70, 75, 80, 85]
+stop_s = [0.1, 0.2, 0.3]
+"""))
+    counts = {"submitted": 0, "stored": 0, "most": 0}
+
+    class Counting:
+        """The client, counting the tasks it was given and not yet stored."""
+        def __getattr__(self, name):
+            return getattr(client, name)
+
+        def submit(self, *arguments, **options):
+            counts["submitted"] += 1
+            counts["most"] = max(counts["most"], counts["submitted"] - counts["stored"])
+            return client.submit(*arguments, **options)
+
+    record = br.record
+
+    def counted(*arguments):
+        counts["stored"] += 1
+        record(*arguments)
+
+    monkeypatch.setattr(br, "record", counted)
+    summary = run(study, tmp_path / "out", serial=False, client=Counting())
+    threads = sum(client.nthreads().values())
+    assert summary.ok == counts["submitted"] == counts["stored"] == 30
+    assert counts["most"] == 4 * threads < 30
+
+
 def test_a_the_study_expands_in_the_documented_order_with_common_draws(tmp_path):
     study = monte_carlo(tmp_path, samples=3)
     defaults = br.known_defaults(MANEUVERS["swerve"], FMUS)
