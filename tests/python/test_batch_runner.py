@@ -203,10 +203,11 @@ def test_a_local_cluster_gives_the_serial_results_bit_for_bit(tmp_path, client):
     same_series(tmp_path / "serial", tmp_path / "dask", range(8))
     workers = set(br.read_runs(tmp_path / "dask").column("worker").to_pylist())
     assert workers <= set(client.nthreads()) and "serial" not in workers
-    # Each worker process unzipped the FMU once and made one car instance,
-    # whatever number of runs it did.
-    for state in client.run(br.process_state).values():
-        assert state["unzips"] <= 1 and state["loads"].get("car", 0) <= 1
+    # Each worker process that ran variants unzipped the FMU once and made
+    # one car instance, whatever number of runs it did.
+    states = client.run(br.process_state)
+    for worker in workers:
+        assert states[worker]["unzips"] == 1 and states[worker]["loads"] == {"car": 1}, states
 
     # A reset instance behaves as a new one: each variant on an instance of
     # its own, never reset, gives the same figures and series.
@@ -225,6 +226,39 @@ def test_a_local_cluster_gives_the_serial_results_bit_for_bit(tmp_path, client):
         stored = br.read_series(tmp_path / "serial", variant.run)
         for name, values in series.items():
             np.testing.assert_array_equal(values, stored[name])
+
+
+def test_a_a_few_tasks_per_worker_thread_are_in_flight_not_the_whole_study(tmp_path, client, monkeypatch):
+    study = br.load_study(write_study(tmp_path, """
+name = "window"
+maneuver = "swerve"
+[grid]
+speed_kmh = [40, 45, 50, 55, 60, 65, 70, 75, 80, 85]
+stop_s = [0.1, 0.2, 0.3]
+"""))
+    counts = {"submitted": 0, "stored": 0, "most": 0}
+
+    class Counting:
+        """The client, counting the tasks it was given and not yet stored."""
+        def __getattr__(self, name):
+            return getattr(client, name)
+
+        def submit(self, *arguments, **options):
+            counts["submitted"] += 1
+            counts["most"] = max(counts["most"], counts["submitted"] - counts["stored"])
+            return client.submit(*arguments, **options)
+
+    record = br.record
+
+    def counted(*arguments):
+        counts["stored"] += 1
+        record(*arguments)
+
+    monkeypatch.setattr(br, "record", counted)
+    summary = run(study, tmp_path / "out", serial=False, client=Counting())
+    threads = sum(client.nthreads().values())
+    assert summary.ok == counts["submitted"] == counts["stored"] == 30
+    assert counts["most"] == 4 * threads < 30
 
 
 def test_a_the_study_expands_in_the_documented_order_with_common_draws(tmp_path):
@@ -376,7 +410,7 @@ stop_s = [0.2, 0.3, 0.4, 0.5, 0.6]
     assert process.returncode == -signal.SIGKILL, "the study finished before it was killed"
     done = len(br.read_runs(out))
     assert 0 < done < 200
-    finished = cli(path, "--out", out, "--workers", "2", "--no-progress")
+    finished = cli(path, "--out", out, "--serial", "--no-progress")
     assert finished.returncode == 0, finished.stderr
     assert f"skipped {done}" in finished.stdout and f"ok {200 - done}," in finished.stdout
     keys = [k for p in (out / "runs").glob("part-*.parquet") for k in pq.read_table(p).column("key").to_pylist()]
@@ -479,6 +513,7 @@ def test_f_an_external_cluster_gets_the_code_and_the_fmu_and_loads_it_once_per_p
             for state in states.values():
                 assert state["unzips"] == 1 and state["loads"] == {"car": 1}, state
             assert set(br.read_runs(out).column("pid").to_pylist()) <= {s["pid"] for s in states.values()}
+            client.shutdown()  # the scheduler and its workers, in order
     finally:
         for process in reversed(processes):
             process.terminate()
