@@ -30,8 +30,9 @@ def snippets() -> list[tuple[str, str]]:
 
 
 #: FMI 3.0 with fmpy; fmpy Co-Simulation, the driver in the loop, Model
-#: Exchange, libcosim (FMI 2.0); the systems in libcosim and in fmpy's SSP runner.
-SNIPPETS = 7
+#: Exchange, libcosim (FMI 2.0); the systems in libcosim and in fmpy's SSP runner;
+#: a batch study's results read with pyarrow.
+SNIPPETS = 8
 
 
 def test_the_readme_has_its_snippets():
