@@ -212,6 +212,42 @@ def test_cog_shift_and_tyre_peak_reach_the_fmu_and_move_the_understeer_as_the_li
     assert abs(linear / linear_yaw_rate(params, amplitude, v) - 1) > 3 * 5e-3 or (shift, peak) == (0.0, 1.0)
 
 
+def linear_steady_lateral_acceleration(p, delta, v):
+    """a_y = v w_z of the linear bicycle model's steady state."""
+    return v * linear_yaw_rate(p, delta, v)
+
+
+def tyre_limit(p):
+    """The largest steady lateral acceleration the magic formula carries,
+    each axle at its peak D with its static share of the load: min(D_f L/(m l_r), D_r L/(m l_f))."""
+    L = p["l_f"] + p["l_r"]
+    return min(p["D_f"] * L / (p["m"] * p["l_r"]), p["D_r"] * L / (p["m"] * p["l_f"]))
+
+
+@pytest.mark.parametrize("speed, amplitude", [(100, 0.5), (100, 5.0), (60, 1.0), (120, 3.0)])
+def test_a_step_steer_past_the_tyres_limit_does_not_settle_and_has_no_steady_figures(
+        units, params, speed, amplitude):
+    figures, series = run(units, "step_steer", speed_kmh=speed, amplitude_deg=amplitude)
+    asked = linear_steady_lateral_acceleration(params, math.radians(amplitude), speed * KMH)
+    steady = ("steady_yaw_rate_degps", "yaw_rate_overshoot_pct", "yaw_rate_response_s",
+              "steady_a_y_mps2", "steady_side_slip_deg", "yaw_rate_gain_per_s")
+    if asked > 1.5 * tyre_limit(params):
+        assert figures["spun"] == 1
+        assert all(math.isnan(figures[name]) for name in steady)
+        assert figures["peak_a_y_mps2"] <= tyre_limit(params) * 1.05
+    else:
+        assert asked < 0.5 * tyre_limit(params)
+        assert figures["spun"] == 0 and all(math.isfinite(figures[name]) for name in steady)
+
+
+def test_a_value_the_fmu_refuses_raises_the_fmus_error_with_its_reason_logged(units):
+    from fmpy.fmi1 import FMICallException
+
+    with pytest.raises(FMICallException, match="fmi2SetReal"):
+        run(units, "braking", **{"car.m": 0.5})  # the model description's least mass is 1 kg
+    assert any("m = 0.5 is outside its range" in line for line in units["car"].messages)
+
+
 # --- Braking -------------------------------------------------------------------------------
 
 def test_braking_stops_where_the_longitudinal_equation_says(units, params):
