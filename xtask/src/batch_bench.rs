@@ -79,11 +79,7 @@ pub fn run(
             Command::new(python)
                 .current_dir(workspace.root())
                 .arg(workspace.root().join("examples/batch.py"))
-                .arg(
-                    workspace
-                        .root()
-                        .join(format!("examples/studies/{name}.toml")),
-                )
+                .arg(study_file(workspace, name))
                 .arg("--out")
                 .arg(&out)
                 .args(["--workers", &STUDY_WORKERS.to_string()])
