@@ -205,6 +205,8 @@ fn duration(seconds: f64) -> String {
         format!("{:.1} h", seconds / 3600.0)
     } else if seconds >= 120.0 {
         format!("{:.1} min", seconds / 60.0)
+    } else if seconds >= 10.0 {
+        format!("{seconds:.1} s")
     } else if seconds >= 1.0 {
         format!("{seconds:.2} s")
     } else if seconds >= 1e-3 {
@@ -396,9 +398,9 @@ fn counts(results: &Value, wall_s: f64) -> Result<String, String> {
         thousands(runs),
         duration(wall_s),
         runs / wall_s,
-        number(results, "ok")?,
-        number(results, "error")?,
-        number(results, "timeout")?
+        thousands(number(results, "ok")?),
+        thousands(number(results, "error")?),
+        thousands(number(results, "timeout")?)
     ))
 }
 
@@ -407,7 +409,8 @@ fn study_section(md: &mut String, study: &StudyRun) -> Result<(), String> {
     let title = results["title"].as_str().unwrap_or(study.name);
     let _ = writeln!(md, "### {title}\n");
     if let Some(description) = results["description"].as_str() {
-        let _ = writeln!(md, "{description}\n");
+        let stop = if description.ends_with('.') { "" } else { "." };
+        let _ = writeln!(md, "{description}{stop}\n");
     }
     let _ = writeln!(
         md,
