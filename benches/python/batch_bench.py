@@ -20,6 +20,9 @@ maneuver itself.
   worker processes (one thread each) started once beforehand (its start-up
   time is reported apart); the runner ships the FMUs in its worker plugin
   and collects the results into Parquet in this process, the client.
+
+The modes take turns, round by round (Dask 1, Dask 2, serial), so that a
+change of the machine's load falls on each alike.
 - the overhead per task: Dask's time per run with 1 worker minus the serial
   loop's; the scheduler's own cost per task: T trivial tasks (`client.map`
   of a function that returns its argument) per second on each cluster.
@@ -115,11 +118,6 @@ def run_once(study, fmus: dict, scratch: pathlib.Path, label: str, **options) ->
             "client_main_thread_cpu_s": main_after - main_cpu}
 
 
-def measure_serial(study, fmus, scratch, repeats: int) -> dict:
-    rounds = [run_once(study, fmus, scratch, "serial", serial=True) for _ in range(repeats)]
-    return summarise(rounds)
-
-
 def summarise(rounds: list[dict]) -> dict:
     """The medians of the repeats: wall time, time per run, runs per second."""
     runs = rounds[0]["runs"]
@@ -134,52 +132,87 @@ def summarise(rounds: list[dict]) -> dict:
                 statistics.median(r["client_main_thread_cpu_s"] for r in rounds) / runs}
 
 
-def measure_dask(study, fmus, scratch, workers: int, repeats: int, tasks: int) -> dict:
-    """The study `repeats` times on a LocalCluster of `workers` processes,
-    the trivial tasks, and the memory of the workers and the client."""
-    from distributed import Client, LocalCluster
+class Cluster:
+    """A LocalCluster of `workers` one-thread processes and its client,
+    with the time it took to start and its workers' memory."""
 
-    start = time.perf_counter()
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=None)
-    client = Client(cluster)
-    client.wait_for_workers(workers)
-    startup = time.perf_counter() - start
-    try:
-        def worker_rss() -> list[float]:
-            return sorted(client.run(rss_mb).values())
+    def __init__(self, workers: int):
+        from distributed import Client, LocalCluster
 
-        before = worker_rss()
-        rounds, after = [], []
-        for _ in range(repeats):
-            rounds.append(run_once(study, fmus, scratch, f"dask{workers}", client=client))
-            after.append(worker_rss())
-        trivial = []
+        start = time.perf_counter()
+        self.workers = workers
+        self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                    dashboard_address=None)
+        self.client = Client(self.cluster)
+        self.client.wait_for_workers(workers)
+        self.startup_s = time.perf_counter() - start
+        self.rss_before = self.worker_rss()
+        self.rounds, self.rss_after = [], []
+
+    def worker_rss(self) -> list[float]:
+        return sorted(self.client.run(rss_mb).values())
+
+    def run(self, study, fmus, scratch) -> None:
+        self.rounds.append(run_once(study, fmus, scratch, f"dask{self.workers}",
+                                    client=self.client))
+        self.rss_after.append(self.worker_rss())
+
+    def trivial_task_s(self, tasks: int, repeats: int) -> float:
+        """The median time per task of `tasks` tasks that do nothing."""
+        times = []
         for _ in range(repeats):
             begin = time.perf_counter()
-            client.gather(client.map(identity, range(tasks), pure=False))
-            trivial.append((time.perf_counter() - begin) / tasks)
-        result = summarise(rounds)
-        runs = result["runs"]
+            self.client.gather(self.client.map(identity, range(tasks), pure=False))
+            times.append((time.perf_counter() - begin) / tasks)
+        return statistics.median(times)
+
+    def report(self, tasks: int, repeats: int) -> dict:
+        result = summarise(self.rounds)
+        runs, after, workers = result["runs"], self.rss_after, self.workers
         result.update({
             "workers": workers,
-            "startup_s": startup,
+            "startup_s": self.startup_s,
             "trivial_tasks": tasks,
-            "scheduler_per_task_s": statistics.median(trivial),
-            "worker_rss_before_mb": before,
+            "scheduler_per_task_s": self.trivial_task_s(tasks, repeats),
+            "worker_rss_before_mb": self.rss_before,
             "worker_rss_after_mb": after[-1],
             "worker_rss_after_each_repeat_mb": after,
             # from the end of the first study to the end of the last: what
             # the instances and the runner keep growing by, run after run
             "worker_growth_mb_per_1000_runs": (
                 1000 * statistics.mean(after[-1][w] - after[0][w] for w in range(workers))
-                / (runs * (repeats - 1) / workers) if repeats > 1 else float("nan")),
-            "client_rss_mb": rss_mb(),
+                / (runs * (len(after) - 1) / workers) if len(after) > 1 else math.nan),
         })
         return result
+
+    def close(self) -> None:
+        self.client.close()
+        self.cluster.close()
+
+
+def measure(study, fmus, scratch, repeats: int, tasks: int) -> dict:
+    """The three modes in rounds (Dask 1, Dask 2, serial, then again), so
+    that a change of the machine's load in the meantime falls on each mode
+    alike; both clusters are started first and stay up (idle between their
+    turns)."""
+    clusters = {}
+    try:
+        for workers in (1, 2):
+            clusters[workers] = Cluster(workers)
+        serial, client_rss = [], math.nan
+        for round_ in range(repeats):
+            for cluster in clusters.values():
+                cluster.run(study, fmus, scratch)
+            if round_ == 0:  # before this process ever ran the FMUs itself
+                client_rss = rss_mb()
+            serial.append(run_once(study, fmus, scratch, "serial", serial=True))
+        return {"serial": summarise(serial),
+                "dask_1": clusters[1].report(tasks, repeats),
+                "dask_2": clusters[2].report(tasks, repeats),
+                "client_rss_mb": client_rss}
     finally:
-        client.close()
-        cluster.close()
+        for cluster in clusters.values():
+            cluster.close()
 
 
 def projection(per_run_s: float, scheduler_s: float, client_s: float) -> list[dict]:
@@ -209,11 +242,11 @@ def main() -> None:
     with open(STUDY, "rb") as file:
         fixed = tomllib.load(file).get("fixed", {})
     settings = {**batch_maneuvers.MANEUVERS["lane_change"].settings, **fixed}
+    load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="batch_bench_") as scratch:
-        scratch = pathlib.Path(scratch)
-        dask_1 = measure_dask(study, fmus, scratch, 1, arguments.repeats, arguments.tasks)
-        dask_2 = measure_dask(study, fmus, scratch, 2, arguments.repeats, arguments.tasks)
-        serial = measure_serial(study, fmus, scratch, arguments.repeats)
+        measured = measure(study, fmus, pathlib.Path(scratch), arguments.repeats, arguments.tasks)
+    load_after = os.getloadavg()[0]
+    serial, dask_1, dask_2 = measured["serial"], measured["dask_1"], measured["dask_2"]
     overhead = dask_1["per_run_s"] - serial["per_run_s"]
     scheduler = min(dask_1["scheduler_per_task_s"], dask_2["scheduler_per_task_s"])
     client = statistics.median([dask_1["client_cpu_per_run_s"], dask_2["client_cpu_per_run_s"]])
@@ -226,6 +259,9 @@ def main() -> None:
         "step_s": settings["step_s"],
         "stop_s": settings["stop_s"],
         "cores": os.cpu_count(),
+        # the machine's 1-minute load average before and after: how much else ran
+        "load_average": [load_before, load_after],
+        "client_rss_mb": measured["client_rss_mb"],
         "serial": serial,
         "dask_1": dask_1,
         "dask_2": dask_2,

@@ -265,12 +265,15 @@ fn section(bench: &Value, studies: &[StudyRun], machine: &str) -> Result<String,
         "The lane change (car and driver FMUs, {} s at {} ms communication steps) over the \
          variants of `{}` with {} samples per speed: {runs} runs per measurement, each into a \
          fresh output folder (Parquet written), the median of {repeats} \
-         (`benches/python/batch_bench.py`). The clusters are `LocalCluster`s of one-thread \
-         worker processes, started beforehand.\n",
+         (`benches/python/batch_bench.py`; the modes take turns, round by round). The clusters \
+         are `LocalCluster`s of one-thread worker processes, started beforehand. The machine's \
+         1-minute load average: {:.2} before, {:.2} after.\n",
         number(bench, "stop_s")?,
         number(bench, "step_s")? * 1e3,
         bench["study"].as_str().unwrap_or("?"),
-        number(bench, "samples_per_speed")?
+        number(bench, "samples_per_speed")?,
+        number(bench, "load_average/0")?,
+        number(bench, "load_average/1")?
     );
     let _ = writeln!(
         md,
@@ -322,7 +325,7 @@ fn section(bench: &Value, studies: &[StudyRun], machine: &str) -> Result<String,
         duration(number(&bench["dask_2"], "scheduler_per_task_s")?),
         duration(number(bench, "client_cpu_per_run_s")?),
         duration(number(bench, "client_main_thread_cpu_per_run_s")?),
-        number(&bench["dask_2"], "client_rss_mb")?,
+        number(bench, "client_rss_mb")?,
         megabytes(&bench["dask_1"]["worker_rss_before_mb"]),
         megabytes(&bench["dask_2"]["worker_rss_before_mb"]),
         duration(number(&bench["dask_1"], "startup_s")?),
