@@ -59,6 +59,9 @@ def parse_arguments(argv=None) -> argparse.Namespace:
                         help="run the variants one after the other in this process, no Dask")
     parser.add_argument("--retry-failed", action="store_true",
                         help="run the variants recorded as error or timeout again")
+    parser.add_argument("--runs-per-task", type=int, metavar="K",
+                        help="runs per Dask task (default: chosen from the study's size, "
+                             "at most 16, so that each worker thread gets about eight tasks)")
     parser.add_argument("--series-every", type=int, default=1, metavar="K",
                         help="keep every K-th row of the time series (default 1: all)")
     parser.add_argument("--fmu", help="the car FMU (default: $SINGLETRACK_FMU or "
@@ -109,6 +112,7 @@ def main(argv=None) -> int:
                                progress=not arguments.no_progress,
                                series_every=arguments.series_every,
                                retry_failed=arguments.retry_failed,
+                               runs_per_task=arguments.runs_per_task,
                                maneuvers=maneuvers_of(arguments.maneuvers))
     except br.StudyError as error:
         print(f"batch: {error}", file=sys.stderr)

@@ -413,6 +413,18 @@ def check_names(study: Study, defaults: dict) -> None:
         raise StudyError("\n".join(lines))
 
 
+def typed_like(name: str, value, default):
+    """`value` as the type of its name's default: an int for an Integer
+    variable (refused when it is not a whole number), a float otherwise, so
+    that `60` and `60.0` are one variant with one key."""
+    if isinstance(default, int) and not isinstance(default, bool):
+        if float(value) != int(value):
+            raise StudyError(f"{name} = {value!r}: {name} is an Integer variable; "
+                             "give it a whole number")
+        return int(value)
+    return float(value)
+
+
 def expand(study: Study, defaults: dict) -> list[Variant]:
     """The study's variants in order: the grid points with the first [grid]
     key slowest, and at each grid point the samples 0 .. samples - 1 (the same
@@ -428,6 +440,7 @@ def expand(study: Study, defaults: dict) -> list[Variant]:
             values.update(zip(study.grid, point))
             if sample is not None:
                 values.update({n: d[sample] for n, d in drawn.items()})
+            values = {n: typed_like(n, v, defaults[n]) for n, v in values.items()}
             variants.append(Variant(len(variants), variant_key(values), values))
     return variants
 
@@ -544,13 +557,18 @@ class FmuPlugin(WorkerPlugin):
             _PROCESS["plugin"] = self.name
 
 
-def run_on_worker(maneuver, variant: Variant, time_limit, series_every) -> dict:
-    """One run as a Dask task: on this worker thread's instances."""
+def run_on_worker(maneuver, variants: list[Variant], time_limit, series_every) -> list[dict]:
+    """Runs as one Dask task, one after the other on this worker thread's
+    instances: a result per variant, each run isolated from the others."""
     from distributed import get_worker
-    result = execute(thread_units(maneuver.fmus), maneuver, variant, time_limit, series_every)
-    result["worker"] = get_worker().address
-    result["pid"] = os.getpid()
-    return result
+    units = thread_units(maneuver.fmus)
+    address, pid = get_worker().address, os.getpid()
+    results = []
+    for variant in variants:
+        result = execute(units, maneuver, variant, time_limit, series_every)
+        result["worker"], result["pid"] = address, pid
+        results.append(result)
+    return results
 
 
 # --- The Parquet store -----------------------------------------------------------------
@@ -850,9 +868,28 @@ def window_size(client) -> int:
     return 4 * max(threads, 1)
 
 
+#: The most runs one task holds: a task of the lane change then takes a
+#: couple of seconds, and a worker lost costs no more than that.
+MOST_RUNS_PER_TASK = 16
+
+
+def task_size(runs: int, threads: int) -> int:
+    """How many runs make one task when the study does not say: as many as
+    keep eight tasks per worker thread for the whole study (so that the
+    workers stay evenly loaded to the end), at most MOST_RUNS_PER_TASK.
+    Dask spends a few milliseconds of scheduler and client time per task
+    whatever it holds, as much as a short run costs: tasks of several runs
+    share it."""
+    return max(1, min(MOST_RUNS_PER_TASK, runs // (8 * max(threads, 1))))
+
+
 def run_serial(maneuver, fmus: dict, todo: list[Variant], store: Store, bar, time_limit,
                series_every, summary: Summary) -> None:
     """The plain loop in this process: one Instance per FMU, reset between runs."""
+    # This process may have run other fmpy code since the router was
+    # installed (simulate_fmu with a logger, say), which took fmpy's one
+    # logger over: take it back for this study's messages.
+    reinstall_logger()
     folder = tempfile.mkdtemp(prefix="singletrack-batch-")
     units = {}
     try:
@@ -880,39 +917,43 @@ def record(store: Store, variant: Variant, result: dict, bar, summary: Summary) 
 
 
 def run_dask(client, maneuver, fmus: dict, todo: list[Variant], store: Store, bar, time_limit,
-             series_every, summary: Summary, ship_code: bool) -> None:
-    """The runs as Dask tasks, at most `window_size` in flight: each finished
-    task's result is stored and the next variant submitted in its place."""
+             series_every, summary: Summary, ship_code: bool, task_runs: int | None = None) -> None:
+    """The runs as Dask tasks of `task_runs` runs each (`task_size`'s
+    choice when None), at most `window_size` tasks in flight: each finished task's
+    results are stored and the next task submitted in its place."""
     from distributed import as_completed
     if ship_code:
         with tempfile.TemporaryDirectory() as folder:
             client.upload_file(code_archive(maneuver, folder))
     blobs = {role: pathlib.Path(fmus[role]).read_bytes() for role in maneuver.fmus}
     client.register_plugin(FmuPlugin(blobs))
-    pending = iter(todo)
+    size = task_runs or task_size(len(todo), sum(client.nthreads().values()))
+    chunks = (todo[i:i + size] for i in range(0, len(todo), size))
     by_key = {}
 
     def submit():
-        variant = next(pending, None)
-        if variant is None:
+        chunk = next(chunks, None)
+        if chunk is None:
             return None
-        future = client.submit(run_on_worker, maneuver, variant, time_limit, series_every,
-                               key=f"run-{variant.run}-{variant.key}", pure=False)
-        by_key[future.key] = variant
+        first = chunk[0]
+        future = client.submit(run_on_worker, maneuver, chunk, time_limit, series_every,
+                               key=f"runs-{first.run}-{first.key}-{len(chunk)}", pure=False)
+        by_key[future.key] = chunk
         return future
 
     first = [f for f in (submit() for _ in range(window_size(client))) if f is not None]
     running = as_completed(first)
     for future in running:
-        variant = by_key.pop(future.key)
+        chunk = by_key.pop(future.key)
         try:
-            result = future.result()
+            results = future.result()
         except Exception as error:  # the task itself failed: its worker died, say
-            result = {"status": "error", "message": f"{type(error).__name__}: {error}",
-                      "figures": {}, "series": None, "seconds": math.nan,
-                      "worker": "", "pid": None}
+            results = [{"status": "error", "message": f"{type(error).__name__}: {error}",
+                        "figures": {}, "series": None, "seconds": math.nan,
+                        "worker": "", "pid": None} for _ in chunk]
         future.release()
-        record(store, variant, result, bar, summary)
+        for variant, result in zip(chunk, results):
+            record(store, variant, result, bar, summary)
         following = submit()
         if following is not None:
             running.add(following)
@@ -921,17 +962,22 @@ def run_dask(client, maneuver, fmus: dict, todo: list[Variant], store: Store, ba
 def run_study(study: Study, out, fmus: dict, scheduler: str | None = None, workers: int = 2,
               time_limit: float | None = 60.0, serial: bool = False, progress: bool = True,
               series_every: int = 1, retry_failed: bool = False, maneuvers: dict | None = None,
-              client=None) -> Summary:
+              client=None, runs_per_task: int | None = None) -> Summary:
     """Runs the variants of `study` that `out` does not hold yet (and with
     `retry_failed`, those that failed) and returns the Summary.
 
     `fmus`: role -> FMU file. Serially in this process with `serial`; else on
     the Dask cluster at `scheduler` (the code shipped with upload_file), or
     given as `client`, or on a LocalCluster of `workers` processes of one
-    thread each. `maneuvers` replaces batch_maneuvers.MANEUVERS."""
+    thread each, in tasks of `runs_per_task` runs (None: chosen from the
+    study's size and the workers by `task_size`).
+    `maneuvers` replaces batch_maneuvers.MANEUVERS."""
     from tqdm import tqdm
     if series_every < 1:
         raise StudyError(f"series_every = {series_every}: keep every 1st, 2nd, ... row (>= 1)")
+    if runs_per_task is not None and runs_per_task < 1:
+        raise StudyError(f"runs_per_task = {runs_per_task}: a task holds at least one run")
+    task_runs = runs_per_task
     maneuver = find_maneuver(study.maneuver, maneuvers)
     missing = [r for r in maneuver.fmus if r not in fmus or not pathlib.Path(fmus[r]).is_file()]
     if missing:
@@ -959,16 +1005,16 @@ def run_study(study: Study, out, fmus: dict, scheduler: str | None = None, worke
             from distributed import Client, LocalCluster
             if client is not None:
                 run_dask(client, maneuver, fmus, todo, store, bar, time_limit, series_every,
-                         summary, ship_code=False)
+                         summary, ship_code=False, task_runs=task_runs)
             elif scheduler:
                 with Client(scheduler) as own:
                     run_dask(own, maneuver, fmus, todo, store, bar, time_limit, series_every,
-                             summary, ship_code=True)
+                             summary, ship_code=True, task_runs=task_runs)
             else:
                 with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster, Client(cluster) as own:
                     run_dask(own, maneuver, fmus, todo, store, bar, time_limit, series_every,
-                             summary, ship_code=False)
+                             summary, ship_code=False, task_runs=task_runs)
     finally:
         store.flush()
         bar.close()

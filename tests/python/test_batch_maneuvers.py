@@ -66,6 +66,7 @@ def driver_unzipdir(tmp_path_factory) -> str:
 
 @pytest.fixture(scope="module")
 def units(unzipdir, driver_unzipdir):
+    br.reinstall_logger()  # fmpy's one logger may be another test module's by now
     made = {"car": br.Instance("car", unzipdir), "driver": br.Instance("driver", driver_unzipdir)}
     yield made
     for unit in made.values():

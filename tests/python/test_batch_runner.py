@@ -201,6 +201,11 @@ def test_a_local_cluster_gives_the_serial_results_bit_for_bit(tmp_path, client):
     assert (serial.ok, dask.ok, serial.error + dask.error + serial.timeout + dask.timeout) == (8, 8, 0)
     same_rows(results(tmp_path / "serial"), results(tmp_path / "dask"))
     same_series(tmp_path / "serial", tmp_path / "dask", range(8))
+    # Tasks of three runs each (the last of two), one after the other on a worker's instances.
+    grouped = run(study, tmp_path / "grouped", serial=False, client=client, runs_per_task=3)
+    assert grouped.ok == 8
+    same_rows(results(tmp_path / "serial"), results(tmp_path / "grouped"))
+    same_series(tmp_path / "serial", tmp_path / "grouped", range(8))
     workers = set(br.read_runs(tmp_path / "dask").column("worker").to_pylist())
     assert workers <= set(client.nthreads()) and "serial" not in workers
     # Each worker process that ran variants unzipped the FMU once and made
@@ -261,6 +266,17 @@ stop_s = [0.1, 0.2, 0.3]
     assert counts["most"] == 4 * threads < 30
 
 
+def test_a_tasks_hold_runs_enough_for_eight_per_worker_thread_and_at_most_sixteen():
+    # docs/batch.md: as many runs per task as keep about eight tasks per
+    # worker thread, between 1 and 16.
+    assert br.task_size(1400, 2) == 16  # 87 by the eight tasks, capped
+    assert br.task_size(200, 2) == 12   # 200 // 16
+    assert br.task_size(64, 2) == 4
+    assert br.task_size(30, 2) == 1
+    assert br.task_size(5, 8) == 1
+    assert br.task_size(100_000, 64) == 16
+
+
 def test_a_the_study_expands_in_the_documented_order_with_common_draws(tmp_path):
     study = monte_carlo(tmp_path, samples=3)
     defaults = br.known_defaults(MANEUVERS["swerve"], FMUS)
@@ -269,13 +285,46 @@ def test_a_the_study_expands_in_the_documented_order_with_common_draws(tmp_path)
         [v.name for v in fmpy.read_model_description(str(FMU)).modelVariables].index("m")].start)
     mass = np.random.default_rng([7, 0]).uniform(0.85, 1.15, 3) * m0
     steer = np.random.default_rng([7, 1]).normal(2.0, 0.3, 3)
-    expected = [{"car.tyreModel": 1, "speed_kmh": s, "car.m": float(mass[i]), "steer_deg": float(steer[i])}
+    # Each value typed as its name's default: tyreModel an Integer, the speed a float.
+    expected = [{"car.tyreModel": 1, "speed_kmh": float(s), "car.m": float(mass[i]),
+                 "steer_deg": float(steer[i])}
                 for s in (50, 70) for i in range(3)]
     assert [v.values for v in variants] == expected
     assert [v.run for v in variants] == list(range(6))
     import hashlib
     assert [v.key for v in variants] == [
         hashlib.sha256(json.dumps(e, sort_keys=True).encode()).hexdigest()[:16] for e in expected]
+
+
+def test_a_a_value_is_typed_as_its_default_so_that_60_and_60_0_are_one_variant(tmp_path):
+    defaults = br.known_defaults(MANEUVERS["swerve"], FMUS)
+    as_int = br.expand(br.load_study(write_study(tmp_path, """
+name = "int_speed"
+maneuver = "swerve"
+[fixed]
+"car.tyreModel" = 2.0
+[grid]
+speed_kmh = [60]
+""")), defaults)
+    as_float = br.expand(br.load_study(write_study(tmp_path, """
+name = "float_speed"
+maneuver = "swerve"
+[fixed]
+"car.tyreModel" = 2
+[grid]
+speed_kmh = [60.0]
+""")), defaults)
+    assert as_int[0].key == as_float[0].key
+    assert as_int[0].values == {"car.tyreModel": 2, "speed_kmh": 60.0}
+    assert type(as_int[0].values["car.tyreModel"]) is int
+    assert type(as_int[0].values["speed_kmh"]) is float
+    with pytest.raises(br.StudyError, match=r"car.tyreModel = 1.5: .*Integer variable; give it a whole number"):
+        br.expand(br.load_study(write_study(tmp_path, """
+name = "half_a_tyre"
+maneuver = "swerve"
+[fixed]
+"car.tyreModel" = 1.5
+""")), defaults)
 
 
 def test_a_an_instance_that_cannot_be_reset_is_instantiated_again(tmp_path):
@@ -299,7 +348,8 @@ def test_a_an_instance_that_cannot_be_reset_is_instantiated_again(tmp_path):
 
 # --- (b), (c) Failure isolation --------------------------------------------------------
 
-def test_b_a_refused_parameter_is_recorded_and_the_others_complete(tmp_path, client):
+@pytest.mark.parametrize("runs_per_task", [1, 4], ids=["a_task_per_run", "one_task_for_all"])
+def test_b_a_refused_parameter_is_recorded_and_the_others_complete(tmp_path, client, runs_per_task):
     path = write_study(tmp_path, """
 name = "with_a_bad_mass"
 maneuver = "swerve"
@@ -307,7 +357,7 @@ maneuver = "swerve"
 "car.m" = [1100.0, -5.0, 1300.0, 1400.0]
 """)
     study = br.load_study(path)
-    summary = run(study, tmp_path / "dask", serial=False, client=client)
+    summary = run(study, tmp_path / "dask", serial=False, client=client, runs_per_task=runs_per_task)
     assert (summary.ok, summary.error, summary.timeout) == (3, 1, 0)
     rows = {r["car.m"]: r for r in results(tmp_path / "dask")}
     bad = rows[-5.0]
@@ -328,14 +378,16 @@ maneuver = "swerve"
     assert summary.failures[0][1] == "error" and "m = -5" in summary.failures[0][2]
 
 
-def test_c_a_run_past_the_time_limit_is_a_timeout_and_the_others_complete(tmp_path, client):
+@pytest.mark.parametrize("runs_per_task", [1, 3], ids=["a_task_per_run", "one_task_for_all"])
+def test_c_a_run_past_the_time_limit_is_a_timeout_and_the_others_complete(tmp_path, client, runs_per_task):
     study = br.load_study(write_study(tmp_path, """
 name = "one_long_run"
 maneuver = "swerve"
 [grid]
 stop_s = [0.2, 100000.0, 0.3]
 """))
-    summary = run(study, tmp_path / "out", serial=False, client=client, time_limit=1.0)
+    summary = run(study, tmp_path / "out", serial=False, client=client, time_limit=1.0,
+                  runs_per_task=runs_per_task)
     assert (summary.ok, summary.error, summary.timeout) == (2, 0, 1)
     rows = {r["stop_s"]: r for r in results(tmp_path / "out")}
     assert rows[100000.0]["status"] == "timeout"
