@@ -3,8 +3,9 @@
 Each ```python block of README.md is followed by the ```text block of what it
 prints; this runs every block on its own, in an empty folder outside the
 repository with SINGLETRACK_FMU and SINGLETRACK_FMU3 naming the packaged
-archives (FMI 2.0 and FMI 3.0) and SINGLETRACK_SYSTEMS the folder of the
-systems (target/system/), and compares the output line by line. A snippet that needs a name from another one, a path
+archives (FMI 2.0 and FMI 3.0), SINGLETRACK_SYSTEMS the folder of the
+systems (target/system/) and SINGLETRACK_EXAMPLES the repository's
+examples/ (for the batch runner), and compares the output line by line. A snippet that needs a name from another one, a path
 relative to the repository or a figure that the code no longer gives fails
 here."""
 
@@ -49,6 +50,7 @@ def test_a_readme_snippet_runs_alone_from_another_folder_and_prints_what_the_rea
                          text=True, timeout=300,
                          env={**os.environ, "SINGLETRACK_FMU": fmi2_archive.path,
                               "SINGLETRACK_FMU3": fmi3_archive.path,
-                              "SINGLETRACK_SYSTEMS": str(SYSTEMS.resolve())})
+                              "SINGLETRACK_SYSTEMS": str(SYSTEMS.resolve()),
+                              "SINGLETRACK_EXAMPLES": str(REPO / "examples")})
     assert run.returncode == 0, f"snippet {index + 1} failed:\n{run.stderr}"
     assert run.stdout.rstrip("\n").splitlines() == shown.rstrip("\n").splitlines()
