@@ -267,7 +267,8 @@ fn section(bench: &Value, studies: &[StudyRun], machine: &str) -> Result<String,
          fresh output folder (Parquet written), the median of {repeats} \
          (`benches/python/batch_bench.py`; the modes take turns, round by round). The clusters \
          are `LocalCluster`s of one-thread worker processes, started beforehand. The machine's \
-         1-minute load average: {:.2} before, {:.2} after.\n",
+         1-minute load average before the measurements: {:.2}, after them: {:.2} (the bench \
+         itself keeps up to three processes busy).\n",
         number(bench, "stop_s")?,
         number(bench, "step_s")? * 1e3,
         bench["study"].as_str().unwrap_or("?"),
