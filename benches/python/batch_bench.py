@@ -21,28 +21,36 @@ maneuver itself.
   time is reported apart); the runner ships the FMUs in its worker plugin
   and collects the results into Parquet in this process, the client.
 
-The modes take turns, round by round (Dask 1, Dask 2, serial), so that a
-change of the machine's load falls on each alike.
-- the overhead per task: Dask's time per run with 1 worker minus the serial
+- `dask_2_single`: the 2-worker cluster again with one run per task
+  (`runs_per_task=1`), to show what grouping the runs into tasks saves.
+
+The modes take turns, round by round (Dask 1, Dask 2, Dask 2 with a task
+per run, serial), so that a change of the machine's load falls on each alike.
+- the overhead per run: Dask's time per run with 1 worker minus the serial
   loop's; the scheduler's own cost per task: T trivial tasks (`client.map`
   of a function that returns its argument) per second on each cluster.
 - memory: each worker's resident set (psutil) before the first study and
   after each repeat, so its growth over the runs shows; the client's.
 - the client's CPU time per run (psutil) during the Dask runs: the one
   process that receives every result and writes the Parquet files (with a
-  LocalCluster it hosts the scheduler too), and of that its main thread's,
-  where the runner stores the results.
+  LocalCluster it hosts the scheduler too), net of what it spends idle (its
+  CPU time per second with the cluster idle, measured for 5 s: the
+  scheduler's heartbeats and monitoring of the workers, a cost per second
+  and per worker, not per run), and of that its main thread's, where the
+  runner stores the results.
 
 The projection for n runs on N workers is
 
-    T(N) = n * max(c / N, s, k)
+    T(N) = n * max(c / N, s / K(N), k)
 
 with c the time per run of one Dask worker (the runner's own fixed costs per
-study included), s the scheduler's time per trivial task (the throughput
-above which adding workers gains nothing) and k the client's CPU time per
-run (it handles every result in one process; with a LocalCluster, k holds
-the scheduler's share too, so the bound is on the safe side); the cluster's
-start-up is not included. Prints one JSON object (a single line) on stdout.
+study included), s the scheduler's time per trivial task, K(N) the runs per
+task the runner gives a study of n runs on N workers (batch_runner.task_size;
+s / K is the throughput above which adding workers gains nothing) and k the
+client's CPU time per run with the runner's grouping (it handles every
+result in one process; with a LocalCluster, k holds the scheduler's share
+too, so the bound is on the safe side); the cluster's start-up is not
+included. Prints one JSON object (a single line) on stdout.
 """
 
 from __future__ import annotations
@@ -118,8 +126,10 @@ def run_once(study, fmus: dict, scratch: pathlib.Path, label: str, **options) ->
             "client_main_thread_cpu_s": main_after - main_cpu}
 
 
-def summarise(rounds: list[dict]) -> dict:
-    """The medians of the repeats: wall time, time per run, runs per second."""
+def summarise(rounds: list[dict], idle_cpu_per_s: float = 0.0) -> dict:
+    """The medians of the repeats: wall time, time per run, runs per second,
+    and the client's CPU time per run, net of what it spends idle
+    (`idle_cpu_per_s` times the wall time) and in all."""
     runs = rounds[0]["runs"]
     wall = statistics.median(r["wall_s"] for r in rounds)
     return {"runs": runs, "repeats": len(rounds), "wall_s": wall,
@@ -127,7 +137,10 @@ def summarise(rounds: list[dict]) -> dict:
             "per_run_s": wall / runs, "runs_per_s": runs / wall,
             # the maneuver alone, as the runner times it where it runs
             "run_median_s": statistics.median(r["run_s"] for r in rounds),
-            "client_cpu_per_run_s": statistics.median(r["client_cpu_s"] for r in rounds) / runs,
+            "client_cpu_per_run_s": statistics.median(
+                r["client_cpu_s"] - idle_cpu_per_s * r["wall_s"] for r in rounds) / runs,
+            "client_cpu_gross_per_run_s":
+                statistics.median(r["client_cpu_s"] for r in rounds) / runs,
             "client_main_thread_cpu_per_run_s":
                 statistics.median(r["client_main_thread_cpu_s"] for r in rounds) / runs}
 
@@ -146,8 +159,19 @@ class Cluster:
         self.client = Client(self.cluster)
         self.client.wait_for_workers(workers)
         self.startup_s = time.perf_counter() - start
+        self.idle_cpu_per_s = self.idle_cpu()
         self.rss_before = self.worker_rss()
-        self.rounds, self.rss_after = [], []
+        self.rounds, self.rss_after, self.single = [], [], []
+
+    def idle_cpu(self, seconds: float = 5.0) -> float:
+        """The client process's CPU time per second while the cluster is idle
+        [s/s]: with a LocalCluster the scheduler's heartbeats and monitoring
+        of its workers, which go on whether runs come in or not."""
+        time.sleep(1.0)  # the workers' registration settles
+        before, _ = cpu_seconds()
+        time.sleep(seconds)
+        after, _ = cpu_seconds()
+        return (after - before) / seconds
 
     def worker_rss(self) -> list[float]:
         return sorted(self.client.run(rss_mb).values())
@@ -156,6 +180,11 @@ class Cluster:
         self.rounds.append(run_once(study, fmus, scratch, f"dask{self.workers}",
                                     client=self.client))
         self.rss_after.append(self.worker_rss())
+
+    def run_single(self, study, fmus, scratch) -> None:
+        """The study in tasks of one run each."""
+        self.single.append(run_once(study, fmus, scratch, f"dask{self.workers}_single",
+                                    client=self.client, runs_per_task=1))
 
     def trivial_task_s(self, tasks: int, repeats: int) -> float:
         """The median time per task of `tasks` tasks that do nothing."""
@@ -167,10 +196,12 @@ class Cluster:
         return statistics.median(times)
 
     def report(self, tasks: int, repeats: int) -> dict:
-        result = summarise(self.rounds)
+        result = summarise(self.rounds, self.idle_cpu_per_s)
         runs, after, workers = result["runs"], self.rss_after, self.workers
         result.update({
             "workers": workers,
+            "client_idle_cpu_per_s": self.idle_cpu_per_s,
+            "runs_per_task": batch_runner.task_size(runs, workers),
             "startup_s": self.startup_s,
             "trivial_tasks": tasks,
             "scheduler_per_task_s": self.trivial_task_s(tasks, repeats),
@@ -203,12 +234,15 @@ def measure(study, fmus, scratch, repeats: int, tasks: int) -> dict:
         for round_ in range(repeats):
             for cluster in clusters.values():
                 cluster.run(study, fmus, scratch)
+            clusters[2].run_single(study, fmus, scratch)
             if round_ == 0:  # before this process ever ran the FMUs itself
                 client_rss = rss_mb()
             serial.append(run_once(study, fmus, scratch, "serial", serial=True))
         return {"serial": summarise(serial),
                 "dask_1": clusters[1].report(tasks, repeats),
                 "dask_2": clusters[2].report(tasks, repeats),
+                "dask_2_single": {**summarise(clusters[2].single, clusters[2].idle_cpu_per_s),
+                                  "workers": 2, "runs_per_task": 1},
                 "client_rss_mb": client_rss}
     finally:
         for cluster in clusters.values():
@@ -216,14 +250,17 @@ def measure(study, fmus, scratch, repeats: int, tasks: int) -> dict:
 
 
 def projection(per_run_s: float, scheduler_s: float, client_s: float) -> list[dict]:
-    """T(N) = n max(c / N, s, k) for the projected worker counts, and which
-    term sets it."""
+    """T(N) = n max(c / N, s / K(N), k) for the projected worker counts, and
+    which term sets it."""
     rows = []
     for n_workers in PROJECTED_WORKERS:
-        terms = {"workers": per_run_s / n_workers, "scheduler": scheduler_s, "client": client_s}
+        runs_per_task = batch_runner.task_size(PROJECTED_RUNS, n_workers)
+        terms = {"workers": per_run_s / n_workers, "scheduler": scheduler_s / runs_per_task,
+                 "client": client_s}
         bound = max(terms, key=terms.get)
         seconds = PROJECTED_RUNS * terms[bound]
-        rows.append({"workers": n_workers, "seconds": seconds, "bound": bound})
+        rows.append({"workers": n_workers, "runs_per_task": runs_per_task, "seconds": seconds,
+                     "bound": bound})
     return rows
 
 
@@ -247,6 +284,7 @@ def main() -> None:
         measured = measure(study, fmus, pathlib.Path(scratch), arguments.repeats, arguments.tasks)
     load_after = os.getloadavg()[0]
     serial, dask_1, dask_2 = measured["serial"], measured["dask_1"], measured["dask_2"]
+    single = measured["dask_2_single"]
     overhead = dask_1["per_run_s"] - serial["per_run_s"]
     scheduler = min(dask_1["scheduler_per_task_s"], dask_2["scheduler_per_task_s"])
     client = statistics.median([dask_1["client_cpu_per_run_s"], dask_2["client_cpu_per_run_s"]])
@@ -265,13 +303,14 @@ def main() -> None:
         "serial": serial,
         "dask_1": dask_1,
         "dask_2": dask_2,
-        "overhead_per_task_s": overhead,
+        "dask_2_single": single,
+        "overhead_per_run_s": overhead,
         "scheduler_per_task_s": scheduler,
         "client_cpu_per_run_s": client,
         "client_main_thread_cpu_per_run_s": client_main,
         "projection": {
             "runs": PROJECTED_RUNS,
-            "model": "T(N) = n * max(c / N, s, k)",
+            "model": "T(N) = n * max(c / N, s / K(N), k)",
             "c_per_run_s": dask_1["per_run_s"],
             "s_scheduler_per_task_s": scheduler,
             "k_client_per_run_s": client,

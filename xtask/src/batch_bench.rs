@@ -201,6 +201,9 @@ fn array<'a>(value: &'a Value, key: &str) -> Result<&'a Vec<Value>, String> {
 fn duration(seconds: f64) -> String {
     if seconds.is_nan() {
         "—".into()
+    } else if seconds < 0.0 {
+        // a difference of two measurements that came out the other way
+        format!("−{}", duration(-seconds))
     } else if seconds >= 3600.0 {
         format!("{:.1} h", seconds / 3600.0)
     } else if seconds >= 120.0 {
@@ -278,38 +281,54 @@ fn section(bench: &Value, studies: &[StudyRun], machine: &str) -> Result<String,
     );
     let _ = writeln!(
         md,
-        "| mode | runs/s | per run | one run alone (median) | overhead per task | memory per worker (RSS after the runs) | growth per 1000 runs |\n\
-         |---|---:|---:|---:|---:|---:|---:|"
+        "| mode | runs per task | runs/s | per run | one run alone (median) | overhead per run | client CPU per run | memory per worker (RSS after the runs) | growth per 1000 runs |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     let serial_per_run = number(serial, "per_run_s")?;
     let _ = writeln!(
         md,
-        "| serial loop (this process, one instance per FMU, reset between runs) | {:.2} | {} | {} | — | — | — |",
+        "| serial loop (this process, one instance per FMU, reset between runs) | — | {:.2} | {} | {} | — | — | — | — |",
         number(serial, "runs_per_s")?,
         duration(serial_per_run),
         duration(number(serial, "run_median_s")?)
     );
-    for key in ["dask_1", "dask_2"] {
+    for key in ["dask_1", "dask_2", "dask_2_single"] {
         let dask = &bench[key];
         let workers = number(dask, "workers")?;
-        // the worker time a task takes beyond the serial loop's run
+        // the worker time a run takes beyond the serial loop's run
         let overhead = workers * number(dask, "per_run_s")? - serial_per_run;
+        let memory = if dask["worker_rss_after_mb"].is_array() {
+            format!(
+                "{} MB | {:+.1} MB",
+                megabytes(&dask["worker_rss_after_mb"]),
+                number(dask, "worker_growth_mb_per_1000_runs")?
+            )
+        } else {
+            "(the cluster of the row above) | —".to_string()
+        };
         let _ = writeln!(
             md,
-            "| Dask, {workers} worker process{} | {:.2} | {} | {} | {} | {} MB | {:+.1} MB |",
+            "| Dask, {workers} worker process{}{} | {} | {:.2} | {} | {} | {} | {} | {memory} |",
             if workers > 1.0 { "es" } else { "" },
+            if key.ends_with("single") {
+                ", a task per run"
+            } else {
+                ""
+            },
+            number(dask, "runs_per_task")?,
             number(dask, "runs_per_s")?,
             duration(number(dask, "per_run_s")?),
             duration(number(dask, "run_median_s")?),
             duration(overhead),
-            megabytes(&dask["worker_rss_after_mb"]),
-            number(dask, "worker_growth_mb_per_1000_runs")?
+            duration(number(dask, "client_cpu_per_run_s")?),
         );
     }
     let _ = writeln!(
         md,
         "\n\"One run alone\" is the maneuver's own time where it ran (the runner's `seconds`: \
-         reset, initialisation and steps, without storing the result). The overhead per task is \
+         reset, initialisation and steps, without storing the result). \
+         The runner groups a study's runs into tasks (docs/batch.md, \"Tasks\"); the last row \
+         is the same cluster with a task per run. The overhead per run is \
          N × (time per run) − the serial loop's time per run: with \
          one worker, what Dask adds to each run (sending the variant, running it in the worker, \
          shipping its figures and time series back to the client, which writes them); with two \
@@ -317,15 +336,21 @@ fn section(bench: &Value, studies: &[StudyRun], machine: &str) -> Result<String,
          client for the cores. The scheduler's own cost per task, from {} trivial tasks \
          (`client.map` of a function returning its argument): {} with 1 worker, {} with 2. The \
          client (the process that receives every result and writes the Parquet files, and with a \
-         `LocalCluster` also runs the scheduler) spends {} of CPU per run, {} of it in its main \
-         thread, where the runner stores the results; its RSS is {:.0} MB. The workers' RSS before the first study: {} MB \
+         `LocalCluster` also runs the scheduler) spends {} of CPU per second when the cluster is \
+         idle (1 worker; {} with 2: the scheduler's heartbeats and monitoring, a cost per second \
+         and per worker that a separate scheduler process carries on a real cluster), and beyond \
+         that {} of CPU per run (the column above; {} of it in its main thread, where the runner \
+         stores the results, {} with a task per run); its RSS is {:.0} MB. The workers' RSS before the first study: {} MB \
          (1 worker), {} MB (2 workers). Starting the cluster takes {} (1 worker), {} (2 workers).\n",
         number(bench, "cores")?,
         number(&bench["dask_1"], "trivial_tasks")?,
         duration(number(&bench["dask_1"], "scheduler_per_task_s")?),
         duration(number(&bench["dask_2"], "scheduler_per_task_s")?),
+        duration(number(&bench["dask_1"], "client_idle_cpu_per_s")?),
+        duration(number(&bench["dask_2"], "client_idle_cpu_per_s")?),
         duration(number(bench, "client_cpu_per_run_s")?),
         duration(number(bench, "client_main_thread_cpu_per_run_s")?),
+        duration(number(&bench["dask_2_single"], "client_cpu_per_run_s")?),
         number(bench, "client_rss_mb")?,
         megabytes(&bench["dask_1"]["worker_rss_before_mb"]),
         megabytes(&bench["dask_2"]["worker_rss_before_mb"]),
@@ -345,11 +370,12 @@ fn section(bench: &Value, studies: &[StudyRun], machine: &str) -> Result<String,
     );
     let _ = writeln!(
         md,
-        "Projected as T(N) = n · max(c / N, s, k): n = {} runs, c = {} per run on \
+        "Projected as T(N) = n · max(c / N, s / K, k): n = {} runs, c = {} per run on \
          one Dask worker (measured above, the runner's fixed costs per study included), s = {} \
-         the scheduler's time per task (the throughput no number of workers exceeds), k = {} the \
-         client's CPU time per run (every result passes through it; measured with the scheduler \
-         in the same process, so on the safe side). It assumes one core per \
+         the scheduler's time per task and K the runs per task the runner gives the study on N \
+         workers (s / K: the throughput no number of workers exceeds), k = {} the \
+         client's CPU time per run beyond its idle time (every result passes through it; \
+         measured with the scheduler in the same process, so on the safe side). It assumes one core per \
          worker and a network that carries each run's results (its time series: {:.0} rows) \
          without delay; the cluster's start-up is not included.\n",
         thousands(projected_runs),
@@ -360,20 +386,21 @@ fn section(bench: &Value, studies: &[StudyRun], machine: &str) -> Result<String,
     );
     let _ = writeln!(
         md,
-        "| workers | projected wall time | runs/s | bound by |\n|---:|---:|---:|---|"
+        "| workers | runs per task | projected wall time | runs/s | bound by |\n|---:|---:|---:|---:|---|"
     );
     for row in array(projection, "rows")? {
         let seconds = number(row, "seconds")?;
         let bound = match row["bound"].as_str().unwrap_or("") {
             "workers" => "the workers (c / N)",
-            "scheduler" => "the scheduler (s)",
+            "scheduler" => "the scheduler (s / K)",
             "client" => "the client (k)",
             other => other,
         };
         let _ = writeln!(
             md,
-            "| {} | {} | {:.0} | {bound} |",
+            "| {} | {} | {} | {:.0} | {bound} |",
             number(row, "workers")?,
+            number(row, "runs_per_task")?,
             duration(seconds),
             projected_runs / seconds
         );
@@ -383,7 +410,9 @@ fn section(bench: &Value, studies: &[StudyRun], machine: &str) -> Result<String,
         md,
         "\nCheck on this machine: 2 workers ran {measured_2:.2} runs/s, the model says {:.2} \
          (with the client and the scheduler on the same {} cores as the workers).\n",
-        1.0 / (c / 2.0).max(s).max(k),
+        1.0 / (c / 2.0)
+            .max(s / number(&bench["dask_2"], "runs_per_task")?)
+            .max(k),
         number(bench, "cores")?
     );
 
@@ -549,6 +578,16 @@ mod tests {
         assert_eq!(thousands(1400.0), "1 400");
         assert_eq!(thousands(999.0), "999");
         assert_eq!(thousands(-1_234_567.0), "-1 234 567");
+    }
+
+    #[test]
+    fn durations_take_the_unit_that_reads_best_and_keep_a_negative_sign() {
+        assert_eq!(duration(13_680.0), "3.8 h");
+        assert_eq!(duration(1_518.0), "25.3 min");
+        assert_eq!(duration(0.12139), "121.39 ms");
+        assert_eq!(duration(-0.004242), "−4.24 ms");
+        assert_eq!(duration(0.000_5), "500 µs");
+        assert_eq!(duration(f64::NAN), "—");
     }
 
     #[test]

@@ -92,7 +92,7 @@ Tasks:
           (median of N runs, default 5), and the scaling sweeps; print the table
           and write it to BENCHMARKS.md, the figure to benches/scaling.png. Then the
           batch runner: its throughput (serial loop, Dask with 1 and 2 workers, the
-          overhead per task, the memory per worker, a 100 000-run projection) and
+          overhead per run, the memory per worker, a 100 000-run projection) and
           the two studies of examples/studies/ at full size on 2 workers into
           target/batch/, their plots into examples/img/, written as BENCHMARKS.md's
           section \"Batch studies\".
