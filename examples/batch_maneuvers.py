@@ -122,6 +122,18 @@ def start_speed(variant: dict, maneuver: "Maneuver") -> float:
     return float(variant.get("car.v", speed_kmh * st.KMH))
 
 
+def car_start(units: dict, variant: dict, maneuver: "Maneuver"):
+    """What the car-only maneuvers start from: the car, its start values
+    (shaped_car), its parameters with them, the start speed and the start
+    gear (the variant's car.gear, else the shift rule's)."""
+    car = units["car"]
+    car_values = shaped_car(car, variant)
+    p = {**car.defaults, **car_values}
+    v0 = start_speed(variant, maneuver)
+    gear = int(variant.get("car.gear", start_gear(v0, p)))
+    return car, car_values, p, v0, gear
+
+
 def start_gear(v: float, p: dict, shift_up: float = SHIFT_UP, shift_down: float = SHIFT_DOWN,
                gear: int = GEAR_START) -> int:
     """The gear the driver's shift rule settles in at speed v (see the module's docstring)."""
@@ -276,12 +288,8 @@ def run_step_steer(units: dict, variant: dict, tick) -> tuple[dict, dict]:
     steering angle ramps to amplitude_deg in 0.1 s, a staircase of 20 steps
     (examples/step_steer.py's schedule), and holds it to stop_s. The series'
     delta at t is the input of the step that ends at t."""
-    car = units["car"]
     maneuver = STEP_STEER
-    car_values = shaped_car(car, variant)
-    p = {**car.defaults, **car_values}
-    v0 = start_speed(variant, maneuver)
-    gear = int(variant.get("car.gear", start_gear(v0, p)))
+    car, car_values, p, v0, gear = car_start(units, variant, maneuver)
     delta = math.radians(setting(variant, maneuver, "amplitude_deg"))
     limit = float(car.variables["delta"].max)
     if not (math.isfinite(delta) and 0 < abs(delta) <= limit):
@@ -373,12 +381,8 @@ def run_braking(units: dict, variant: dict, tick) -> tuple[dict, dict]:
     """From the start speed in the start gear, pedal released, brake force
     brake_N from t = 0, straight ahead, until the speed falls below 0.1 m/s
     or stop_s."""
-    car = units["car"]
     maneuver = BRAKING
-    car_values = shaped_car(car, variant)
-    p = {**car.defaults, **car_values}
-    v0 = start_speed(variant, maneuver)
-    gear = int(variant.get("car.gear", start_gear(v0, p)))
+    car, car_values, _, v0, gear = car_start(units, variant, maneuver)
     force = setting(variant, maneuver, "brake_N")
     most = float(car.variables["F_B"].max)
     if not (math.isfinite(force) and 0 < force <= most):

@@ -41,7 +41,6 @@ import threading
 import time
 import tomllib
 import zipfile
-from ctypes import c_double, c_int, c_uint
 
 import numpy as np
 import pyarrow as pa
@@ -50,6 +49,8 @@ import pyarrow.parquet as pq
 import fmpy
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.logging import addLoggerProxy
+
+from fmu_values import ByName
 
 # --- The FMU's log, per instance ------------------------------------------------
 #
@@ -98,7 +99,7 @@ def reinstall_logger() -> None:
     _INSTALLED.append((callbacks, keep))
 
 
-class Instance:
+class Instance(ByName):
     """One FMI 2.0 Co-Simulation instance of an unzipped FMU, through fmpy's
     FMU2Slave: instantiated once with logging on, reset between runs, its
     variables set and got by name (the value-reference arrays built once per
@@ -122,7 +123,6 @@ class Instance:
         LOADS[role] += 1
         self.name = f"{role}{next(_NAMES)}"
         _BY_NAME[self.name] = self
-        self._buffers: dict = {}
         self.slave = FMU2Slave(guid=description.guid, unzipDirectory=self.unzipdir,
                                modelIdentifier=description.coSimulation.modelIdentifier,
                                instanceName=self.name)
@@ -136,8 +136,9 @@ class Instance:
             return value in (True, "true", "1", 1)
         return float(value)
 
-    def is_integer(self, name: str) -> bool:
-        return self.variables[name].type in ("Integer", "Enumeration")
+    @property
+    def label(self) -> str:
+        return self.role
 
     def _instantiate(self) -> None:
         self.slave.instantiate(loggingOn=True)
@@ -170,49 +171,6 @@ class Instance:
 
     def end_initialization(self) -> None:
         self.slave.exitInitializationMode()
-
-    def _arrays(self, names: tuple):
-        """The value references and value buffers of `names`, Reals and
-        Integers apart, and where each name's value is in them."""
-        if names not in self._buffers:
-            unknown = [n for n in names if n not in self.variables]
-            if unknown:
-                raise KeyError(f"the {self.role} has no variable {', '.join(unknown)}; "
-                               f"its variables are {', '.join(sorted(self.variables))}")
-            reals = [n for n in names if not self.is_integer(n)]
-            integers = [n for n in names if self.is_integer(n)]
-            self._buffers[names] = (
-                (c_uint * len(reals))(*(self.variables[n].valueReference for n in reals)),
-                (c_double * len(reals))(),
-                (c_uint * len(integers))(*(self.variables[n].valueReference for n in integers)),
-                (c_int * len(integers))(),
-                [(False, reals.index(n)) if n in reals else (True, integers.index(n)) for n in names])
-        return self._buffers[names]
-
-    def set(self, values: dict) -> None:
-        """Sets `values` (name -> value) in one fmi2SetReal and one
-        fmi2SetInteger call; Integer variables are given as int."""
-        if not values:
-            return
-        real_refs, reals, int_refs, ints, order = self._arrays(tuple(values))
-        for (integer, k), value in zip(order, values.values()):
-            if integer:
-                ints[k] = int(value)
-            else:
-                reals[k] = float(value)
-        if len(real_refs):
-            self.slave.fmi2SetReal(self.slave.component, real_refs, len(real_refs), reals)
-        if len(int_refs):
-            self.slave.fmi2SetInteger(self.slave.component, int_refs, len(int_refs), ints)
-
-    def get(self, names: tuple) -> list:
-        """The values of `names`, in order (Reals as float, Integers as int)."""
-        real_refs, reals, int_refs, ints, order = self._arrays(tuple(names))
-        if len(real_refs):
-            self.slave.fmi2GetReal(self.slave.component, real_refs, len(real_refs), reals)
-        if len(int_refs):
-            self.slave.fmi2GetInteger(self.slave.component, int_refs, len(int_refs), ints)
-        return [ints[k] if integer else reals[k] for integer, k in order]
 
     def do_step(self, t: float, h: float) -> None:
         self.slave.doStep(currentCommunicationPoint=t, communicationStepSize=h)

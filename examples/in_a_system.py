@@ -41,7 +41,6 @@ import shutil
 import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
-from ctypes import c_double, c_int, c_uint
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -50,6 +49,7 @@ import fmpy
 from fmpy.fmi2 import FMU2Slave
 
 import double_lane_change as dlc
+from fmu_values import ByName
 import singletrack as st
 
 DEFAULT_SYSTEMS = st.REPO / "target" / "system"
@@ -143,7 +143,7 @@ def locate_systems(folder=None) -> pathlib.Path:
 
 # --- The plain master loop -----------------------------------------------------------
 
-class FmuUnit:
+class FmuUnit(ByName):
     """One FMI 2.0 Co-Simulation instance through fmpy's FMU2Slave, with its
     variables got and set by name (arrays built once per list of names)."""
 
@@ -155,46 +155,7 @@ class FmuUnit:
                                instanceName=name)
         self.slave.instantiate()
         self.slave.setupExperiment(startTime=0.0)  # no tolerance: each FMU's default, as libcosim
-        self._buffers: dict = {}
         self.set(start_values)
-
-    def is_integer(self, name: str) -> bool:
-        return self.variables[name].type in ("Integer", "Enumeration")
-
-    def _arrays(self, names: tuple):
-        """The value references and value buffers of `names`, Reals and
-        Integers apart, and where each name's value is in them."""
-        if names not in self._buffers:
-            reals = [n for n in names if not self.is_integer(n)]
-            integers = [n for n in names if self.is_integer(n)]
-            self._buffers[names] = (
-                (c_uint * len(reals))(*(self.variables[n].valueReference for n in reals)),
-                (c_double * len(reals))(),
-                (c_uint * len(integers))(*(self.variables[n].valueReference for n in integers)),
-                (c_int * len(integers))(),
-                [(False, reals.index(n)) if n in reals else (True, integers.index(n)) for n in names])
-        return self._buffers[names]
-
-    def set(self, values: dict) -> None:
-        real_refs, reals, int_refs, ints, order = self._arrays(tuple(values))
-        for (integer, k), value in zip(order, values.values()):
-            if integer:
-                ints[k] = int(value)
-            else:
-                reals[k] = float(value)
-        if len(real_refs):
-            self.slave.fmi2SetReal(self.slave.component, real_refs, len(real_refs), reals)
-        if len(int_refs):
-            self.slave.fmi2SetInteger(self.slave.component, int_refs, len(int_refs), ints)
-
-    def get(self, names: tuple) -> list:
-        """The values of `names`, in order (Reals as float, Integers as int)."""
-        real_refs, reals, int_refs, ints, order = self._arrays(names)
-        if len(real_refs):
-            self.slave.fmi2GetReal(self.slave.component, real_refs, len(real_refs), reals)
-        if len(int_refs):
-            self.slave.fmi2GetInteger(self.slave.component, int_refs, len(int_refs), ints)
-        return [ints[k] if integer else reals[k] for integer, k in order]
 
     def enter_initialization(self) -> None:
         self.slave.enterInitializationMode()

@@ -74,6 +74,18 @@ def axle_loads(p: dict) -> tuple[float, float]:
     return p["m"] * p["l_r"] * p["g"] / L, p["m"] * p["l_f"] * p["g"] / L
 
 
+def straight_line_rate(v: float, phi: float, F_B: float, gear: int, p: dict) -> float:
+    """v' on a straight line from the torque curve: (F_lr + F_lf - F_Ax)/m
+    (the longitudinal forces; the kinematic blend below v_blend moves a car
+    on a straight line by the same forces)."""
+    M_wheel = p[f"i_g{gear}"] * p["i_t"] * engine_torque(phi, engine_speed(v, gear, p))
+    F_zf, F_zr = axle_loads(p)
+    f_R = rolling_resistance_coefficient(v, p)
+    F_lr = M_wheel / p["R"] - F_B / 3 - f_R * F_zr
+    F_lf = -2 * F_B / 3 - f_R * F_zf
+    return (F_lr + F_lf - 0.5 * p["c_w"] * p["rho"] * p["A"] * v * v) / p["m"]
+
+
 # --- Lateral tyre forces -----------------------------------------------------
 
 def lateral_force_at(alpha: float, B: float, C: float, D: float, E: float) -> float:

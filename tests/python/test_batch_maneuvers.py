@@ -125,19 +125,9 @@ def test_a_lane_change_counts_the_cones_of_the_drivers_layout_for_its_width(unit
 
 # --- The step steer ----------------------------------------------------------------------------
 
-def straight_line_rate(v, phi, F_B, gear, p):
-    """v' on a straight line, docs/model.md's longitudinal forces: (F_lr + F_lf - F_Ax)/m."""
-    M_wheel = p[f"i_g{gear}"] * p["i_t"] * ref.engine_torque(phi, ref.engine_speed(v, gear, p))
-    F_zf, F_zr = ref.axle_loads(p)
-    f_R = ref.rolling_resistance_coefficient(v, p)
-    F_lr = M_wheel / p["R"] - F_B / 3 - f_R * F_zr
-    F_lf = -2 * F_B / 3 - f_R * F_zf
-    return (F_lr + F_lf - 0.5 * p["c_w"] * p["rho"] * p["A"] * v * v) / p["m"]
-
-
 def cruise_pedal(v, gear, p):
     """The pedal that holds v on the straight: v' = 0 solved for phi."""
-    return brentq(lambda phi: straight_line_rate(v, phi, 0.0, gear, p), 0.0, 1.0, xtol=1e-15)
+    return brentq(lambda phi: ref.straight_line_rate(v, phi, 0.0, gear, p), 0.0, 1.0, xtol=1e-15)
 
 
 def reference_step_steer(p, speed, amplitude, gear, times, tyre=ref.PACEJKA):
@@ -259,7 +249,7 @@ def test_braking_stops_where_the_longitudinal_equation_says(units, params):
     def stopped(_, z):
         return z[1]
     stopped.terminal = True
-    sol = solve_ivp(lambda _, z: [z[1], straight_line_rate(z[1], 0.0, 15000.0, 4, params)],
+    sol = solve_ivp(lambda _, z: [z[1], ref.straight_line_rate(z[1], 0.0, 15000.0, 4, params)],
                     (0, 60), [0.0, v0], events=stopped, rtol=1e-11, atol=1e-11)
     t_stop, x_stop = sol.t[-1], sol.y[0, -1]
     assert figures["stopping_time_s"] == pytest.approx(t_stop, rel=1e-3)

@@ -199,19 +199,6 @@ def test_double_lane_change_stays_within_what_the_tyres_give(fmu_path, params, t
 
 # --- Acceleration and braking -------------------------------------------------------
 
-def straight_line_rate(v, phi, F_B, gear, p):
-    """v' on a straight line from the torque curve: (F_lr + F_lf - F_Ax)/m
-    (docs/model.md's longitudinal forces; the kinematic blend below v_blend moves
-    a car on a straight line by the same forces)."""
-    i = p[f"i_g{gear}"] * p["i_t"]
-    M_wheel = i * ref.engine_torque(phi, ref.engine_speed(v, gear, p))
-    F_zf, F_zr = ref.axle_loads(p)
-    f_R = ref.rolling_resistance_coefficient(v, p)
-    F_lr = M_wheel / p["R"] - F_B / 3 - f_R * F_zr
-    F_lf = -2 * F_B / 3 - f_R * F_zf
-    return (F_lr + F_lf - 0.5 * p["c_w"] * p["rho"] * p["A"] * v * v) / p["m"]
-
-
 def expected_acceleration(p, shift_at, target):
     """0 to `target`: solve v' in each gear until the engine reaches shift_at."""
     t, x, v, gear = 0.0, 0.0, 0.0, 1
@@ -223,7 +210,7 @@ def expected_acceleration(p, shift_at, target):
         def shift(_, z, gear=gear):
             return z[1] * p[f"i_g{gear}"] * p["i_t"] / p["R"] - shift_at
         shift.terminal = True
-        sol = solve_ivp(lambda _, z: [z[1], straight_line_rate(z[1], 1.0, 0.0, gear, p)],
+        sol = solve_ivp(lambda _, z: [z[1], ref.straight_line_rate(z[1], 1.0, 0.0, gear, p)],
                         (t, t + 60), [x, v], events=[reached_target, shift], rtol=1e-10, atol=1e-10)
         t, (x, v) = sol.t[-1], sol.y[:, -1]
         if sol.t_events[0].size:
@@ -235,7 +222,7 @@ def expected_braking(p, v0, F_B, gear):
     def stopped(_, z):
         return z[1]
     stopped.terminal = True
-    sol = solve_ivp(lambda _, z: [z[1], straight_line_rate(z[1], 0.0, F_B, gear, p)],
+    sol = solve_ivp(lambda _, z: [z[1], ref.straight_line_rate(z[1], 0.0, F_B, gear, p)],
                     (0, 60), [0.0, v0], events=stopped, rtol=1e-10, atol=1e-10)
     return sol.t[-1], sol.y[0, -1]
 
