@@ -21,6 +21,7 @@
 mod batch_bench;
 mod bench;
 mod binaries;
+mod c_peer;
 mod cross_build;
 mod demo;
 mod docs;
