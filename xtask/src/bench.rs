@@ -4,7 +4,10 @@
 //! them with the performance targets, printed and written to `BENCHMARKS.md`,
 //! and the scaling figure `benches/scaling.png`; then the batch runner's
 //! part ([`crate::batch_bench`]), which writes the section "Batch studies"
-//! (`--only batch` runs that part alone).
+//! (`--only batch` runs that part alone), and the comparison with the same
+//! model and integrator in plain C ([`crate::c_peer`]), which writes the
+//! section "Against the same algorithm in C" (`--only c` runs that part
+//! alone).
 //!
 //! The maneuver is the 60 s sine steer of the targets: 0.03 rad at 0.5 Hz
 //! from 20 m/s in third gear with the pedal at 0.3, communication step 1 ms,
@@ -22,6 +25,7 @@ use std::time::Instant;
 use crate::fmi2_types::*;
 
 use crate::batch_bench;
+use crate::c_peer;
 use crate::fmus;
 use crate::package;
 use crate::packaged_fmu::*;
@@ -132,13 +136,16 @@ pub struct Options {
     pub runs: usize,
     /// The batch part alone (`--only batch`).
     pub only_batch: bool,
+    /// The comparison with the C code alone (`--only c`).
+    pub only_c: bool,
 }
 
-/// `[--runs N] [--only batch]`, in any order.
+/// `[--runs N] [--only batch|c]`, in any order.
 pub fn parse_options(options: &[&str]) -> Result<Options, String> {
     let mut parsed = Options {
         runs: DEFAULT_RUNS,
         only_batch: false,
+        only_c: false,
     };
     let mut rest = options;
     loop {
@@ -156,14 +163,19 @@ pub fn parse_options(options: &[&str]) -> Result<Options, String> {
                 parsed.only_batch = true;
                 tail
             }
+            ["--only", "c", tail @ ..] => {
+                parsed.only_c = true;
+                tail
+            }
             ["--only", part, ..] => {
                 return Err(format!(
-                    "--only takes `batch` (the batch runner's part), not `{part}`"
+                    "--only takes `batch` (the batch runner's part) or `c` (the comparison with \
+                     the same algorithm in C), not `{part}`"
                 ));
             }
             _ => {
                 return Err(format!(
-                    "unknown options `{}` for bench; expected `--runs N` and `--only batch`",
+                    "unknown options `{}` for bench; expected `--runs N` and `--only batch|c`",
                     options.join(" ")
                 ));
             }
@@ -171,9 +183,22 @@ pub fn parse_options(options: &[&str]) -> Result<Options, String> {
     }
 }
 
-/// `cargo xtask bench [--runs N] [--only batch]`.
+/// `cargo xtask bench [--runs N] [--only batch|c]`.
 pub fn run(workspace: &Workspace, options: Options) -> Result<(), String> {
     let path = workspace.root().join("BENCHMARKS.md");
+    if options.only_c {
+        let archive = packaged_or_variable(workspace, &fmus::CAR);
+        println!("the comparison with C alone, on {}", archive.display());
+        if let Some(comparison) = c_peer::compare(workspace, &archive, options.runs)? {
+            c_peer::write_section(&path, &comparison.markdown(&machine()))?;
+            println!(
+                "section \"{}\" written to {}",
+                &c_peer::SECTION[3..],
+                path.display()
+            );
+        }
+        return Ok(());
+    }
     if options.only_batch {
         let fmus = batch_bench::Fmus {
             car: packaged_or_variable(workspace, &fmus::CAR),
@@ -202,6 +227,8 @@ pub fn run(workspace: &Workspace, options: Options) -> Result<(), String> {
             .map(|_| drive(&fmu, DURATION, STEP, TOLERANCE))
             .collect::<Result<_, _>>()?,
     );
+
+    let c_comparison = c_peer::compare(workspace, &archive, runs)?;
 
     println!("\n==> the peers: fmpy and NumPy + scipy, {runs} runs each");
     let python = python_env::prepare(workspace)?;
@@ -239,6 +266,16 @@ pub fn run(workspace: &Workspace, options: Options) -> Result<(), String> {
     };
     let mut text = report.markdown(&machine());
     println!("\n{text}");
+    // without the C code, the previous comparison stays
+    let c_section = match &c_comparison {
+        Some(comparison) => Some(comparison.markdown(&machine())),
+        None => fs::read_to_string(&path)
+            .ok()
+            .and_then(|old| batch_bench::find_section(&old, c_peer::SECTION).map(str::to_string)),
+    };
+    if let Some(section) = c_section {
+        text = batch_bench::replace_section(&text, c_peer::SECTION, &section);
+    }
     // the previous batch section stays until the batch part replaces it
     if let Some(batch) = fs::read_to_string(&path)
         .ok()
@@ -684,6 +721,11 @@ impl Report {
             let holds = if measured <= limit { "yes" } else { "no" };
             let _ = writeln!(md, "| {target} | {} | {holds} |", duration(measured));
         }
+        let _ = writeln!(
+            md,
+            "\nThe FMU against the same model and integrator in plain C, per step, cruising and \
+             on the 60 s sine steer: [Against the same algorithm in C](#against-the-same-algorithm-in-c)."
+        );
 
         let _ = writeln!(md, "\n## Scaling\n");
         if self.figure_written {
@@ -730,20 +772,30 @@ mod tests {
             parse_options(&[]),
             Ok(Options {
                 runs: DEFAULT_RUNS,
-                only_batch: false
+                only_batch: false,
+                only_c: false
             })
         );
         assert_eq!(
             parse_options(&["--only", "batch", "--runs", "3"]),
             Ok(Options {
                 runs: 3,
-                only_batch: true
+                only_batch: true,
+                only_c: false
+            })
+        );
+        assert_eq!(
+            parse_options(&["--runs", "2", "--only", "c"]),
+            Ok(Options {
+                runs: 2,
+                only_batch: false,
+                only_c: true
             })
         );
         assert!(
             parse_options(&["--only", "criterion"])
                 .unwrap_err()
-                .contains("`batch`")
+                .contains("`batch` (the batch runner's part) or `c`")
         );
         assert!(parse_options(&["--runs", "0"]).is_err());
     }

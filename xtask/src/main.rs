@@ -87,11 +87,16 @@ Tasks:
           SINGLETRACK_FMU, SINGLETRACK_FMU3, SINGLETRACK_DRIVER_FMU, SINGLETRACK_DRIVER_FMU3
           set to the packaged FMUs and SINGLETRACK_SYSTEMS to target/system; the summary gives
           each step's time
-  bench [--runs N] [--only batch]
+  bench [--runs N] [--only batch|c]
           Run the criterion benchmarks (cargo bench), the packaged FMU natively,
           through fmpy, and the same model in NumPy + scipy on a 60 s sine steer
           (median of N runs, default 5), and the scaling sweeps; print the table
-          and write it to BENCHMARKS.md, the figure to benches/scaling.png. Then the
+          and write it to BENCHMARKS.md, the figure to benches/scaling.png. Where
+          ../shared/perf-limit exists beside the workspace, the FMU against the same
+          model and integrator in C (gcc -std=c99 -O2 into target/perf-limit/): the
+          time per step cruising and on its 60 s sine steer, N rounds taken in turns,
+          and with valgrind the instructions per step (callgrind), written as
+          BENCHMARKS.md's section \"Against the same algorithm in C\". Then the
           batch runner: its throughput (serial loop, Dask with 1 and 2 workers, the
           overhead per run, the memory per worker, a 100 000-run projection) and
           the two studies of examples/studies/ at full size on 2 workers into
@@ -100,6 +105,8 @@ Tasks:
           --only batch runs the batch part alone (on the FMUs of $SINGLETRACK_FMU and
           $SINGLETRACK_DRIVER_FMU, else target/fmu/, without packaging) and rewrites
           that section only
+          --only c runs the comparison with C alone (on $SINGLETRACK_FMU, else
+          target/fmu/SingleTrack.fmu, without packaging) and rewrites its section only
   memcheck [--cycles N]
           Run N cycles (default 1000) of instantiate, initialise, step (Co-Simulation)
           or integrate through events (Model Exchange), directional derivatives, FMU
