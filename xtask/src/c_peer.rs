@@ -147,8 +147,8 @@ pub struct Comparison {
     pub rounds: usize,
     /// The number of Real outputs the FMU reads after each step.
     pub outputs: usize,
-    /// Per maneuver, the median wall time per communication step [s]: C, FMU.
-    pub wall: Vec<(&'static str, f64, f64)>,
+    /// Per maneuver, the wall times per communication step.
+    pub wall: Vec<WallTime>,
     /// Per maneuver, how the end states and the step counts compare.
     pub agreement: Vec<Agreement>,
     /// Instructions per communication step under callgrind, or why they were
@@ -156,6 +156,29 @@ pub struct Comparison {
     pub instructions: Result<Vec<Instructions>, String>,
     /// The command lines run, relative to the workspace root.
     pub commands: Vec<String>,
+}
+
+/// One maneuver's wall time per communication step [s], the median over the
+/// rounds of each side, and the median of the rounds' ratios (a round's two
+/// measurements are a few seconds apart, so its ratio is the less disturbed
+/// by the machine's load changing).
+pub struct WallTime {
+    pub maneuver: &'static str,
+    pub c: f64,
+    pub fmu: f64,
+    pub ratio: f64,
+}
+
+impl WallTime {
+    fn of(maneuver: &'static str, c: Vec<f64>, fmu: Vec<f64>) -> Self {
+        let ratios = c.iter().zip(&fmu).map(|(c, f)| f / c).collect();
+        WallTime {
+            maneuver,
+            c: median(c),
+            fmu: median(fmu),
+            ratio: median(ratios),
+        }
+    }
 }
 
 /// One maneuver's end states and solver counters, FMU against C.
@@ -252,8 +275,8 @@ pub fn compare(
         );
     }
     let wall = vec![
-        ("cruising", median(c_cruise), median(fmu_cruise)),
-        ("60 s sine steer", median(c_sine), median(fmu_sine)),
+        WallTime::of("cruising", c_cruise, fmu_cruise),
+        WallTime::of("60 s sine steer", c_sine, fmu_sine),
     ];
 
     let mut agreement = Vec::new();
@@ -608,13 +631,14 @@ impl Comparison {
             md,
             "| maneuver | C per step | FMU per step | FMU / C |\n|---|---:|---:|---:|"
         );
-        for (maneuver, c, fmu) in &self.wall {
+        for row in &self.wall {
             let _ = writeln!(
                 md,
-                "| {maneuver} | {} | {} | {:.2} |",
-                per_step(*c),
-                per_step(*fmu),
-                fmu / c
+                "| {} | {} | {} | {:.2} |",
+                row.maneuver,
+                per_step(row.c),
+                per_step(row.fmu),
+                row.ratio
             );
         }
         if let Ok(rows) = &self.instructions {
@@ -672,9 +696,10 @@ impl Comparison {
         );
         let _ = writeln!(
             md,
-            "### Wall time\n\nThe median of {} rounds, the C bench and the FMU taken in turns \
-             (the C bench's own figures `step_cruise_ns` and `maneuver_s`, the FMU measured the \
-             same way):\n",
+            "### Wall time\n\n{} rounds, the C bench and the FMU taken in turns (the C bench's \
+             own figures `step_cruise_ns` and `maneuver_s`, the FMU measured the same way by \
+             `benches/peer/fmu_drive.c`, compiled like the C code): the median of each side, \
+             and the median of the rounds' ratios.\n",
             self.rounds
         );
         let wall_table = self.table();
@@ -841,8 +866,13 @@ mod tests {
             rounds: 3,
             outputs: 17,
             wall: vec![
-                ("cruising", 1.0e-6, 1.5e-6),
-                ("60 s sine steer", 2.0e-6, 1.0e-6),
+                // the ratio is the median of the rounds' ratios: 1.5, 1.4, 2.0
+                WallTime::of(
+                    "cruising",
+                    vec![1.0e-6, 1.0e-6, 0.5e-6],
+                    vec![1.5e-6, 1.4e-6, 1.0e-6],
+                ),
+                WallTime::of("60 s sine steer", vec![2.0e-6; 3], vec![1.0e-6; 3]),
             ],
             agreement: vec![Agreement {
                 maneuver: "cruising",
@@ -865,7 +895,7 @@ mod tests {
         .markdown("a machine");
         assert!(md.starts_with(SECTION));
         assert!(
-            md.contains("| cruising | 1.000 µs | 1.500 µs | 1.50 |"),
+            md.contains("| cruising | 1.000 µs | 1.400 µs | 1.50 |"),
             "{md}"
         );
         assert!(
@@ -887,6 +917,6 @@ mod tests {
     fn without_valgrind_the_section_says_why_there_are_no_counts() {
         let md = comparison(Err("not counted: valgrind not found".into())).markdown("m");
         assert!(md.contains("not counted: valgrind not found."));
-        assert!(md.contains("| cruising | 1.000 µs | 1.500 µs | 1.50 |"));
+        assert!(md.contains("| cruising | 1.000 µs | 1.400 µs | 1.50 |"));
     }
 }
