@@ -259,8 +259,8 @@ int main(int argc, char **argv)
         return 2;
     }
     int stats = argc > 11 && strcmp(argv[11], "stats") == 0;
-    int sine = strcmp(maneuver, "sine") == 0, time = strcmp(maneuver, "time") == 0;
-    if (!sine && !time && strcmp(maneuver, "cruise") != 0 &&
+    int sine = strcmp(maneuver, "sine") == 0, timing = strcmp(maneuver, "time") == 0;
+    if (!sine && !timing && strcmp(maneuver, "cruise") != 0 &&
         strcmp(maneuver, "cruise-set") != 0) {
         fprintf(stderr, "fmu_drive: the maneuver is sine, cruise, cruise-set or time, not %s\n",
                 maneuver);
@@ -283,7 +283,7 @@ int main(int argc, char **argv)
     do_step = (do_step_fn)symbol(library, "fmi2DoStep");
 
     double y[STATES];
-    if (time) {
+    if (timing) {
         measure_times(states, y);
     } else {
         fmi2Component c = start(sine, stats);

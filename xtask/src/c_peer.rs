@@ -373,7 +373,16 @@ struct Drivers<'a> {
     references: &'a References,
 }
 
-impl Drivers<'_> {
+impl<'a> Drivers<'a> {
+    /// The same drivers on another build of the FMU's binary.
+    fn with_binary(&self, binary: &'a Path) -> Drivers<'a> {
+        Drivers {
+            binary,
+            guid: self.guid.clone(),
+            ..*self
+        }
+    }
+
     fn c_command(&self, maneuver: &str, steps: usize) -> Command {
         let mut command = Command::new(self.c);
         command.arg(maneuver).arg(steps.to_string());
@@ -511,28 +520,7 @@ fn count_instructions(
     println!("\n==> instructions per step (valgrind --tool=callgrind)");
     let out_dir = output_dir(workspace);
     let count = |name: &str, collect: &str, program: Command| -> Result<f64, String> {
-        let profile = out_dir.join(format!("callgrind.{name}.out"));
-        let mut command = Command::new(&valgrind);
-        command
-            .arg("--tool=callgrind")
-            .arg(format!("--toggle-collect={collect}"))
-            .arg(format!("--callgrind-out-file={}", profile.display()))
-            .arg(program.get_program())
-            .args(program.get_args());
-        println!("$ {}", process::command_line(&command));
-        let output = process::capture(&mut command)?;
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        if !output.status.success() {
-            return Err(format!(
-                "`{}` {}:\n{stderr}",
-                process::command_line(&command),
-                process::describe_status(output.status)
-            ));
-        }
-        let total = callgrind_collected(&stderr)
-            .ok_or_else(|| format!("callgrind printed no `Collected :` line:\n{stderr}"))?;
-        annotate(&profile, &out_dir.join(format!("callgrind.{name}.txt")));
-        Ok(total as f64)
+        count_with(&valgrind, &out_dir, name, collect, program)
     };
     let c_cruise = count(
         "c-cruise",
@@ -557,12 +545,26 @@ fn count_instructions(
         "drive_sine",
         drivers.fmu_command("sine", SINE_STEPS, false),
     )? / SINE_STEPS as f64;
+    // the packaged binary is stripped: the functions' names come from a build with symbols
+    match symbolised_binary(workspace) {
+        Ok(symbols) => {
+            let named = drivers.with_binary(&symbols);
+            for (name, collect, mode) in [
+                ("fmu-sine-symbols", "drive_sine", "sine"),
+                ("fmu-cruise-symbols", "drive_cruise", "cruise"),
+            ] {
+                count(name, collect, named.fmu_command(mode, SINE_STEPS, false))?;
+            }
+        }
+        Err(error) => eprintln!("warning: no profile with the FMU's function names: {error}"),
+    }
     commands.push(
         "valgrind --tool=callgrind --toggle-collect=run_maneuver target/perf-limit/bench maneuver; \
          valgrind --tool=callgrind --toggle-collect=drive_cruise target/perf-limit/c_drive cruise 60000; \
          valgrind --tool=callgrind --toggle-collect=drive_sine|drive_cruise|drive_cruise_set \
          target/perf-limit/fmu_drive … sine|cruise|cruise-set 60000 …; the profiles: \
-         target/perf-limit/callgrind.*.out, annotated in callgrind.*.txt"
+         target/perf-limit/callgrind.*.out, annotated in callgrind.*.txt (the FMU's functions by \
+         name in callgrind.fmu-*-symbols.txt, from the same build with its symbols)"
             .to_string(),
     );
     Ok(vec![
@@ -582,6 +584,70 @@ fn count_instructions(
             fmu: fmu_sine,
         },
     ])
+}
+
+/// Runs `program` under callgrind, counting only in `collect`; its profile
+/// goes to `out_dir/callgrind.<name>.out`, annotated into `.txt` beside it.
+fn count_with(
+    valgrind: &Path,
+    out_dir: &Path,
+    name: &str,
+    collect: &str,
+    program: Command,
+) -> Result<f64, String> {
+    let profile = out_dir.join(format!("callgrind.{name}.out"));
+    let mut command = Command::new(valgrind);
+    command
+        .arg("--tool=callgrind")
+        .arg(format!("--toggle-collect={collect}"))
+        .arg(format!("--callgrind-out-file={}", profile.display()))
+        .arg(program.get_program())
+        .args(program.get_args());
+    println!("$ {}", process::command_line(&command));
+    let output = process::capture(&mut command)?;
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    if !output.status.success() {
+        return Err(format!(
+            "`{}` {}:\n{stderr}",
+            process::command_line(&command),
+            process::describe_status(output.status)
+        ));
+    }
+    let total = callgrind_collected(&stderr)
+        .ok_or_else(|| format!("callgrind printed no `Collected :` line:\n{stderr}"))?;
+    annotate(&profile, &out_dir.join(format!("callgrind.{name}.txt")));
+    Ok(total as f64)
+}
+
+/// The FMU's binary built as the packaged one but with its symbol table (the
+/// packaged one is stripped), into `target/perf-limit/symbols/`, so that
+/// callgrind_annotate can name its functions (inlined code counts to the
+/// function it is inlined into). The symbols do not change the generated
+/// code; the counts of the packaged binary are the ones reported.
+fn symbolised_binary(workspace: &Workspace) -> Result<PathBuf, String> {
+    let target_dir = output_dir(workspace).join("symbols");
+    let mut cargo = workspace.cargo();
+    cargo
+        .args([
+            "rustc",
+            "--release",
+            "--package",
+            crate::workspace::FMU_PACKAGE,
+            "--lib",
+        ])
+        .args(["--crate-type", "cdylib", "--target-dir"])
+        .arg(&target_dir)
+        .env("CARGO_PROFILE_RELEASE_STRIP", "none");
+    process::run(&mut cargo)?;
+    let library = target_dir.join("release").join(format!(
+        "lib{}.so",
+        crate::workspace::FMU_PACKAGE.replace('-', "_")
+    ));
+    if library.is_file() {
+        Ok(library)
+    } else {
+        Err(format!("{} was not built", library.display()))
+    }
 }
 
 /// The total of callgrind's summary line `==PID== Collected : N`.
