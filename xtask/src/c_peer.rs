@@ -20,7 +20,7 @@ use crate::workspace::Workspace;
 /// The C reference's folder, relative to the workspace root.
 pub const PERF_LIMIT: &str = "../shared/perf-limit";
 
-/// The C sources every program built against the reference is linked with.
+/// The C reference's model and integrator, linked into every program built against it.
 const MODEL_SOURCE: &str = "single_track.c";
 
 /// The variable that names the C reference's folder instead, for a clone
@@ -205,11 +205,12 @@ pub fn compare(
     archive: &Path,
     rounds: usize,
 ) -> Result<Option<Comparison>, String> {
-    println!("\n==> against the same algorithm in C ({PERF_LIMIT})");
+    println!("\n==> against the same algorithm in C");
     let Some(folder) = perf_limit_dir(workspace) else {
         println!("{}", unavailable(workspace).unwrap_or_default());
         return Ok(None);
     };
+    println!("the C code of {}", folder.display());
     let Some(bench) = compile(workspace, "bench", &[folder.join("bench.c")])? else {
         return Ok(None);
     };
@@ -316,6 +317,9 @@ pub fn compare(
     ));
 
     let instructions = count_instructions(workspace, &bench, &drivers, &mut commands);
+    if let Err(reason) = &instructions {
+        println!("{reason}");
+    }
     let comparison = Comparison {
         rounds,
         outputs: references.outputs.len(),
@@ -513,9 +517,9 @@ fn count_instructions(
     commands: &mut Vec<String>,
 ) -> Result<Vec<Instructions>, String> {
     let Some(valgrind) = system_packages::find_valgrind() else {
-        let reason = "not counted: valgrind not found on PATH (`cargo xtask memcheck` installs it)";
-        println!("{reason}");
-        return Err(reason.to_string());
+        return Err(
+            "not counted: valgrind not found on PATH (`cargo xtask memcheck` installs it)".into(),
+        );
     };
     println!("\n==> instructions per step (valgrind --tool=callgrind)");
     let out_dir = output_dir(workspace);
