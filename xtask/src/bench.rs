@@ -150,6 +150,9 @@ pub fn parse_options(options: &[&str]) -> Result<Options, String> {
     let mut rest = options;
     loop {
         rest = match rest {
+            [] if parsed.only_batch && parsed.only_c => {
+                return Err("--only takes one part: `batch` or `c`, not both".into());
+            }
             [] => return Ok(parsed),
             ["--runs", n, tail @ ..] => {
                 parsed.runs = n
@@ -263,18 +266,18 @@ pub fn run(workspace: &Workspace, options: Options) -> Result<(), String> {
         peers,
         scaling,
         figure_written: figure,
+        // without the C code, the previous comparison stays
+        c_section: match &c_comparison {
+            Some(comparison) => Some(comparison.markdown(&machine())),
+            None => fs::read_to_string(&path).ok().and_then(|old| {
+                batch_bench::find_section(&old, c_peer::SECTION).map(str::to_string)
+            }),
+        },
     };
     let mut text = report.markdown(&machine());
     println!("\n{text}");
-    // without the C code, the previous comparison stays
-    let c_section = match &c_comparison {
-        Some(comparison) => Some(comparison.markdown(&machine())),
-        None => fs::read_to_string(&path)
-            .ok()
-            .and_then(|old| batch_bench::find_section(&old, c_peer::SECTION).map(str::to_string)),
-    };
-    if let Some(section) = c_section {
-        text = batch_bench::replace_section(&text, c_peer::SECTION, &section);
+    if let Some(section) = &report.c_section {
+        text = batch_bench::replace_section(&text, c_peer::SECTION, section);
     }
     // the previous batch section stays until the batch part replaces it
     if let Some(batch) = fs::read_to_string(&path)
@@ -596,6 +599,8 @@ struct Report {
     /// (sweep, communication step, tolerance, seconds per simulated second).
     scaling: Vec<(&'static str, f64, f64, f64)>,
     figure_written: bool,
+    /// The section "Against the same algorithm in C", if there is one.
+    c_section: Option<String>,
 }
 
 /// A duration [s] in the unit that reads best.
@@ -721,11 +726,13 @@ impl Report {
             let holds = if measured <= limit { "yes" } else { "no" };
             let _ = writeln!(md, "| {target} | {} | {holds} |", duration(measured));
         }
-        let _ = writeln!(
-            md,
-            "\nThe FMU against the same model and integrator in plain C, per step, cruising and \
-             on the 60 s sine steer: [Against the same algorithm in C](#against-the-same-algorithm-in-c)."
-        );
+        if self.c_section.is_some() {
+            let _ = writeln!(
+                md,
+                "\nThe FMU against the same model and integrator in plain C, per step, cruising \
+                 and on the 60 s sine steer: [Against the same algorithm in C](#against-the-same-algorithm-in-c)."
+            );
+        }
 
         let _ = writeln!(md, "\n## Scaling\n");
         if self.figure_written {
@@ -798,6 +805,11 @@ mod tests {
                 .contains("`batch` (the batch runner's part) or `c`")
         );
         assert!(parse_options(&["--runs", "0"]).is_err());
+        assert!(
+            parse_options(&["--only", "c", "--only", "batch"])
+                .unwrap_err()
+                .contains("not both")
+        );
     }
 
     #[test]
