@@ -133,6 +133,9 @@ const SINE_STEPS: usize = 60_000;
 /// The cruise under callgrind: as long as the sine steer.
 const COUNTED_CRUISE_STEPS: usize = 60_000;
 
+/// The functions listed per side in the section.
+const TOP_FUNCTIONS: usize = 12;
+
 /// The six states, in the C reference's order.
 const STATES: [&str; 6] = ["x", "y", "v", "beta", "psi", "w_z"];
 
@@ -156,6 +159,10 @@ pub struct Comparison {
     pub instructions: Result<Vec<Instructions>, String>,
     /// The command lines run, relative to the workspace root.
     pub commands: Vec<String>,
+    /// The costliest functions per communication step of the sine steer (by
+    /// their own instructions, callgrind_annotate's exclusive cost), for the
+    /// FMU and for the C code, where the profiles could be annotated.
+    pub top_functions: Vec<(&'static str, Vec<(String, f64)>)>,
 }
 
 /// One maneuver's wall time per communication step [s], the median over the
@@ -320,6 +327,18 @@ pub fn compare(
     if let Err(reason) = &instructions {
         println!("{reason}");
     }
+    let out_dir = output_dir(workspace);
+    let top_functions = [("the FMU", "fmu-sine-symbols"), ("the C code", "c-sine")]
+        .into_iter()
+        .filter_map(|(side, name)| {
+            let text = fs::read_to_string(out_dir.join(format!("callgrind.{name}.txt"))).ok()?;
+            let top = costliest_functions(&text, TOP_FUNCTIONS)
+                .into_iter()
+                .map(|(function, total)| (function, total as f64 / SINE_STEPS as f64))
+                .collect();
+            Some((side, top))
+        })
+        .collect();
     let comparison = Comparison {
         rounds,
         outputs: references.outputs.len(),
@@ -327,6 +346,7 @@ pub fn compare(
         agreement,
         instructions,
         commands,
+        top_functions,
     };
     println!("\n{}", comparison.table());
     Ok(Some(comparison))
@@ -684,6 +704,45 @@ fn annotate(profile: &Path, text: &Path) {
     }
 }
 
+/// The `count` functions of callgrind_annotate's first (exclusive) table in
+/// `text` with the most instructions, each function's lines summed (with
+/// line tables a function is listed once per source file it has code from),
+/// the costliest first.
+pub fn costliest_functions(text: &str, count: usize) -> Vec<(String, u64)> {
+    let mut totals: Vec<(String, u64)> = Vec::new();
+    let table = text
+        .split_once("file:function")
+        .map_or("", |(_, rest)| rest)
+        .lines()
+        .skip_while(|line| line.starts_with('-') || line.trim().is_empty())
+        .take_while(|line| !line.trim().is_empty() && !line.starts_with('-'));
+    for line in table {
+        let Some((number, rest)) = line.trim_start().split_once(' ') else {
+            continue;
+        };
+        let Ok(instructions) = number.replace(',', "").parse::<u64>() else {
+            continue;
+        };
+        let Some((_, location)) = rest.split_once("%)") else {
+            continue;
+        };
+        let location = location.trim();
+        let location = location
+            .rsplit_once(" [")
+            .map_or(location, |(name, _object)| name);
+        let function = location
+            .split_once(':')
+            .map_or(location, |(_file, function)| function);
+        match totals.iter_mut().find(|(name, _)| name == function) {
+            Some((_, total)) => *total += instructions,
+            None => totals.push((function.to_string(), instructions)),
+        }
+    }
+    totals.sort_by_key(|&(_, total)| std::cmp::Reverse(total));
+    totals.truncate(count);
+    totals
+}
+
 /// A time per step in the unit that reads best.
 fn per_step(seconds: f64) -> String {
     if seconds >= 1e-6 {
@@ -798,9 +857,19 @@ impl Comparison {
                         row.fmu / c
                     );
                 }
+                for (side, top) in &self.top_functions {
+                    let _ = writeln!(
+                        md,
+                        "\nThe costliest functions of {side} on the sine steer, by their own \
+                         instructions per step:\n\n| function | instructions per step |\n|---|---:|"
+                    );
+                    for (function, per_step) in top {
+                        let _ = writeln!(md, "| `{function}` | {per_step:.0} |");
+                    }
+                }
                 let _ = writeln!(
                     md,
-                    "\nThe functions by their own and by their inclusive cost: \
+                    "\nAll functions by their own and by their inclusive cost: \
                      `callgrind_annotate` of each profile, in `target/perf-limit/callgrind.*.txt`.\n"
                 );
             }
@@ -952,6 +1021,7 @@ mod tests {
             }],
             instructions,
             commands: vec!["target/perf-limit/bench".into()],
+            top_functions: vec![("the C code", vec![("st_rhs".into(), 1813.0)])],
         }
     }
 
@@ -981,6 +1051,7 @@ mod tests {
             "{md}"
         );
         assert!(md.contains("all 17 Real outputs"));
+        assert!(md.contains("| `st_rhs` | 1813 |"), "{md}");
     }
 
     #[test]
@@ -988,5 +1059,41 @@ mod tests {
         let md = comparison(Err("not counted: valgrind not found".into())).markdown("m");
         assert!(md.contains("not counted: valgrind not found."));
         assert!(md.contains("| cruising | 1.000 µs | 1.400 µs | 1.50 |"));
+    }
+
+    #[test]
+    fn the_costliest_functions_are_summed_over_their_source_files() {
+        let annotated = "\
+--------------------------------------------------------------------------------
+Ir                   
+--------------------------------------------------------------------------------
+506,913,070 (100.0%)  PROGRAM TOTALS
+
+--------------------------------------------------------------------------------
+Ir                    file:function
+--------------------------------------------------------------------------------
+112,965,014 (22.30%)  ./math/../sysdeps/ieee754/dbl-64/s_atan.c:__atan_fma [/usr/lib/x86_64-linux-gnu/libm.so.6]
+108,781,825 (21.47%)  /work/perf-limit/single_track.c:st_rhs [/t/perf-limit/bench]
+ 25,200,420 ( 4.97%)  ./math/../sysdeps/x86/fpu/fenv_private.h:__atan_fma
+ 14,400,084 ( 2.56%)  /rustc/abc/library/core/src/ops/arith.rs:singletrack::solver::DormandPrince<_>::integrate_from
+  9,000,050 ( 1.78%)  ???:fmi2GetReal [/t/fmu/SingleTrack.so]
+
+--------------------------------------------------------------------------------
+-- Auto-annotated source: s_atan.c
+--------------------------------------------------------------------------------
+ 99,999,999 (99.00%)  not a function line
+";
+        assert_eq!(
+            costliest_functions(annotated, 3),
+            vec![
+                ("__atan_fma".to_string(), 112_965_014 + 25_200_420),
+                ("st_rhs".to_string(), 108_781_825),
+                (
+                    "singletrack::solver::DormandPrince<_>::integrate_from".to_string(),
+                    14_400_084
+                ),
+            ]
+        );
+        assert_eq!(costliest_functions("no table", 3), vec![]);
     }
 }
