@@ -150,9 +150,6 @@ pub fn parse_options(options: &[&str]) -> Result<Options, String> {
     let mut rest = options;
     loop {
         rest = match rest {
-            [] if parsed.only_batch && parsed.only_c => {
-                return Err("--only takes one part: `batch` or `c`, not both".into());
-            }
             [] => return Ok(parsed),
             ["--runs", n, tail @ ..] => {
                 parsed.runs = n
@@ -805,11 +802,6 @@ mod tests {
                 .contains("`batch` (the batch runner's part) or `c`")
         );
         assert!(parse_options(&["--runs", "0"]).is_err());
-        assert!(
-            parse_options(&["--only", "c", "--only", "batch"])
-                .unwrap_err()
-                .contains("not both")
-        );
     }
 
     #[test]

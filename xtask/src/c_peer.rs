@@ -688,7 +688,10 @@ fn annotate(profile: &Path, text: &Path) {
     let mut report = String::new();
     for inclusive in ["no", "yes"] {
         let mut command = Command::new("callgrind_annotate");
-        command.arg(format!("--inclusive={inclusive}")).arg(profile);
+        command
+            .arg(format!("--inclusive={inclusive}"))
+            .arg("--threshold=100")
+            .arg(profile);
         match capture_ok(&mut command) {
             Ok(out) => {
                 let _ = writeln!(report, "### --inclusive={inclusive}\n\n{out}");
