@@ -152,6 +152,9 @@ pub struct Comparison {
     pub outputs: usize,
     /// Per maneuver, the wall times per communication step.
     pub wall: Vec<WallTime>,
+    /// The 1-minute load average before the rounds and after them, where
+    /// `/proc/loadavg` tells (the wall times depend on it).
+    pub load_average: Option<(f64, f64)>,
     /// Per maneuver, how the end states and the step counts compare.
     pub agreement: Vec<Agreement>,
     /// Instructions per communication step under callgrind, or why they were
@@ -261,6 +264,7 @@ pub fn compare(
         references: &references,
     };
     println!("{rounds} rounds: the C bench, then the FMU on the same maneuvers");
+    let load_before = load_average();
     let (mut c_cruise, mut c_sine, mut fmu_cruise, mut fmu_sine) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut c_sine_state, mut fmu_sine_state) = (Vec::new(), Vec::new());
@@ -282,6 +286,7 @@ pub fn compare(
             per_step(fmu_sine[round])
         );
     }
+    let load_average = load_before.zip(self::load_average());
     let wall = vec![
         WallTime::of("cruising", c_cruise, fmu_cruise),
         WallTime::of("60 s sine steer", c_sine, fmu_sine),
@@ -343,6 +348,7 @@ pub fn compare(
         rounds,
         outputs: references.outputs.len(),
         wall,
+        load_average,
         agreement,
         instructions,
         commands,
@@ -350,6 +356,16 @@ pub fn compare(
     };
     println!("\n{}", comparison.table());
     Ok(Some(comparison))
+}
+
+/// The 1-minute load average, the first field of `/proc/loadavg`.
+fn load_average() -> Option<f64> {
+    fs::read_to_string("/proc/loadavg")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
 }
 
 /// The value references the drivers use, from the model description.
@@ -837,6 +853,14 @@ impl Comparison {
         let wall_table = self.table();
         let wall_only = wall_table.split("\n\n").next().unwrap_or_default();
         let _ = writeln!(md, "{}\n", wall_only.trim_end());
+        if let Some((before, after)) = self.load_average {
+            let _ = writeln!(
+                md,
+                "The 1-minute load average before the rounds: {before:.2}, after them: \
+                 {after:.2}, on {} cores.\n",
+                std::thread::available_parallelism().map_or(0, |n| n.get())
+            );
+        }
 
         let _ = writeln!(md, "### Instructions per step\n");
         match &self.instructions {
@@ -1016,6 +1040,7 @@ mod tests {
                 ),
                 WallTime::of("60 s sine steer", vec![2.0e-6; 3], vec![1.0e-6; 3]),
             ],
+            load_average: Some((0.5, 1.25)),
             agreement: vec![Agreement {
                 maneuver: "cruising",
                 largest_relative_difference: 2.5e-14,
@@ -1055,6 +1080,10 @@ mod tests {
         );
         assert!(md.contains("all 17 Real outputs"));
         assert!(md.contains("| `st_rhs` | 1813 |"), "{md}");
+        assert!(
+            md.contains("before the rounds: 0.50, after them: 1.25"),
+            "{md}"
+        );
     }
 
     #[test]
