@@ -133,6 +133,11 @@ const SINE_STEPS: usize = 60_000;
 /// The cruise under callgrind: as long as the sine steer.
 const COUNTED_CRUISE_STEPS: usize = 60_000;
 
+/// How far apart (relative, per state) the FMU's and the C code's end states
+/// may be before the bench warns: a hundred times the tolerance, for two
+/// implementations of one algorithm whose absolute tolerances differ.
+const AGREEMENT: f64 = 1e-4;
+
 /// The functions listed per side in the section.
 const TOP_FUNCTIONS: usize = 12;
 
@@ -315,9 +320,17 @@ pub fn compare(
                 }
             }
         }
+        let difference = largest_relative_difference(f_state, c_state);
+        if difference.is_nan() || difference > AGREEMENT {
+            println!(
+                "warning: on the {maneuver} the FMU ends at {f_state:?}, the C code at {c_state:?}: \
+                 {difference:.1e} apart, more than the {AGREEMENT:e} that the same algorithm at \
+                 tolerance {TOLERANCE:e} should keep; the two do not do the same work"
+            );
+        }
         agreement.push(Agreement {
             maneuver,
-            largest_relative_difference: largest_relative_difference(f_state, c_state),
+            largest_relative_difference: difference,
             c_steps: (c.count("accepted")?, c.count("rhs")?),
             fmu_steps: (f.count("accepted")?, f.count("evaluations")?),
         });
