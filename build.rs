@@ -73,6 +73,9 @@ struct ModelStruct {
     /// an unused one warns.
     map: bool,
     zip: bool,
+    /// Whether it has `equals` and `same_bits`, the comparisons of every
+    /// field without a branch per field (the stored evaluation's key).
+    compare: bool,
     /// Its doc comment, one line per element.
     doc: &'static [&'static str],
 }
@@ -85,6 +88,7 @@ const MODEL_STRUCTS: &[ModelStruct] = &[
         integers: true,
         map: false,
         zip: false,
+        compare: false,
         doc: &[
             "The vehicle's parameters, named like `docs/model.md`'s table, in the order of the model description.",
             "",
@@ -98,6 +102,7 @@ const MODEL_STRUCTS: &[ModelStruct] = &[
         integers: true,
         map: false,
         zip: true,
+        compare: true,
         doc: &[
             "The driver's and the environment's inputs, held constant over a step.",
             "",
@@ -111,6 +116,7 @@ const MODEL_STRUCTS: &[ModelStruct] = &[
         integers: false,
         map: true,
         zip: true,
+        compare: true,
         doc: &[
             "The state of equations of motion I: the continuous states of the model description.",
             "",
@@ -124,6 +130,7 @@ const MODEL_STRUCTS: &[ModelStruct] = &[
         integers: false,
         map: true,
         zip: false,
+        compare: false,
         doc: &["The model's computed outputs, consistent with one state and one set of inputs."],
     },
 ];
@@ -647,6 +654,9 @@ fn generate_structs(md: &ModelDescription) -> String {
         if model_struct.map || model_struct.zip {
             generate_field_methods(w, model_struct, &fields);
         }
+        if model_struct.compare {
+            generate_comparisons(w, model_struct, &fields);
+        }
     }
     generate_state_vector(w, &states);
     out
@@ -740,6 +750,47 @@ fn generate_field_methods(w: &mut String, model_struct: &ModelStruct, fields: &[
         writeln!(w, "        }}\n    }}").unwrap();
     }
     writeln!(w, "}}\n").unwrap();
+}
+
+/// `equals`, `==` of every field, and `same_bits`, the same bits in every
+/// field, for the `f64` form of the struct: each one comparison per field
+/// joined by `&`, with no branch per field, for the stored evaluation of the
+/// simulation, which compares the state and the inputs twice per step.
+fn generate_comparisons(w: &mut String, model_struct: &ModelStruct, fields: &[&ScalarVariable]) {
+    let join = |compare: &dyn Fn(&ScalarVariable) -> String| {
+        fields
+            .iter()
+            .map(|v| format!("({})", compare(v)))
+            .collect::<Vec<_>>()
+            .join("\n            & ")
+    };
+    let equals = join(&|v| format!("self.{0} == other.{0}", v.name));
+    let same_bits = join(&|v| match v.kind.as_str() {
+        "Real" => format!("self.{0}.to_bits() == other.{0}.to_bits()", v.name),
+        _ => format!("self.{0} == other.{0}", v.name),
+    });
+    let name = model_struct.name;
+    writeln!(w, "impl {name} {{").unwrap();
+    writeln!(
+        w,
+        "    /// Whether every field is `==` that of `other`: `self == other`, without a branch per field."
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "    #[inline]\n    pub fn equals(&self, other: &Self) -> bool {{\n        {equals}\n    }}\n"
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "    /// Whether every field has the same bits as that of `other`: unlike `==`, -0.0 and 0.0 differ and a NaN equals itself."
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "    #[inline]\n    pub fn same_bits(&self, other: &Self) -> bool {{\n        {same_bits}\n    }}\n}}\n"
+    )
+    .unwrap();
 }
 
 /// `State::to_vector` and `State::from_vector`, in the order of the states'
@@ -845,6 +896,27 @@ fn generate_accessors(w: &mut String, variables: &[&ScalarVariable]) {
             v.name
         )
         .unwrap();
+    }
+    writeln!(w, "            _ => None,\n        }}\n    }}\n").unwrap();
+
+    writeln!(
+        w,
+        "    /// The value of a Real variable that is stored or computed in `evaluation`, the model evaluated at these variables: what `fmi2GetReal` reads, one `match` for every kind of variable. `None` for an event indicator, which the simulation computes apart, and for a value reference of no Real variable."
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "    #[inline]\n    pub fn real_or_computed(&self, evaluation: &crate::model::Evaluation, vr: u32) -> Option<f64> {{\n        match vr {{"
+    )
+    .unwrap();
+    for v in variables.iter().filter(|v| v.kind == "Real") {
+        let place = match home(v) {
+            "outputs" => format!("evaluation.outputs.{}", v.name),
+            "derivatives" => format!("evaluation.derivatives.{}", state_of_derivative(&v.name)),
+            "event_indicators" => continue,
+            home => format!("self.{home}.{}", v.name),
+        };
+        writeln!(w, "            {} => Some({place}),", v.value_reference).unwrap();
     }
     writeln!(w, "            _ => None,\n        }}\n    }}\n").unwrap();
 

@@ -52,16 +52,33 @@ impl OdeSystem<STATES> for Vehicle<'_> {
     }
 }
 
-/// The model evaluated at a simulation's variables in one mode: what the
-/// last stage of [`Simulation::advance_to`]'s last step computed. It serves
-/// while the variables stay as they were: as the outputs and derivatives
-/// `fmi2GetReal` reads, and as the first stage of the next step (first same
-/// as last across communication steps).
+/// The model evaluated at a simulation's state and inputs in one mode: what
+/// the last stage of [`Simulation::advance_to`]'s last step computed, with
+/// the inputs' share of it. It serves while the state and inputs stay as
+/// they were: as the outputs and derivatives `fmi2GetReal` reads, as the
+/// first stage of the next step (first same as last across communication
+/// steps), and its held inputs for every stage of that step.
+///
+/// The parameters are not part of what it is compared with: they are fixed
+/// from the end of initialization on, before any step stores an
+/// evaluation, and the instance drops the stored evaluation when one is set
+/// (see [`Simulation::forget_last_stage`]). The comparison is that of `f64`:
+/// NaN never matches, so a NaN state is always evaluated afresh.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EvaluationAt {
-    variables: Variables,
+    state: State,
+    /// The inputs, `held.inputs`, and what they fix for every stage.
+    held: HeldInputs,
     mode: (Motion, Option<Heading>),
     evaluation: Evaluation,
+}
+
+impl EvaluationAt {
+    /// Whether it was made at `state` and `inputs` in `mode`.
+    #[inline]
+    fn is_at(&self, state: &State, inputs: &Inputs, mode: (Motion, Option<Heading>)) -> bool {
+        (self.mode == mode) & self.state.equals(state) & self.held.inputs.equals(inputs)
+    }
 }
 
 /// A change of mode inside a step, as [`Simulation::advance_to`] reports it.
@@ -121,18 +138,38 @@ impl Simulation {
     #[inline(always)]
     pub fn evaluation(&self) -> Evaluation {
         let mode = self.mode();
-        self.stored_evaluation(mode).unwrap_or_else(|| {
-            let v = &self.variables;
-            let held = HeldInputs::new(&v.parameters, &v.inputs).with_heading(mode.1);
-            model::evaluate(&v.parameters, &v.state, &held, mode.0)
-        })
+        match self.stored_evaluation_in(mode) {
+            Some(stored) => *stored,
+            None => {
+                let v = &self.variables;
+                let held = HeldInputs::new(&v.parameters, &v.inputs).with_heading(mode.1);
+                model::evaluate(&v.parameters, &v.state, &held, mode.0)
+            }
+        }
     }
 
-    /// The last stage's evaluation, if it was made at the current variables in `mode`.
-    fn stored_evaluation(&self, mode: (Motion, Option<Heading>)) -> Option<Evaluation> {
+    /// The last stage's evaluation, if it was made at the current state and
+    /// inputs in the current mode: the model at the current variables.
+    #[inline]
+    pub fn stored_evaluation(&self) -> Option<&Evaluation> {
+        self.stored_evaluation_in(self.mode())
+    }
+
+    /// The last stage's evaluation, if it was made at the current state and inputs in `mode`.
+    #[inline]
+    fn stored_evaluation_in(&self, mode: (Motion, Option<Heading>)) -> Option<&Evaluation> {
+        let v = &self.variables;
         self.last_stage
-            .filter(|stored| stored.mode == mode && stored.variables == self.variables)
-            .map(|stored| stored.evaluation)
+            .as_ref()
+            .filter(|stored| stored.is_at(&v.state, &v.inputs, mode))
+            .map(|stored| &stored.evaluation)
+    }
+
+    /// Drops the last stage's evaluation: to be called when a parameter
+    /// changes, since the stored evaluation is compared with the state and
+    /// inputs only.
+    pub fn forget_last_stage(&mut self) {
+        self.last_stage = None;
     }
 
     /// The discrete states of Model Exchange: the mode and the heading.
@@ -223,7 +260,12 @@ impl Simulation {
             relative: relative_tolerance,
             absolute: STATE_NOMINALS * relative_tolerance,
         };
-        let held = HeldInputs::new(parameters, inputs);
+        // What the inputs fix: the last step's, if they are the same to the
+        // bit (a steering angle of -0.0 has a sine of -0.0).
+        let held = match &self.last_stage {
+            Some(stored) if stored.held.inputs.same_bits(inputs) => stored.held,
+            _ => HeldInputs::new(parameters, inputs),
+        };
         let mut integrator = self.integrator;
         let (mut time, mut state) = (self.time, self.variables.state);
         let mut statistics = Statistics::default();
@@ -234,7 +276,7 @@ impl Simulation {
         }
         // Only the first integration of a call can start where the last call
         // ended; after an event, the state or the mode is new.
-        let mut first = self.stored_evaluation((motion, None));
+        let mut first = self.stored_evaluation_in((motion, None)).copied();
         let last = loop {
             let vehicle = Vehicle {
                 parameters,
@@ -278,7 +320,8 @@ impl Simulation {
         self.last_stage = last
             .filter(|_| self.mode() == mode)
             .map(|evaluation| EvaluationAt {
-                variables: self.variables,
+                state: self.variables.state,
+                held,
                 mode,
                 evaluation,
             });
@@ -392,7 +435,7 @@ mod tests {
                 let held = HeldInputs::new(&v.parameters, &v.inputs);
                 let motion = Motion::of(&v.parameters, &v.state, &v.inputs);
                 let afresh = model::evaluate(&v.parameters, &v.state, &held, motion);
-                if let Some(stored) = simulation.stored_evaluation(simulation.mode()) {
+                if let Some(stored) = simulation.stored_evaluation() {
                     remembered += 1;
                     // Debug tells -0.0 from 0.0, which == does not.
                     let (stored, afresh) = (format!("{stored:?}"), format!("{afresh:?}"));

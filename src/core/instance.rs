@@ -14,8 +14,8 @@ use fmu_boundary::variable::{self, Stored};
 
 use crate::core::{Function, InterfaceKind, Log, Outcome, Phase, Refusal, Success};
 use crate::interface::{
-    Causality, DEFAULT_EXPERIMENT, EVENT_INDICATOR_VARIABLES, GUID, Kind, Role, STATE_DERIVATIVES,
-    VARIABLES, ValueReference, Variability, Variable,
+    Causality, DEFAULT_EXPERIMENT, EVENT_INDICATOR_VARIABLES, GUID, Kind, Role, VARIABLES,
+    ValueReference, Variability, Variable,
 };
 use crate::model::{Evaluation, Motion};
 use crate::simulation::Simulation;
@@ -229,6 +229,44 @@ impl<L: Log> Instance<L> {
     /// Reads Reals: stored variables as they are, outputs and state
     /// derivatives computed from them.
     pub fn get_real(&self, vrs: &[ValueReference], values: &mut [f64]) -> Outcome {
+        // After a step the model at the current variables is at hand, and
+        // every value is read in one pass; anything else (an event
+        // indicator, a value reference of no Real, a value that is not
+        // finite, no stored evaluation) takes the general way, which gives
+        // the same values or the refusal.
+        if let Some(evaluation) = self.current.simulation.stored_evaluation()
+            && self.read_reals(evaluation, vrs, values)
+        {
+            return OK;
+        }
+        self.get_real_evaluating(vrs, values)
+    }
+
+    /// Reads every value of `vrs` from the variables and `evaluation`, the
+    /// model at them, if each is a finite value of a Real variable there;
+    /// whether it did. It stops at the first that is not, leaving the
+    /// values after it as they were.
+    #[inline]
+    fn read_reals(
+        &self,
+        evaluation: &Evaluation,
+        vrs: &[ValueReference],
+        values: &mut [f64],
+    ) -> bool {
+        let variables = &self.current.simulation.variables;
+        for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
+            match variables.real_or_computed(evaluation, vr) {
+                Some(found) if found.is_finite() => *value = found,
+                _ => return false,
+            }
+        }
+        true
+    }
+
+    /// [`Instance::get_real`] in general: every value reference checked
+    /// before any value is read, the model evaluated once if a computed
+    /// value is asked for, the refusal of a value that is not finite.
+    fn get_real_evaluating(&self, vrs: &[ValueReference], values: &mut [f64]) -> Outcome {
         // The quick check of every call; the one that explains a refusal only
         // when it fails.
         let all_real = vrs
@@ -243,18 +281,13 @@ impl<L: Log> Instance<L> {
             // The model is evaluated once per call, and only if a computed value is asked for.
             let found = match simulation.variables.real(vr) {
                 Some(stored) => Some(stored),
-                None if EVENT_INDICATOR_VARIABLES.contains(&vr) => EVENT_INDICATOR_VARIABLES
-                    .iter()
-                    .position(|&indicator| indicator == vr)
-                    .map(|i| simulation.event_indicators()[i]),
-                None => {
-                    let e = evaluation.get_or_insert_with(|| simulation.evaluation());
-                    if STATE_DERIVATIVES.contains(&vr) {
-                        e.derivatives.derivative(vr)
-                    } else {
-                        e.outputs.real(vr)
+                None => match EVENT_INDICATOR_VARIABLES.iter().position(|&i| i == vr) {
+                    Some(i) => Some(simulation.event_indicators()[i]),
+                    None => {
+                        let e = evaluation.get_or_insert_with(|| simulation.evaluation());
+                        simulation.variables.real_or_computed(e, vr)
                     }
-                }
+                },
             };
             *value = found.ok_or_else(|| format!("value reference {vr} has no value"))?;
             if !value.is_finite() {
@@ -272,9 +305,12 @@ impl<L: Log> Instance<L> {
     /// Sets Reals: all values are checked before any is stored, so a refused
     /// call changes nothing.
     pub fn set_real(&mut self, vrs: &[ValueReference], values: &[f64]) -> Outcome {
-        for (&vr, &value) in vrs.iter().zip(values) {
-            let variable = self.settable(vr, Kind::Real)?;
-            self.admit_real(variable, value)?;
+        // One value is checked and stored in one pass; more are all checked first.
+        if vrs.len() > 1 {
+            for (&vr, &value) in vrs.iter().zip(values) {
+                let variable = self.settable(vr, Kind::Real)?;
+                self.admit_real(variable, value)?;
+            }
         }
         let mut status = Success::Ok;
         for (&vr, &value) in vrs.iter().zip(values) {
@@ -287,8 +323,12 @@ impl<L: Log> Instance<L> {
                     clamped
                 }
             };
-            if let Some(slot) = self.current.simulation.variables.real_mut(vr) {
+            let simulation = &mut self.current.simulation;
+            if let Some(slot) = simulation.variables.real_mut(vr) {
                 *slot = stored;
+            }
+            if variable.role == Role::Parameter {
+                simulation.forget_last_stage();
             }
         }
         Ok(status)
@@ -323,11 +363,14 @@ impl<L: Log> Instance<L> {
                 self.warn_clamped(variable, value, stored);
                 status = Success::Warning;
             }
-            self.current
-                .simulation
+            let simulation = &mut self.current.simulation;
+            simulation
                 .variables
                 .set_integer(vr, stored)
                 .ok_or_else(|| format!("{} = {stored} cannot be stored", variable.name))?;
+            if variable.role == Role::Parameter {
+                simulation.forget_last_stage();
+            }
         }
         Ok(status)
     }
