@@ -73,8 +73,8 @@ struct ModelStruct {
     /// an unused one warns.
     map: bool,
     zip: bool,
-    /// Whether it has `equals` and `same_bits`, the comparisons of every
-    /// field without a branch per field (the stored evaluation's key).
+    /// Whether it has `equals`, the comparison of every field without a
+    /// branch per field (the stored evaluation's key).
     compare: bool,
     /// Its doc comment, one line per element.
     doc: &'static [&'static str],
@@ -564,7 +564,53 @@ pub const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {{ start_tim
 
     generate_start_values(w, &variables);
     generate_accessors(w, &variables);
+    generate_step_value_positions(w, &variables);
     out
+}
+
+/// `STEP_VALUES` and `STEP_VALUE_POSITIONS`: how many values
+/// `Variables::step_values` gives, and the position of each value
+/// reference's among them (`u8::MAX` for the others), a table up to the
+/// largest value reference among them.
+fn generate_step_value_positions(w: &mut String, variables: &[&ScalarVariable]) {
+    let step_values: Vec<&&ScalarVariable> = variables
+        .iter()
+        .filter(|v| {
+            v.kind == "Real" && matches!(home(v), "inputs" | "state" | "outputs" | "derivatives")
+        })
+        .collect();
+    assert!(
+        step_values.len() < usize::from(u8::MAX),
+        "more step values than a u8 counts"
+    );
+    let largest = step_values
+        .iter()
+        .map(|v| v.value_reference)
+        .max()
+        .unwrap_or(0);
+    let mut positions = vec![u8::MAX; largest as usize + 1];
+    for (position, v) in step_values.iter().enumerate() {
+        positions[v.value_reference as usize] = position as u8;
+    }
+    let positions: Vec<String> = positions.iter().map(u8::to_string).collect();
+    writeln!(
+        w,
+        "/// How many values `Variables::step_values` gives: the Real inputs, states, outputs and state derivatives."
+    )
+    .unwrap();
+    writeln!(w, "pub const STEP_VALUES: usize = {};\n", step_values.len()).unwrap();
+    writeln!(
+        w,
+        "/// By value reference, the position of the variable's value in `Variables::step_values`, `u8::MAX` if it has none there."
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "pub const STEP_VALUE_POSITIONS: [u8; {}] = [{}];\n",
+        positions.len(),
+        positions.join(", ")
+    )
+    .unwrap();
 }
 
 /// `enumerations.rs`: for each Enumeration type, a Rust enum of the same
@@ -752,23 +798,16 @@ fn generate_field_methods(w: &mut String, model_struct: &ModelStruct, fields: &[
     writeln!(w, "}}\n").unwrap();
 }
 
-/// `equals`, `==` of every field, and `same_bits`, the same bits in every
-/// field, for the `f64` form of the struct: each one comparison per field
-/// joined by `&`, with no branch per field, for the stored evaluation of the
-/// simulation, which compares the state and the inputs twice per step.
+/// `equals`, `==` of every field, for the `f64` form of the struct: one
+/// comparison per field joined by `&`, with no branch per field, for the
+/// stored evaluation of the simulation, which compares the state and the
+/// inputs twice per step.
 fn generate_comparisons(w: &mut String, model_struct: &ModelStruct, fields: &[&ScalarVariable]) {
-    let join = |compare: &dyn Fn(&ScalarVariable) -> String| {
-        fields
-            .iter()
-            .map(|v| format!("({})", compare(v)))
-            .collect::<Vec<_>>()
-            .join("\n            & ")
-    };
-    let equals = join(&|v| format!("self.{0} == other.{0}", v.name));
-    let same_bits = join(&|v| match v.kind.as_str() {
-        "Real" => format!("self.{0}.to_bits() == other.{0}.to_bits()", v.name),
-        _ => format!("self.{0} == other.{0}", v.name),
-    });
+    let equals = fields
+        .iter()
+        .map(|v| format!("(self.{0} == other.{0})", v.name))
+        .collect::<Vec<_>>()
+        .join("\n            & ");
     let name = model_struct.name;
     writeln!(w, "impl {name} {{").unwrap();
     writeln!(
@@ -778,17 +817,7 @@ fn generate_comparisons(w: &mut String, model_struct: &ModelStruct, fields: &[&S
     .unwrap();
     writeln!(
         w,
-        "    #[inline]\n    pub fn equals(&self, other: &Self) -> bool {{\n        {equals}\n    }}\n"
-    )
-    .unwrap();
-    writeln!(
-        w,
-        "    /// Whether every field has the same bits as that of `other`: unlike `==`, -0.0 and 0.0 differ and a NaN equals itself."
-    )
-    .unwrap();
-    writeln!(
-        w,
-        "    #[inline]\n    pub fn same_bits(&self, other: &Self) -> bool {{\n        {same_bits}\n    }}\n}}\n"
+        "    #[inline]\n    pub fn equals(&self, other: &Self) -> bool {{\n        {equals}\n    }}\n}}\n"
     )
     .unwrap();
 }
@@ -919,6 +948,34 @@ fn generate_accessors(w: &mut String, variables: &[&ScalarVariable]) {
         writeln!(w, "            {} => Some({place}),", v.value_reference).unwrap();
     }
     writeln!(w, "            _ => None,\n        }}\n    }}\n").unwrap();
+
+    // The values a master reads after every step, in one array, and the
+    // position of each in it by value reference.
+    let step_values: Vec<&&ScalarVariable> = variables
+        .iter()
+        .filter(|v| {
+            v.kind == "Real" && matches!(home(v), "inputs" | "state" | "outputs" | "derivatives")
+        })
+        .collect();
+    let places: Vec<String> = step_values
+        .iter()
+        .map(|v| match home(v) {
+            "outputs" => format!("evaluation.outputs.{}", v.name),
+            "derivatives" => format!("evaluation.derivatives.{}", state_of_derivative(&v.name)),
+            home => format!("self.{home}.{}", v.name),
+        })
+        .collect();
+    writeln!(
+        w,
+        "    /// The Real inputs, states, outputs and state derivatives, which change from step to step, stored or computed in `evaluation`, the model evaluated at these variables: the values `fmi2GetReal` reads after a step, in the order of value references; `STEP_VALUE_POSITIONS` gives the position of each."
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "    #[inline]\n    pub fn step_values(&self, evaluation: &crate::model::Evaluation) -> [f64; STEP_VALUES] {{\n        [\n            {},\n        ]\n    }}\n",
+        places.join(",\n            ")
+    )
+    .unwrap();
 
     let integers: Vec<&&ScalarVariable> =
         variables.iter().filter(|v| v.kind == "Integer").collect();

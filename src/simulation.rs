@@ -260,11 +260,10 @@ impl Simulation {
             relative: relative_tolerance,
             absolute: STATE_NOMINALS * relative_tolerance,
         };
-        // What the inputs fix: the last step's, if they are the same to the
-        // bit (a steering angle of -0.0 has a sine of -0.0).
+        // What the inputs fix: from the last step's, for what did not change.
         let held = match &self.last_stage {
-            Some(stored) if stored.held.inputs.same_bits(inputs) => stored.held,
-            _ => HeldInputs::new(parameters, inputs),
+            Some(stored) => stored.held.updated(parameters, inputs),
+            None => HeldInputs::new(parameters, inputs),
         };
         let mut integrator = self.integrator;
         let (mut time, mut state) = (self.time, self.variables.state);

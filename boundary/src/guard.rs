@@ -48,9 +48,20 @@ pub trait MachineCall: Copy {
     /// The states of `interface` in which the call is allowed, for messages.
     fn allowed_states(self, interface: InterfaceKind) -> String;
 
+    /// Whether an instance of `interface` may make the call in `phase`: the
+    /// check of every call, a few instructions once inlined for one
+    /// function; [`MachineCall::check`] says why not.
+    #[inline]
+    fn permits(self, interface: InterfaceKind, phase: Phase) -> bool {
+        self.interface().is_none_or(|own| own == interface) && self.allows(interface, phase)
+    }
+
     /// `Ok` if an instance of `interface` may make the call in `phase`, else
     /// the message that says why not.
     fn check(self, interface: InterfaceKind, phase: Phase) -> Result<(), String> {
+        if self.permits(interface, phase) {
+            return Ok(());
+        }
         if let Some(own) = self.interface()
             && own != interface
         {
@@ -59,16 +70,12 @@ pub trait MachineCall: Copy {
                 self.name()
             ));
         }
-        if self.allows(interface, phase) {
-            Ok(())
-        } else {
-            Err(format!(
-                "{} must not be called in the state {}; it is allowed in: {}",
-                self.name(),
-                Self::state_name(phase),
-                self.allowed_states(interface)
-            ))
-        }
+        Err(format!(
+            "{} must not be called in the state {}; it is allowed in: {}",
+            self.name(),
+            Self::state_name(phase),
+            self.allowed_states(interface)
+        ))
     }
 }
 
@@ -104,7 +111,9 @@ pub unsafe fn with_instance<I: Hosted, M: MachineCall>(
     // instances of type I), and the caller guarantees that nothing else uses
     // it now.
     let instance = unsafe { &mut *c.cast::<I>() };
-    if let Err(message) = call.check(instance.interface(), instance.phase()) {
+    let (interface, phase) = (instance.interface(), instance.phase());
+    if !call.permits(interface, phase) {
+        let message = call.check(interface, phase).err().unwrap_or_default();
         let exempt = catch_unwind(AssertUnwindSafe(|| changes_nothing(instance)));
         if matches!(exempt, Ok(true)) {
             return Returned::Ok;

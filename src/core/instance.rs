@@ -14,8 +14,8 @@ use fmu_boundary::variable::{self, Stored};
 
 use crate::core::{Function, InterfaceKind, Log, Outcome, Phase, Refusal, Success};
 use crate::interface::{
-    Causality, DEFAULT_EXPERIMENT, EVENT_INDICATOR_VARIABLES, GUID, Kind, Role, VARIABLES,
-    ValueReference, Variability, Variable,
+    Causality, DEFAULT_EXPERIMENT, EVENT_INDICATOR_VARIABLES, GUID, Kind, Role,
+    STEP_VALUE_POSITIONS, VARIABLES, ValueReference, Variability, Variable,
 };
 use crate::model::{Evaluation, Motion};
 use crate::simulation::Simulation;
@@ -253,10 +253,13 @@ impl<L: Log> Instance<L> {
         vrs: &[ValueReference],
         values: &mut [f64],
     ) -> bool {
-        let variables = &self.current.simulation.variables;
+        let step_values = self.current.simulation.variables.step_values(evaluation);
         for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
-            match variables.real_or_computed(evaluation, vr) {
-                Some(found) if found.is_finite() => *value = found,
+            let position = usize::try_from(vr)
+                .ok()
+                .and_then(|vr| STEP_VALUE_POSITIONS.get(vr));
+            match position.and_then(|&position| step_values.get(usize::from(position))) {
+                Some(&found) if found.is_finite() => *value = found,
                 _ => return false,
             }
         }

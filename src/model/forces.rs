@@ -46,6 +46,10 @@ pub struct HeldInputs<T = f64> {
     pub f1: T,
     /// The gear ratio `i_g(mu)`.
     pub i_g: f64,
+    /// The overall ratio from the engine to the rear wheels, `i_g(mu)*i_t`.
+    pub i_g_i_t: f64,
+    /// The factor `1/2 * c_w * rho * A` of the air drag \[kg/m\].
+    pub drag_factor: f64,
     /// Front brake force, 2/3 of `F_B` \[N\].
     pub F_Bf: T,
     /// Rear brake force, 1/3 of `F_B` \[N\].
@@ -88,16 +92,30 @@ impl Heading {
 
 impl<T: Scalar> HeldInputs<T> {
     /// What `u` fixes for the vehicle `p`.
-    #[allow(non_snake_case)]
     pub fn new(p: &Parameters, u: &Inputs<T>) -> Self {
-        let (sin_delta, cos_delta) = u.delta.sine_cosine();
+        Self::with_transcendentals(p, u, u.delta.sine_cosine(), pedal_weight(u.phi))
+    }
+
+    /// What `u` fixes for the vehicle `p`, given the sine and cosine of its
+    /// steering angle and its pedal weight, the transcendental functions of
+    /// the inputs.
+    #[allow(non_snake_case)]
+    fn with_transcendentals(
+        p: &Parameters,
+        u: &Inputs<T>,
+        (sin_delta, cos_delta): (T, T),
+        f1: T,
+    ) -> Self {
         let (F_zf, F_zr) = axle_loads(p);
+        let i_g = p.gear_ratio(u.gear);
         Self {
             inputs: *u,
             sin_delta,
             cos_delta,
-            f1: pedal_weight(u.phi),
-            i_g: p.gear_ratio(u.gear),
+            f1,
+            i_g,
+            i_g_i_t: i_g * p.i_t,
+            drag_factor: drag_factor(p),
             // Brake force distribution: 2/3 front, 1/3 rear.
             F_Bf: u.F_B * (2.0 / 3.0),
             F_Br: u.F_B * (1.0 / 3.0),
@@ -111,6 +129,28 @@ impl<T: Scalar> HeldInputs<T> {
     /// The same, with the heading held at `heading`.
     pub fn with_heading(self, heading: Option<Heading>) -> Self {
         Self { heading, ..self }
+    }
+}
+
+impl HeldInputs {
+    /// What `u` fixes for the vehicle `p`, these being what fixed
+    /// `self.inputs`: [`HeldInputs::new`] to the bit, with the sine and
+    /// cosine of the steering angle and the pedal weight of `self` where
+    /// their input is the same bits (a steering angle of -0.0 has a sine of
+    /// -0.0). A driver changes one or two inputs between steps.
+    pub fn updated(&self, p: &Parameters, u: &Inputs) -> Self {
+        let before = &self.inputs;
+        let steering = if u.delta.to_bits() == before.delta.to_bits() {
+            (self.sin_delta, self.cos_delta)
+        } else {
+            u.delta.sine_cosine()
+        };
+        let f1 = if u.phi.to_bits() == before.phi.to_bits() {
+            self.f1
+        } else {
+            pedal_weight(u.phi)
+        };
+        Self::with_transcendentals(p, u, steering, f1).with_heading(self.heading)
     }
 }
 
@@ -148,7 +188,7 @@ pub(super) fn forces_held<T: Scalar>(
     let M_wheel = if contact.tail_first {
         T::from(0.0)
     } else {
-        M_mot * (held.i_g * p.i_t)
+        M_mot * held.i_g_i_t
     };
 
     Forces {
@@ -176,7 +216,7 @@ pub(super) fn forces_held<T: Scalar>(
         ),
         F_lf: against(contact.tail_first, held.F_Bf + f_R * held.F_zf),
         F_lr: M_wheel / p.R + against(contact.tail_first, held.F_Br + f_R * held.F_zr),
-        F_Ax: -against(contact.tail_first, air_drag(p, s.v)),
+        F_Ax: -against(contact.tail_first, drag_force(held.drag_factor, s.v)),
         F_Ay: held.F_Ay,
         w_mot,
         M_mot,
@@ -346,7 +386,17 @@ pub fn rolling_resistance_coefficient<T: Scalar>(p: &Parameters, v: T) -> T {
 
 /// Longitudinal air resistance `F_Ax = 1/2 * c_w * rho * A * v^2` \[N\].
 pub fn air_drag<T: Scalar>(p: &Parameters, v: T) -> T {
-    v * (0.5 * p.c_w * p.rho * p.A) * v
+    drag_force(drag_factor(p), v)
+}
+
+/// The factor `1/2 * c_w * rho * A` of [`air_drag`] \[kg/m\].
+pub fn drag_factor(p: &Parameters) -> f64 {
+    0.5 * p.c_w * p.rho * p.A
+}
+
+/// [`air_drag`] with its factor `1/2 * c_w * rho * A` computed already.
+fn drag_force<T: Scalar>(factor: f64, v: T) -> T {
+    v * factor * v
 }
 
 /// Lateral air force `F_Ay = 1/2 * c_y * rho * A * v_R * |v_R|` \[N\]: signed, so

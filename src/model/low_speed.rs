@@ -55,6 +55,11 @@ impl Motion {
 /// The weight `lambda` of the dynamic model at speed `v`:
 /// `s^2*(3 - 2*s)` with `s = clamp(v/v_blend, 0, 1)`.
 pub fn dynamic_weight<T: Scalar>(p: &Parameters, v: T) -> T {
+    // Above v_blend, v/v_blend >= 1 is clamped to 1, and the weight is 1
+    // with a derivative of 0: the dynamic model, without the arithmetic.
+    if v.re() > p.v_blend {
+        return T::from(1.0);
+    }
     let s = (v / p.v_blend).clamped(0.0, 1.0);
     s * s * (T::from(3.0) - s * 2.0)
 }

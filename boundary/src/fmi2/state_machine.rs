@@ -7,6 +7,7 @@ use std::fmt;
 use crate::{InterfaceKind, MachineCall, Phase};
 
 /// The states an instance of `interface` can be in.
+#[inline]
 fn states_of(interface: InterfaceKind) -> MachineStates {
     match interface {
         InterfaceKind::ModelExchange => MODEL_EXCHANGE_STATES,
@@ -57,6 +58,7 @@ impl MachineState {
 
     /// The standard's state for the instance's phase. `StepFailed` is never
     /// one: `fmi2DoStep` of the workspace's FMUs never returns `fmi2Discard`.
+    #[inline]
     pub fn of(phase: Phase) -> MachineState {
         match phase {
             Phase::Instantiated => Instantiated,
@@ -108,6 +110,7 @@ impl MachineStates {
     }
 
     /// Whether `state` is in the set.
+    #[inline]
     pub fn contains(self, state: MachineState) -> bool {
         self.0 & state.bit() != 0
     }
@@ -252,6 +255,7 @@ pub enum Call {
 
 impl Call {
     /// The phases in which the standard allows this call, for either interface.
+    #[inline]
     pub fn allowed(self) -> MachineStates {
         use Call::*;
         match self {
@@ -291,6 +295,7 @@ impl MachineCall for Call {
     }
 
     /// The interface this function belongs to, `None` for the common ones.
+    #[inline]
     fn interface(self) -> Option<InterfaceKind> {
         use Call::*;
         match self {
@@ -317,6 +322,7 @@ impl MachineCall for Call {
         }
     }
 
+    #[inline]
     fn allows(self, interface: InterfaceKind, phase: Phase) -> bool {
         self.allowed()
             .intersection(states_of(interface))

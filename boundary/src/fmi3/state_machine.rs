@@ -41,6 +41,7 @@ impl Phases {
     }
 
     /// Whether `phase` is in the set.
+    #[inline]
     pub fn contains(self, phase: Phase) -> bool {
         self.0 & (1 << phase as u8) != 0
     }
@@ -139,6 +140,7 @@ pub enum Call {
 
 impl Call {
     /// The states in which the standard allows this call, for either interface.
+    #[inline]
     pub fn allowed(self) -> Phases {
         use Call::*;
         match self {
@@ -198,6 +200,7 @@ impl MachineCall for Call {
     }
 
     /// The interface this function belongs to, `None` for the common ones.
+    #[inline]
     fn interface(self) -> Option<InterfaceKind> {
         use Call::*;
         match self {
@@ -219,6 +222,7 @@ impl MachineCall for Call {
         }
     }
 
+    #[inline]
     fn allows(self, _interface: InterfaceKind, phase: Phase) -> bool {
         self.allowed().contains(phase)
     }
