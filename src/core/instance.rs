@@ -8,9 +8,9 @@
 
 use std::fmt::Display;
 
-use fmu_boundary::FmuStates;
 use fmu_boundary::step::{check_times, step_end};
 use fmu_boundary::variable::{self, Stored};
+use fmu_boundary::{Described, FmuStates};
 
 use crate::core::{Function, InterfaceKind, Log, Outcome, Phase, Refusal, Success};
 use crate::interface::{
@@ -459,7 +459,26 @@ impl<L: Log> Instance<L> {
     }
 
     /// The variable behind `vr` if the importer may set it now, as `kind`.
+    #[inline]
     fn settable(&self, vr: ValueReference, kind: Kind) -> Outcome<&'static Variable> {
+        // A continuous input may be set in every phase in which the face's
+        // state machine lets the call through: what a master sets at every
+        // step, decided without the general rules below.
+        match Variable::find(vr) {
+            Some(variable)
+                if variable.kind == kind
+                    && variable.role == Role::Input
+                    && variable.variability == Variability::Continuous =>
+            {
+                Ok(variable)
+            }
+            _ => self.settable_in_general(vr, kind),
+        }
+    }
+
+    /// [`Instance::settable`] for any variable, with the refusal that says
+    /// why not.
+    fn settable_in_general(&self, vr: ValueReference, kind: Kind) -> Outcome<&'static Variable> {
         let variable = variable::of_kind::<Variable>(&self.logger, vr, kind)?;
         let phase = self.current.phase;
         let name = variable.name;
@@ -519,7 +538,13 @@ impl<L: Log> Instance<L> {
     }
 
     /// Whether `value` may be stored in `variable`, and how.
+    #[inline]
     fn admit_real(&self, variable: &Variable, value: f64) -> Outcome<Stored> {
+        // A finite value within the range is stored as given; the current
+        // value is looked up only for the message of a refusal.
+        if value.is_finite() && variable.contains(value) {
+            return Ok(Stored::AsGiven);
+        }
         let current = self
             .current
             .simulation

@@ -409,6 +409,49 @@ pub fn side_wind_force<T: Scalar>(p: &Parameters, v_wind: T) -> T {
 mod tests {
     use super::*;
 
+    #[test]
+    fn held_inputs_updated_from_others_are_the_bits_of_those_made_afresh() {
+        let p = Parameters::default();
+        let before = Inputs {
+            delta: 0.0,
+            F_B: 300.0,
+            phi: 0.4,
+            v_wind: 2.0,
+            gear: 3,
+        };
+        let changes = [
+            Inputs {
+                delta: -0.0,
+                ..before
+            },
+            Inputs {
+                delta: 0.1,
+                ..before
+            },
+            Inputs { F_B: 0.0, ..before },
+            Inputs { phi: 0.7, ..before },
+            Inputs {
+                v_wind: -5.0,
+                ..before
+            },
+            Inputs { gear: 5, ..before },
+            Inputs {
+                delta: 0.2,
+                F_B: 10.0,
+                phi: 0.0,
+                v_wind: 1.0,
+                gear: 1,
+            },
+            before,
+        ];
+        let held = HeldInputs::new(&p, &before);
+        for u in changes {
+            // Debug tells -0.0 from 0.0, which == does not.
+            let (updated, afresh) = (held.updated(&p, &u), HeldInputs::new(&p, &u));
+            assert_eq!(format!("{updated:?}"), format!("{afresh:?}"), "{u:?}");
+        }
+    }
+
     fn contact_at(p: &Parameters, s: &State, delta: f64) -> ContactVelocities {
         contact_velocities(p, s, libm::sincos(s.beta), libm::sincos(delta), None)
     }
