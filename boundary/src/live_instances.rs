@@ -60,7 +60,7 @@ impl Registry {
     /// `address` tagged with the slot of its type, if the address leaves
     /// room for the tag.
     fn tagged(address: usize, slot: usize) -> Option<usize> {
-        (address % TYPE_SLOTS == 0 && address != 0).then_some(address | slot)
+        (address.is_multiple_of(TYPE_SLOTS) && address != 0).then_some(address | slot)
     }
 
     /// Whether the newest instance is the one at `address` of type `type_id`.
