@@ -73,6 +73,9 @@ struct ModelStruct {
     /// an unused one warns.
     map: bool,
     zip: bool,
+    /// Whether it has `equals`, the comparison of every field without a
+    /// branch per field (the stored evaluation's key).
+    compare: bool,
     /// Its doc comment, one line per element.
     doc: &'static [&'static str],
 }
@@ -85,6 +88,7 @@ const MODEL_STRUCTS: &[ModelStruct] = &[
         integers: true,
         map: false,
         zip: false,
+        compare: false,
         doc: &[
             "The vehicle's parameters, named like `docs/model.md`'s table, in the order of the model description.",
             "",
@@ -98,6 +102,7 @@ const MODEL_STRUCTS: &[ModelStruct] = &[
         integers: true,
         map: false,
         zip: true,
+        compare: true,
         doc: &[
             "The driver's and the environment's inputs, held constant over a step.",
             "",
@@ -111,6 +116,7 @@ const MODEL_STRUCTS: &[ModelStruct] = &[
         integers: false,
         map: true,
         zip: true,
+        compare: true,
         doc: &[
             "The state of equations of motion I: the continuous states of the model description.",
             "",
@@ -124,6 +130,7 @@ const MODEL_STRUCTS: &[ModelStruct] = &[
         integers: false,
         map: true,
         zip: false,
+        compare: false,
         doc: &["The model's computed outputs, consistent with one state and one set of inputs."],
     },
 ];
@@ -557,7 +564,53 @@ pub const DEFAULT_EXPERIMENT: DefaultExperiment = DefaultExperiment {{ start_tim
 
     generate_start_values(w, &variables);
     generate_accessors(w, &variables);
+    generate_step_value_positions(w, &variables);
     out
+}
+
+/// `STEP_VALUES` and `STEP_VALUE_POSITIONS`: how many values
+/// `Variables::step_values` gives, and the position of each value
+/// reference's among them (`u8::MAX` for the others), a table up to the
+/// largest value reference among them.
+fn generate_step_value_positions(w: &mut String, variables: &[&ScalarVariable]) {
+    let step_values: Vec<&&ScalarVariable> = variables
+        .iter()
+        .filter(|v| {
+            v.kind == "Real" && matches!(home(v), "inputs" | "state" | "outputs" | "derivatives")
+        })
+        .collect();
+    assert!(
+        step_values.len() < usize::from(u8::MAX),
+        "more step values than a u8 counts"
+    );
+    let largest = step_values
+        .iter()
+        .map(|v| v.value_reference)
+        .max()
+        .unwrap_or(0);
+    let mut positions = vec![u8::MAX; largest as usize + 1];
+    for (position, v) in step_values.iter().enumerate() {
+        positions[v.value_reference as usize] = position as u8;
+    }
+    let positions: Vec<String> = positions.iter().map(u8::to_string).collect();
+    writeln!(
+        w,
+        "/// How many values `Variables::step_values` gives: the Real inputs, states, outputs and state derivatives."
+    )
+    .unwrap();
+    writeln!(w, "pub const STEP_VALUES: usize = {};\n", step_values.len()).unwrap();
+    writeln!(
+        w,
+        "/// By value reference, the position of the variable's value in `Variables::step_values`, `u8::MAX` if it has none there."
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "pub const STEP_VALUE_POSITIONS: [u8; {}] = [{}];\n",
+        positions.len(),
+        positions.join(", ")
+    )
+    .unwrap();
 }
 
 /// `enumerations.rs`: for each Enumeration type, a Rust enum of the same
@@ -646,6 +699,9 @@ fn generate_structs(md: &ModelDescription) -> String {
         generate_struct(w, md, model_struct, &fields);
         if model_struct.map || model_struct.zip {
             generate_field_methods(w, model_struct, &fields);
+        }
+        if model_struct.compare {
+            generate_comparisons(w, model_struct, &fields);
         }
     }
     generate_state_vector(w, &states);
@@ -740,6 +796,30 @@ fn generate_field_methods(w: &mut String, model_struct: &ModelStruct, fields: &[
         writeln!(w, "        }}\n    }}").unwrap();
     }
     writeln!(w, "}}\n").unwrap();
+}
+
+/// `equals`, `==` of every field, for the `f64` form of the struct: one
+/// comparison per field joined by `&`, with no branch per field, for the
+/// stored evaluation of the simulation, which compares the state and the
+/// inputs twice per step.
+fn generate_comparisons(w: &mut String, model_struct: &ModelStruct, fields: &[&ScalarVariable]) {
+    let equals = fields
+        .iter()
+        .map(|v| format!("(self.{0} == other.{0})", v.name))
+        .collect::<Vec<_>>()
+        .join("\n            & ");
+    let name = model_struct.name;
+    writeln!(w, "impl {name} {{").unwrap();
+    writeln!(
+        w,
+        "    /// Whether every field is `==` that of `other`: `self == other`, without a branch per field."
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "    #[inline]\n    pub fn equals(&self, other: &Self) -> bool {{\n        {equals}\n    }}\n}}\n"
+    )
+    .unwrap();
 }
 
 /// `State::to_vector` and `State::from_vector`, in the order of the states'
@@ -847,6 +927,55 @@ fn generate_accessors(w: &mut String, variables: &[&ScalarVariable]) {
         .unwrap();
     }
     writeln!(w, "            _ => None,\n        }}\n    }}\n").unwrap();
+
+    writeln!(
+        w,
+        "    /// The value of a Real variable that is stored or computed in `evaluation`, the model evaluated at these variables: what `fmi2GetReal` reads, one `match` for every kind of variable. `None` for an event indicator, which the simulation computes apart, and for a value reference of no Real variable."
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "    #[inline]\n    pub fn real_or_computed(&self, evaluation: &crate::model::Evaluation, vr: u32) -> Option<f64> {{\n        match vr {{"
+    )
+    .unwrap();
+    for v in variables.iter().filter(|v| v.kind == "Real") {
+        let place = match home(v) {
+            "outputs" => format!("evaluation.outputs.{}", v.name),
+            "derivatives" => format!("evaluation.derivatives.{}", state_of_derivative(&v.name)),
+            "event_indicators" => continue,
+            home => format!("self.{home}.{}", v.name),
+        };
+        writeln!(w, "            {} => Some({place}),", v.value_reference).unwrap();
+    }
+    writeln!(w, "            _ => None,\n        }}\n    }}\n").unwrap();
+
+    // The values a master reads after every step, in one array, and the
+    // position of each in it by value reference.
+    let step_values: Vec<&&ScalarVariable> = variables
+        .iter()
+        .filter(|v| {
+            v.kind == "Real" && matches!(home(v), "inputs" | "state" | "outputs" | "derivatives")
+        })
+        .collect();
+    let places: Vec<String> = step_values
+        .iter()
+        .map(|v| match home(v) {
+            "outputs" => format!("evaluation.outputs.{}", v.name),
+            "derivatives" => format!("evaluation.derivatives.{}", state_of_derivative(&v.name)),
+            home => format!("self.{home}.{}", v.name),
+        })
+        .collect();
+    writeln!(
+        w,
+        "    /// The Real inputs, states, outputs and state derivatives, which change from step to step, stored or computed in `evaluation`, the model evaluated at these variables: the values `fmi2GetReal` reads after a step, in the order of value references; `STEP_VALUE_POSITIONS` gives the position of each."
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "    #[inline]\n    pub fn step_values(&self, evaluation: &crate::model::Evaluation) -> [f64; STEP_VALUES] {{\n        [\n            {},\n        ]\n    }}\n",
+        places.join(",\n            ")
+    )
+    .unwrap();
 
     let integers: Vec<&&ScalarVariable> =
         variables.iter().filter(|v| v.kind == "Integer").collect();
