@@ -9,7 +9,7 @@ use crate::interface::{CONTINUOUS_STATE_NOMINALS, NUMBER_OF_EVENT_INDICATORS, Va
 use crate::model::{
     self, Evaluation, Heading, HeldInputs, Inputs, Motion, Parameters, STATES, State, StateVector,
 };
-use crate::solver::{self, DormandPrince, OdeSystem, SolverError, Statistics, Tolerances};
+use crate::solver::{self, Integrator, OdeSystem, SolverError, Statistics, Tolerances};
 
 /// The model's right-hand side for fixed parameters, inputs and mode, as the solver sees it.
 struct Vehicle<'a> {
@@ -85,7 +85,7 @@ pub const MAX_MODE_CHANGES: u32 = 100;
 pub struct Simulation {
     pub variables: Variables,
     pub time: f64,
-    pub integrator: DormandPrince<STATES>,
+    pub integrator: Integrator<STATES>,
     /// The last stage of the last step, if it was evaluated at the end
     /// point in the mode the simulation is in there. It is not serialized:
     /// the next step or read evaluates it again, to the same bits.

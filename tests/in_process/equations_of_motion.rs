@@ -7,7 +7,7 @@ use singletrack::model::{
     self, HeldInputs, INERTIAL_STATES, InertialState, InertialVector, Inputs, Motion, Parameters,
     STATES, State, StateVector, TyreModel,
 };
-use singletrack::solver::{DormandPrince, OdeSystem, Tolerances};
+use singletrack::solver::{Integrator, OdeSystem, Tolerances};
 
 /// Equations of motion I, as the FMU integrates them above `v_blend`.
 struct FormI<'a>(&'a Parameters, &'a Inputs);
@@ -127,7 +127,7 @@ fn worst_disagreement(maneuver: &Maneuver, tyre_model: TyreModel) -> [f64; STATE
         relative: RTOL,
         absolute: InertialVector::from([1.0, 1.0, 1.0, 1.0, 0.01, 0.01]) * RTOL,
     };
-    let (mut solver_i, mut solver_ii) = (DormandPrince::default(), DormandPrince::default());
+    let (mut solver_i, mut solver_ii) = (Integrator::default(), Integrator::default());
     let mut y = maneuver.start.to_vector();
     let mut z = InertialState::from_state(&maneuver.start).to_vector();
     let mut t = 0.0;
@@ -197,7 +197,7 @@ fn the_maneuvers_turn_brake_and_drift_enough_to_test_something() {
             relative: 1e-8,
             absolute: StateVector::from(SCALES) * 1e-8,
         };
-        let mut solver = DormandPrince::default();
+        let mut solver = Integrator::default();
         for (until, u) in &maneuver.pieces {
             while t < *until {
                 let next = (t + 0.05).min(*until);
