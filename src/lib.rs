@@ -4,7 +4,9 @@
 //! Four layers with one direction of dependency:
 //!
 //! - [`model`]: the physics of `docs/model.md` in plain Rust;
-//! - [`solver`]: the adaptive Dormand–Prince integrator;
+//! - [`solver`]: the adaptive integrator, embedded Runge–Kutta pairs
+//!   (Bogacki–Shampine 3(2), Tsitouras 5(4), Dormand–Prince 5(4)) chosen by
+//!   the tolerance;
 //! - [`core`]: the instance as any FMI version sees it: its phases, values,
 //!   FMU states, event iteration and derivatives;
 //! - [`fmi2`]: the FMI 2.0 C ABI over the core: exported functions, the

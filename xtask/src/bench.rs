@@ -31,6 +31,7 @@ use crate::package;
 use crate::packaged_fmu::*;
 use crate::process;
 use crate::python_env;
+use crate::work_precision;
 use crate::workspace::Workspace;
 
 /// Runs of each peer and each point of the scaling sweeps, of which the median counts.
@@ -138,14 +139,17 @@ pub struct Options {
     pub only_batch: bool,
     /// The comparison with the C code alone (`--only c`).
     pub only_c: bool,
+    /// The work-precision diagram alone (`--only work-precision`).
+    pub only_work_precision: bool,
 }
 
-/// `[--runs N] [--only batch|c]`, in any order.
+/// `[--runs N] [--only batch|c|work-precision]`, in any order.
 pub fn parse_options(options: &[&str]) -> Result<Options, String> {
     let mut parsed = Options {
         runs: DEFAULT_RUNS,
         only_batch: false,
         only_c: false,
+        only_work_precision: false,
     };
     let mut rest = options;
     loop {
@@ -167,15 +171,20 @@ pub fn parse_options(options: &[&str]) -> Result<Options, String> {
                 parsed.only_c = true;
                 tail
             }
+            ["--only", "work-precision", tail @ ..] => {
+                parsed.only_work_precision = true;
+                tail
+            }
             ["--only", part, ..] => {
                 return Err(format!(
-                    "--only takes `batch` (the batch runner's part) or `c` (the comparison with \
-                     the same algorithm in C), not `{part}`"
+                    "--only takes `batch` (the batch runner's part), `c` (the comparison with \
+                     the same algorithm in C) or `work-precision` (the work-precision diagram), \
+                     not `{part}`"
                 ));
             }
             _ => {
                 return Err(format!(
-                    "unknown options `{}` for bench; expected `--runs N` and `--only batch|c`",
+                    "unknown options `{}` for bench; expected `--runs N` and `--only batch|c|work-precision`",
                     options.join(" ")
                 ));
             }
@@ -183,7 +192,7 @@ pub fn parse_options(options: &[&str]) -> Result<Options, String> {
     }
 }
 
-/// `cargo xtask bench [--runs N] [--only batch|c]`.
+/// `cargo xtask bench [--runs N] [--only batch|c|work-precision]`.
 pub fn run(workspace: &Workspace, options: Options) -> Result<(), String> {
     let path = workspace.root().join("BENCHMARKS.md");
     if options.only_c {
@@ -197,6 +206,21 @@ pub fn run(workspace: &Workspace, options: Options) -> Result<(), String> {
                 path.display()
             );
         }
+        return Ok(());
+    }
+    if options.only_work_precision {
+        let archive = packaged_or_variable(workspace, &fmus::CAR);
+        println!("the work-precision diagram alone, on {}", archive.display());
+        let python = python_env::prepare(workspace)?;
+        let section = run_work_precision(workspace, &python, &archive, options.runs)?;
+        let old = fs::read_to_string(&path).unwrap_or_default();
+        let text = batch_bench::replace_section(&old, work_precision::SECTION, &section);
+        fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+        println!(
+            "section \"{}\" written to {}",
+            &work_precision::SECTION[3..],
+            path.display()
+        );
         return Ok(());
     }
     if options.only_batch {
@@ -256,6 +280,8 @@ pub fn run(workspace: &Workspace, options: Options) -> Result<(), String> {
     let figure = plot_scaling(workspace, &python, &scaling)?;
     fmu.keep_loaded_until_exit();
 
+    let work_precision_section = run_work_precision(workspace, &python, &archive, runs)?;
+
     let report = Report {
         runs,
         criterion,
@@ -276,6 +302,7 @@ pub fn run(workspace: &Workspace, options: Options) -> Result<(), String> {
     if let Some(section) = c_section {
         text = batch_bench::replace_section(&text, c_peer::SECTION, &section);
     }
+    text = batch_bench::replace_section(&text, work_precision::SECTION, &work_precision_section);
     // the previous batch section stays until the batch part replaces it
     if let Some(batch) = fs::read_to_string(&path)
         .ok()
@@ -291,6 +318,23 @@ pub fn run(workspace: &Workspace, options: Options) -> Result<(), String> {
         driver: driver.fmi2,
     };
     run_batch(workspace, &python, &fmus, &path)
+}
+
+/// The work-precision part ([`work_precision`]): measured and drawn; its
+/// section of `BENCHMARKS.md`.
+fn run_work_precision(
+    workspace: &Workspace,
+    python: &Path,
+    archive: &Path,
+    runs: usize,
+) -> Result<String, String> {
+    println!("\n==> work and precision: the FMU and the C code at tolerances 1e-3 to 1e-10");
+    let points = work_precision::measure(workspace, python, archive, runs)?;
+    let figure = match &points {
+        Some(points) => work_precision::plot(workspace, python, points)?,
+        None => false,
+    };
+    Ok(work_precision::markdown(points.as_deref(), figure))
 }
 
 /// The batch part: measured, run, and written as its section of `path`.
@@ -773,7 +817,8 @@ mod tests {
             Ok(Options {
                 runs: DEFAULT_RUNS,
                 only_batch: false,
-                only_c: false
+                only_c: false,
+                only_work_precision: false
             })
         );
         assert_eq!(
@@ -781,15 +826,21 @@ mod tests {
             Ok(Options {
                 runs: 3,
                 only_batch: true,
-                only_c: false
+                only_c: false,
+                only_work_precision: false
             })
+        );
+        assert_eq!(
+            parse_options(&["--only", "work-precision"]).map(|o| o.only_work_precision),
+            Ok(true)
         );
         assert_eq!(
             parse_options(&["--runs", "2", "--only", "c"]),
             Ok(Options {
                 runs: 2,
                 only_batch: false,
-                only_c: true
+                only_c: true,
+                only_work_precision: false
             })
         );
         assert!(

@@ -46,6 +46,7 @@ mod system_packages;
 mod systems;
 mod terminals;
 mod test_suite;
+mod work_precision;
 mod workspace;
 
 use std::env;
@@ -87,7 +88,7 @@ Tasks:
           SINGLETRACK_FMU, SINGLETRACK_FMU3, SINGLETRACK_DRIVER_FMU, SINGLETRACK_DRIVER_FMU3
           set to the packaged FMUs and SINGLETRACK_SYSTEMS to target/system; the summary gives
           each step's time
-  bench [--runs N] [--only batch|c]
+  bench [--runs N] [--only batch|c|work-precision]
           Run the criterion benchmarks (cargo bench), the packaged FMU natively,
           through fmpy, and the same model in NumPy + scipy on a 60 s sine steer
           (median of N runs, default 5), and the scaling sweeps; print the table
@@ -96,7 +97,11 @@ Tasks:
           model and integrator in C (gcc -std=c99 -O2 into target/perf-limit/): the
           time per step cruising and on its 60 s sine steer, N rounds taken in turns,
           and with valgrind the instructions per step (callgrind), written as
-          BENCHMARKS.md's section \"Against the same algorithm in C\". Then the
+          BENCHMARKS.md's section \"Against the same algorithm in C\", and the
+          work-precision diagram of both (tolerances 1e-3 to 1e-10, 1 ms and 10 ms
+          steps, error against scipy's DOP853 at rtol 1e-13 on the independent
+          Python model) into benches/work_precision.png and the section \"Work and
+          precision\". Then the
           batch runner: its throughput (serial loop, Dask with 1 and 2 workers, the
           overhead per run, the memory per worker, a 100 000-run projection) and
           the two studies of examples/studies/ at full size on 2 workers into
@@ -107,6 +112,8 @@ Tasks:
           that section only
           --only c runs the comparison with C alone (on $SINGLETRACK_FMU, else
           target/fmu/SingleTrack.fmu, without packaging) and rewrites its section only
+          --only work-precision runs the work-precision diagram alone (on the same
+          FMU) and rewrites its section only
   memcheck [--cycles N]
           Run N cycles (default 1000) of instantiate, initialise, step (Co-Simulation)
           or integrate through events (Model Exchange), directional derivatives, FMU
