@@ -220,6 +220,7 @@ pub trait EmbeddedPair<const S: usize> {
 /// Dormand and Prince, "A family of embedded Runge-Kutta formulae", J. Comp.
 /// Appl. Math. 6 (1980) 19-26: the propagated solution of order 5, the
 /// embedded one of order 4.
+#[derive(Clone, Copy, Debug)]
 pub struct DormandPrince54;
 
 impl EmbeddedPair<7> for DormandPrince54 {
@@ -273,6 +274,7 @@ impl EmbeddedPair<7> for DormandPrince54 {
 /// Bogacki and Shampine, "A 3(2) pair of Runge-Kutta formulas", Appl. Math.
 /// Lett. 2 (1989) 321-325: the propagated solution of order 3, the embedded
 /// one of order 2 (weights 7/24, 1/4, 1/3, 1/8).
+#[derive(Clone, Copy, Debug)]
 pub struct BogackiShampine32;
 
 impl EmbeddedPair<4> for BogackiShampine32 {
@@ -298,6 +300,7 @@ impl EmbeddedPair<4> for BogackiShampine32 {
 /// the propagated solution of order 5, the embedded one of order 4; the
 /// coefficients to the 16 digits the paper gives (`a_i1 = c_i - sum of the
 /// rest of the row`).
+#[derive(Clone, Copy, Debug)]
 pub struct Tsitouras54;
 
 impl EmbeddedPair<7> for Tsitouras54 {

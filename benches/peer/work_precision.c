@@ -14,10 +14,12 @@
  * the six states at every communication point). OUTPUTS and STATES are
  * comma-separated value references: every Real output, and x, y, v, beta,
  * psi, w_z among them. Prints "key value" lines:
- *   seconds      the median over RUNS of the wall time of the maneuver, from
- *                the initialised solver or instance to the last step;
+ *   seconds      the median over RUNS samples of the wall time of the
+ *                maneuver, from the initialised solver or instance to the
+ *                last step, each sample the mean of as many maneuvers as take
+ *                about 50 ms;
  *   evaluations, accepted, rejected   the solver's counts over the maneuver
- *                (the FMU's from its log, in one more run with logging on);
+ *                (the FMU's from its log, in a first run with logging on);
  *   error        max over the communication points and the states of
  *                |y_i - ref_i| / (nominal_i + |ref_i|), nominal = the model
  *                description's (1, 1, 10, 0.1, 0.1, 0.1). */
@@ -65,6 +67,15 @@ static double median(double *x, int n)
     return n % 2 ? x[n / 2] : 0.5 * (x[n / 2 - 1] + x[n / 2]);
 }
 
+/* How many maneuvers one timed sample averages: enough for about 50 ms, so
+ * that a short maneuver (10 ms steps at a loose tolerance take about 2 ms)
+ * is not timed at the resolution of the scheduler. */
+static int repetitions_for(double seconds)
+{
+    double n = ceil(0.05 / (seconds > 1e-6 ? seconds : 1e-6));
+    return n < 1 ? 1 : n > 1000 ? 1000 : (int)n;
+}
+
 static double steering(long k)
 {
     return 0.03 * sin(2 * PI * 0.5 * (k * step));
@@ -105,6 +116,22 @@ static double error_against_reference(void)
 
 /* ---- the C reference ---- */
 
+/* One maneuver through the st_* API; its wall time from the initialised solver. */
+static double once_c(const st_model *M, st_solver *S, double rtol, double atol)
+{
+    double y0[ST_N] = {0, 0, 20.0, 0, 0, 0};
+    st_solver_init(S, M, rtol, atol, 0.0, y0);
+    st_inputs u = {0, 0, 0.0885, 0, 4};
+    double t0 = now();
+    for (long k = 0; k < steps; k++) {
+        u.delta = steering(k);
+        if (st_do_step(S, &u, (k + 1) * step))
+            die("st_do_step failed");
+        memcpy(trajectory + (k + 1) * ST_N, S->y, sizeof S->y);
+    }
+    return now() - t0;
+}
+
 static void run_c(int runs, double rtol, double atol)
 {
     st_params p;
@@ -112,19 +139,13 @@ static void run_c(int runs, double rtol, double atol)
     st_solver S;
     st_params_default(&p);
     st_model_init(&M, &p);
+    int repetitions = repetitions_for(once_c(&M, &S, rtol, atol));
     double t[MAX_RUNS];
     for (int run = 0; run < runs; run++) {
-        double y0[ST_N] = {0, 0, 20.0, 0, 0, 0};
-        st_solver_init(&S, &M, rtol, atol, 0.0, y0);
-        st_inputs u = {0, 0, 0.0885, 0, 4};
-        double t0 = now();
-        for (long k = 0; k < steps; k++) {
-            u.delta = steering(k);
-            if (st_do_step(&S, &u, (k + 1) * step))
-                die("st_do_step failed");
-            memcpy(trajectory + (k + 1) * ST_N, S.y, sizeof S.y);
-        }
-        t[run] = now() - t0;
+        double total = 0;
+        for (int r = 0; r < repetitions; r++)
+            total += once_c(&M, &S, rtol, atol);
+        t[run] = total / repetitions;
     }
     printf("seconds %.9f\nevaluations %ld\naccepted %ld\nrejected %ld\n",
            median(t, runs), S.n_rhs, S.n_accept, S.n_reject);
@@ -232,33 +253,41 @@ static void run_fmu(int runs, double rtol, char **argv)
     do_step_fn do_step = (do_step_fn)symbol(library, "fmi2DoStep");
 
     double t[MAX_RUNS], values[MAX_OUTPUTS];
-    /* the timed runs, then one with logging on for the solver's counts */
-    for (int run = 0; run <= runs; run++) {
-        int logging = run == runs;
-        fmi2CallbackFunctions callbacks = {logging ? logger : NULL, NULL, NULL, NULL, NULL};
-        fmi2Component c = instantiate("work_precision", CO_SIMULATION, guid, NULL,
-                                      &callbacks, 0, logging);
-        if (!c)
-            die("fmi2Instantiate returned null");
-        double v0 = 20.0, phi = 0.0885;
-        int gear = 4;
-        if (setup(c, 1, rtol, 0.0, 0, 0.0) || enter(c) || set_real(c, &vr_v, 1, &v0) ||
-            set_real(c, &vr_phi, 1, &phi) || set_integer(c, &vr_gear, 1, &gear) ||
-            leave(c))
-            die("the initialisation failed");
-        double t0 = now();
-        for (long k = 0; k < steps; k++) {
-            double delta = steering(k);
-            if (set_real(c, &vr_delta, 1, &delta) || do_step(c, k * step, step, 1) ||
-                get_real(c, outputs, n_outputs, values))
-                die("a step failed");
-            double *y = trajectory + (k + 1) * ST_N;
-            for (int i = 0; i < ST_N; i++)
-                y[i] = values[position[i]];
+    /* a first maneuver with logging on for the solver's counts (and to size
+     * the samples), then the timed ones */
+    int repetitions = 1;
+    for (int run = -1; run < runs; run++) {
+        int logging = run < 0;
+        double total = 0;
+        for (int r = 0; r < (logging ? 1 : repetitions); r++) {
+            fmi2CallbackFunctions callbacks = {logging ? logger : NULL, NULL, NULL, NULL, NULL};
+            fmi2Component c = instantiate("work_precision", CO_SIMULATION, guid, NULL,
+                                          &callbacks, 0, logging);
+            if (!c)
+                die("fmi2Instantiate returned null");
+            double v0 = 20.0, phi = 0.0885;
+            int gear = 4;
+            if (setup(c, 1, rtol, 0.0, 0, 0.0) || enter(c) || set_real(c, &vr_v, 1, &v0) ||
+                set_real(c, &vr_phi, 1, &phi) || set_integer(c, &vr_gear, 1, &gear) ||
+                leave(c))
+                die("the initialisation failed");
+            double t0 = now();
+            for (long k = 0; k < steps; k++) {
+                double delta = steering(k);
+                if (set_real(c, &vr_delta, 1, &delta) || do_step(c, k * step, step, 1) ||
+                    get_real(c, outputs, n_outputs, values))
+                    die("a step failed");
+                double *y = trajectory + (k + 1) * ST_N;
+                for (int i = 0; i < ST_N; i++)
+                    y[i] = values[position[i]];
+            }
+            total += now() - t0;
+            free_instance(c);
         }
-        if (!logging)
-            t[run] = now() - t0;
-        free_instance(c);
+        if (logging)
+            repetitions = repetitions_for(total);
+        else
+            t[run] = total / repetitions;
     }
     printf("seconds %.9f\nevaluations %ld\naccepted %ld\nrejected %ld\n",
            median(t, runs), evaluations, accepted, rejected);
