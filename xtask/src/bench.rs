@@ -846,7 +846,7 @@ mod tests {
         assert!(
             parse_options(&["--only", "criterion"])
                 .unwrap_err()
-                .contains("`batch` (the batch runner's part) or `c`")
+                .contains("`batch` (the batch runner's part), `c`")
         );
         assert!(parse_options(&["--runs", "0"]).is_err());
     }

@@ -373,7 +373,8 @@ mod tests {
             .collect();
         let text = markdown(Some(&points), true);
         assert!(text.starts_with(SECTION));
-        let rows = text
+        let measured = &text[..text.find("The pair the FMU takes").unwrap()];
+        let rows = measured
             .lines()
             .filter(|l| l.starts_with("| 1") && l.contains(" ms |"))
             .count();
