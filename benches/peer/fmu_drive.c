@@ -27,31 +27,7 @@
 #include <string.h>
 #include <time.h>
 
-/* The FMI 2.0 types this driver uses (fmi2TypesPlatform.h, fmi2FunctionTypes.h). */
-typedef void *fmi2Component;
-typedef unsigned int fmi2ValueReference;
-typedef void (*fmi2CallbackLogger)(void *, const char *, int, const char *,
-                                   const char *, ...);
-typedef struct {
-    fmi2CallbackLogger logger;
-    void *(*allocateMemory)(size_t, size_t);
-    void (*freeMemory)(void *);
-    void (*stepFinished)(void *, int);
-    void *componentEnvironment;
-} fmi2CallbackFunctions;
-typedef fmi2Component (*instantiate_fn)(const char *, int, const char *,
-                                        const char *,
-                                        const fmi2CallbackFunctions *, int, int);
-typedef int (*setup_fn)(fmi2Component, int, double, double, int, double);
-typedef int (*lifecycle_fn)(fmi2Component);
-typedef void (*free_fn)(fmi2Component);
-typedef int (*set_real_fn)(fmi2Component, const fmi2ValueReference *, size_t,
-                           const double *);
-typedef int (*get_real_fn)(fmi2Component, const fmi2ValueReference *, size_t,
-                           double *);
-typedef int (*set_integer_fn)(fmi2Component, const fmi2ValueReference *,
-                              size_t, const int *);
-typedef int (*do_step_fn)(fmi2Component, double, double, int);
+#include "fmi2_api.h"
 
 enum { CO_SIMULATION = 1, MAX_OUTPUTS = 64, STATES = 6 };
 #define STEP 1e-3

@@ -24,6 +24,7 @@
  *                |y_i - ref_i| / (nominal_i + |ref_i|), nominal = the model
  *                description's (1, 1, 10, 0.1, 0.1, 0.1). */
 #define _POSIX_C_SOURCE 200809L
+#include "fmi2_api.h"
 #include "single_track.h"
 #include <dlfcn.h>
 #include <math.h>
@@ -152,31 +153,6 @@ static void run_c(int runs, double rtol, double atol)
 }
 
 /* ---- the packaged FMU ---- */
-
-typedef void *fmi2Component;
-typedef unsigned int fmi2ValueReference;
-typedef void (*fmi2CallbackLogger)(void *, const char *, int, const char *,
-                                   const char *, ...);
-typedef struct {
-    fmi2CallbackLogger logger;
-    void *(*allocateMemory)(size_t, size_t);
-    void (*freeMemory)(void *);
-    void (*stepFinished)(void *, int);
-    void *componentEnvironment;
-} fmi2CallbackFunctions;
-typedef fmi2Component (*instantiate_fn)(const char *, int, const char *,
-                                        const char *,
-                                        const fmi2CallbackFunctions *, int, int);
-typedef int (*setup_fn)(fmi2Component, int, double, double, int, double);
-typedef int (*lifecycle_fn)(fmi2Component);
-typedef void (*free_fn)(fmi2Component);
-typedef int (*set_real_fn)(fmi2Component, const fmi2ValueReference *, size_t,
-                           const double *);
-typedef int (*get_real_fn)(fmi2Component, const fmi2ValueReference *, size_t,
-                           double *);
-typedef int (*set_integer_fn)(fmi2Component, const fmi2ValueReference *,
-                              size_t, const int *);
-typedef int (*do_step_fn)(fmi2Component, double, double, int);
 
 static long accepted, rejected, evaluations;
 

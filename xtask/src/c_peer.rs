@@ -274,11 +274,13 @@ pub fn compare(
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut c_sine_state, mut fmu_sine_state) = (Vec::new(), Vec::new());
     for round in 0..rounds {
-        let c = KeyValues::parse(&capture_ok(&mut Command::new(&bench))?);
+        let c = KeyValues::parse(&process::capture_stdout(&mut Command::new(&bench))?);
         c_cruise.push(c.value("step_cruise_ns")? * 1e-9);
         c_sine.push(c.value("maneuver_s")? / SINE_STEPS as f64);
         c_sine_state = c.values("final_state")?.to_vec();
-        let f = KeyValues::parse(&capture_ok(&mut drivers.fmu_command("time", 0, false))?);
+        let f = KeyValues::parse(&process::capture_stdout(
+            &mut drivers.fmu_command("time", 0, false),
+        )?);
         fmu_cruise.push(f.value("step_cruise_ns")? * 1e-9);
         fmu_sine.push(f.value("maneuver_s")? / SINE_STEPS as f64);
         fmu_sine_state = f.values("final_state")?.to_vec();
@@ -302,8 +304,12 @@ pub fn compare(
         ("cruising", "cruise", COUNTED_CRUISE_STEPS),
         ("60 s sine steer", "sine", SINE_STEPS),
     ] {
-        let c = KeyValues::parse(&capture_ok(&mut drivers.c_command(mode, steps))?);
-        let f = KeyValues::parse(&capture_ok(&mut drivers.fmu_command(mode, steps, true))?);
+        let c = KeyValues::parse(&process::capture_stdout(
+            &mut drivers.c_command(mode, steps),
+        )?);
+        let f = KeyValues::parse(&process::capture_stdout(
+            &mut drivers.fmu_command(mode, steps, true),
+        )?);
         let c_state = c.values("final_state")?;
         let f_state = f.values("final_state")?;
         if mode == "sine" {
@@ -464,20 +470,6 @@ impl<'a> Drivers<'a> {
         }
         command
     }
-}
-
-/// Runs `command` and hands back its stdout; an error with its stderr if it failed.
-fn capture_ok(command: &mut Command) -> Result<String, String> {
-    let output = process::capture(command)?;
-    if !output.status.success() {
-        return Err(format!(
-            "`{}` {}:\n{}",
-            process::command_line(command),
-            process::describe_status(output.status),
-            String::from_utf8_lossy(&output.stderr)
-        ));
-    }
-    Ok(String::from_utf8_lossy(&output.stdout).into_owned())
 }
 
 /// A program's "key value value ..." lines, as the C bench and the drivers print them.
@@ -721,7 +713,7 @@ fn annotate(profile: &Path, text: &Path) {
             .arg(format!("--inclusive={inclusive}"))
             .arg("--threshold=100")
             .arg(profile);
-        match capture_ok(&mut command) {
+        match process::capture_stdout(&mut command) {
             Ok(out) => {
                 let _ = writeln!(report, "### --inclusive={inclusive}\n\n{out}");
             }
@@ -784,6 +776,20 @@ fn per_step(seconds: f64) -> String {
     }
 }
 
+/// One row per maneuver of instruction counts: C, FMU and their ratio.
+fn instruction_rows(md: &mut String, rows: &[Instructions]) {
+    for row in rows {
+        let _ = writeln!(
+            md,
+            "| {} | {:.0} | {:.0} | {:.3} |",
+            row.maneuver,
+            row.c,
+            row.fmu,
+            row.fmu / row.c
+        );
+    }
+}
+
 impl Comparison {
     /// The table printed at the end of the run: maneuver, C, FMU, ratio.
     pub fn table(&self) -> String {
@@ -808,16 +814,7 @@ impl Comparison {
                 "\n| maneuver | C instructions per step | FMU instructions per step | FMU / C |\n\
                  |---|---:|---:|---:|"
             );
-            for row in rows {
-                let c = row.c;
-                let _ = writeln!(
-                    md,
-                    "| {} | {c:.0} | {:.0} | {:.3} |",
-                    row.maneuver,
-                    row.fmu,
-                    row.fmu / c
-                );
-            }
+            instruction_rows(&mut md, rows);
         }
         md
     }
@@ -887,16 +884,7 @@ impl Comparison {
                      either (libm's instructions are slow ones, the FMI layer's fast).\n"
                 );
                 let _ = writeln!(md, "| maneuver | C | FMU | FMU / C |\n|---|---:|---:|---:|");
-                for row in rows {
-                    let c = row.c;
-                    let _ = writeln!(
-                        md,
-                        "| {} | {c:.0} | {:.0} | {:.3} |",
-                        row.maneuver,
-                        row.fmu,
-                        row.fmu / c
-                    );
-                }
+                instruction_rows(&mut md, rows);
                 for (side, top) in &self.top_functions {
                     let _ = writeln!(
                         md,

@@ -54,6 +54,22 @@ pub fn capture(command: &mut Command) -> Result<Output, String> {
         .map_err(|error| could_not_start(command, &error))
 }
 
+/// Runs `command` quietly and hands back its stdout, for programs whose
+/// output is parsed; an error with the command line, how it ended and its
+/// stderr if it failed.
+pub fn capture_stdout(command: &mut Command) -> Result<String, String> {
+    let output = capture(command)?;
+    if !output.status.success() {
+        return Err(format!(
+            "`{}` {}:\n{}",
+            command_line(command),
+            describe_status(output.status),
+            String::from_utf8_lossy(&output.stderr)
+        ));
+    }
+    Ok(String::from_utf8_lossy(&output.stdout).into_owned())
+}
+
 /// The command as a user would type it (without quoting: for messages only).
 pub fn command_line(command: &Command) -> String {
     let program = command.get_program().to_string_lossy();

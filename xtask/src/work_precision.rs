@@ -149,7 +149,7 @@ pub fn measure(
                 .arg(list(&outputs))
                 .arg(list(&states));
             for (peer, command) in [("FMU", &mut f), ("C", &mut c)] {
-                let values = KeyValues::parse(&capture_ok(command)?);
+                let values = KeyValues::parse(&process::capture_stdout(command)?);
                 let point = Point {
                     peer,
                     step,
@@ -195,19 +195,6 @@ fn reference(workspace: &Workspace, python: &Path, step: f64) -> Result<PathBuf,
         .arg(step.to_string());
     process::run(&mut command)?;
     Ok(csv)
-}
-
-fn capture_ok(command: &mut Command) -> Result<String, String> {
-    let output = process::capture(command)?;
-    if !output.status.success() {
-        return Err(format!(
-            "`{}` {}:\n{}",
-            process::command_line(command),
-            process::describe_status(output.status),
-            String::from_utf8_lossy(&output.stderr)
-        ));
-    }
-    Ok(String::from_utf8_lossy(&output.stdout).into_owned())
 }
 
 /// Writes the points as CSV under `target/bench/` and draws the diagram
