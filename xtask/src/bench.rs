@@ -290,6 +290,7 @@ pub fn run(workspace: &Workspace, options: Options) -> Result<(), String> {
         scaling,
         figure_written: figure,
         // without the C code, the previous comparison stays
+        c_figures: c_comparison.as_ref().map(|comparison| comparison.c_figures),
         c_section: match &c_comparison {
             Some(comparison) => Some(comparison.markdown(&machine())),
             None => fs::read_to_string(&path).ok().and_then(|old| {
@@ -642,6 +643,8 @@ struct Report {
     figure_written: bool,
     /// The section "Against the same algorithm in C", if there is one.
     c_section: Option<String>,
+    /// The C bench's figures of this run, if the C code was measured.
+    c_figures: Option<c_peer::CFigures>,
 }
 
 /// A duration [s] in the unit that reads best.
@@ -740,32 +743,55 @@ impl Report {
         );
 
         let _ = writeln!(md, "## Targets\n");
-        let _ = writeln!(md, "| target | measured | holds |\n|---|---:|:---:|");
+        let c = self.c_figures;
+        if c.is_some() {
+            let _ = writeln!(
+                md,
+                "| target | measured | holds | the C code in this run |\n|---|---:|:---:|---:|"
+            );
+        } else {
+            let _ = writeln!(md, "| target | measured | holds |\n|---|---:|:---:|");
+        }
         let targets = [
             (
                 "Pacejka right-hand side ≤ 100 ns",
                 self.criterion_ns(RHS_PACEJKA) * 1e-9,
                 100e-9,
+                c.map(|c| c.rhs_pacejka),
             ),
             (
                 "AT right-hand side ≤ 60 ns",
                 self.criterion_ns(RHS_AT) * 1e-9,
                 60e-9,
+                c.map(|c| c.rhs_at),
             ),
             (
                 "1 ms fmi2DoStep + fmi2GetReal of all outputs, cruising ≤ 0.5 µs",
                 self.criterion_ns(CRUISING_1MS) * 1e-9,
                 0.5e-6,
+                c.map(|c| c.step_cruise),
             ),
             (
                 "60 s sine steer at 1 ms natively ≤ 50 ms",
                 self.native,
                 50e-3,
+                c.map(|c| c.maneuver),
             ),
         ];
-        for (target, measured, limit) in targets {
+        for (target, measured, limit, c) in targets {
             let holds = if measured <= limit { "yes" } else { "no" };
-            let _ = writeln!(md, "| {target} | {} | {holds} |", duration(measured));
+            let c = c.map(|c| format!(" {} |", duration(c))).unwrap_or_default();
+            let _ = writeln!(md, "| {target} | {} | {holds} |{c}", duration(measured));
+        }
+        if c.is_some() {
+            let _ = writeln!(
+                md,
+                "\nThe last column is the C code's own bench in this run, for the scale of the \
+                 machine: its right-hand side is one evaluation from the inputs (compare the \
+                 FMU's \"from the inputs\" rows above), its cruising step is the step alone, \
+                 without FMI calls or outputs, and its sine steer is that of the section \
+                 below (gear 4, pedal 0.0885), not the one of the table at the top."
+            );
         }
         if self.c_section.is_some() {
             let _ = writeln!(

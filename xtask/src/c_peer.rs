@@ -165,12 +165,29 @@ pub struct Comparison {
     /// Instructions per communication step under callgrind, or why they were
     /// not counted.
     pub instructions: Result<Vec<Instructions>, String>,
+    /// The C bench's figures that the targets of BENCHMARKS.md have a match
+    /// for, medians over the rounds.
+    pub c_figures: CFigures,
     /// The command lines run, relative to the workspace root.
     pub commands: Vec<String>,
     /// The costliest functions per communication step of the sine steer (by
     /// their own instructions, callgrind_annotate's exclusive cost), for the
     /// FMU and for the C code, where the profiles could be annotated.
     pub top_functions: Vec<(&'static str, Vec<(String, f64)>)>,
+}
+
+/// The C bench's own figures [s] beside which the FMU's targets read: what
+/// the same algorithm takes on the machine of the run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CFigures {
+    /// One right-hand side from the inputs, Pacejka tyres.
+    pub rhs_pacejka: f64,
+    /// One right-hand side from the inputs, AT tyres.
+    pub rhs_at: f64,
+    /// One 1 ms step, cruising.
+    pub step_cruise: f64,
+    /// The 60 s sine steer.
+    pub maneuver: f64,
 }
 
 /// One maneuver's wall time per communication step [s], the median over the
@@ -273,11 +290,14 @@ pub fn compare(
     let (mut c_cruise, mut c_sine, mut fmu_cruise, mut fmu_sine) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut c_sine_state, mut fmu_sine_state) = (Vec::new(), Vec::new());
+    let (mut c_rhs_pacejka, mut c_rhs_at) = (Vec::new(), Vec::new());
     for round in 0..rounds {
         let c = KeyValues::parse(&process::capture_stdout(&mut Command::new(&bench))?);
         c_cruise.push(c.value("step_cruise_ns")? * 1e-9);
         c_sine.push(c.value("maneuver_s")? / SINE_STEPS as f64);
         c_sine_state = c.values("final_state")?.to_vec();
+        c_rhs_pacejka.push(c.value("rhs_pacejka_ns")? * 1e-9);
+        c_rhs_at.push(c.value("rhs_at_ns")? * 1e-9);
         let f = KeyValues::parse(&process::capture_stdout(
             &mut drivers.fmu_command("time", 0, false),
         )?);
@@ -294,6 +314,12 @@ pub fn compare(
         );
     }
     let load_average = load_before.zip(self::load_average());
+    let c_figures = CFigures {
+        rhs_pacejka: median(c_rhs_pacejka),
+        rhs_at: median(c_rhs_at),
+        step_cruise: median(c_cruise.clone()),
+        maneuver: median(c_sine.clone()) * SINE_STEPS as f64,
+    };
     let wall = vec![
         WallTime::of("cruising", c_cruise, fmu_cruise),
         WallTime::of("60 s sine steer", c_sine, fmu_sine),
@@ -370,6 +396,7 @@ pub fn compare(
         load_average,
         agreement,
         instructions,
+        c_figures,
         commands,
         top_functions,
     };
@@ -1042,6 +1069,12 @@ mod tests {
                 WallTime::of("60 s sine steer", vec![2.0e-6; 3], vec![1.0e-6; 3]),
             ],
             load_average: Some((0.5, 1.25)),
+            c_figures: CFigures {
+                rhs_pacejka: 300e-9,
+                rhs_at: 180e-9,
+                step_cruise: 1.0e-6,
+                maneuver: 0.12,
+            },
             agreement: vec![Agreement {
                 maneuver: "cruising",
                 largest_relative_difference: 2.5e-14,
