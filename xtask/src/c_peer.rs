@@ -858,11 +858,14 @@ impl Comparison {
         let _ = writeln!(
             md,
             "The C code is `{PERF_LIMIT}` beside the workspace (not part of the repository): the \
-             same model (equations of motion I, Pacejka tyres) and the same Dormand–Prince 5(4) \
-             integrator, written plainly, compiled with `gcc -std=c99 -O2`. It is called without \
-             an FMI layer and reads no outputs. The FMU is the packaged binary, driven natively \
-             as an importer does: at each 1 ms communication point `fmi2SetReal` of the inputs \
-             that change, `fmi2DoStep`, and `fmi2GetReal` of all {} Real outputs.\n",
+             same model (equations of motion I, Pacejka tyres) and Dormand–Prince 5(4), the \
+             FMU's integrator before it chose its pair by the tolerance, written plainly, \
+             compiled with `gcc -std=c99 -O2`. It is called without an FMI layer and reads no \
+             outputs. The FMU is the packaged binary, driven natively as an importer does: at \
+             each 1 ms communication point `fmi2SetReal` of the inputs that change, \
+             `fmi2DoStep`, and `fmi2GetReal` of all {} Real outputs. At the tolerance here the \
+             FMU takes Bogacki–Shampine 3(2) ([Work and precision](#work-and-precision)): fewer \
+             right-hand sides per step, counted in \"The same work\" below.\n",
             self.outputs
         );
         let _ = writeln!(
@@ -955,7 +958,9 @@ impl Comparison {
             md,
             "\nOver 60 000 communication steps each, from the drivers in `benches/peer/` run \
              natively; the FMU's counts are the sums of the solver statistics it logs after \
-             each step (category logAll). The end states are x, y, v, beta, psi and w_z.\n"
+             each step (category logAll). The end states are x, y, v, beta, psi and w_z; where \
+             the right-hand sides differ, the integrators do, and the end states differ by \
+             their errors.\n"
         );
         let _ = writeln!(md, "### Commands\n");
         for command in &self.commands {
