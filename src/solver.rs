@@ -171,8 +171,13 @@ impl Method {
     /// with errors far below the tolerance, where a fifth-order pair spends
     /// six; tighter, it needs more steps than Tsitouras 5(4), which at the
     /// same evaluations as Dormand–Prince 5(4) errs a fifth as much.
+    ///
+    /// A build for the benchmarks' comparison of the pairs pins one with
+    /// [`Self::PINNED`]; the FMUs `cargo xtask fmu` packages pin none.
     pub fn for_tolerance(relative: f64) -> Method {
-        if relative >= Self::LOW_ORDER_DOWN_TO {
+        if let Some(pinned) = Self::PINNED {
+            pinned
+        } else if relative >= Self::LOW_ORDER_DOWN_TO {
             Method::BogackiShampine32
         } else {
             Method::Tsitouras54
@@ -183,6 +188,17 @@ impl Method {
     /// takes the third-order pair.
     pub const LOW_ORDER_DOWN_TO: f64 = 1e-6;
 
+    /// The pair a build takes at every tolerance, named at compile time by
+    /// the environment variable `SINGLETRACK_PAIR` (`BS3`, `DP5` or `Tsit5`;
+    /// any other value fails the build); `None` when it is unset.
+    pub const PINNED: Option<Method> = match option_env!("SINGLETRACK_PAIR") {
+        None => None,
+        Some(name) if same_str(name, "BS3") => Some(Method::BogackiShampine32),
+        Some(name) if same_str(name, "DP5") => Some(Method::DormandPrince54),
+        Some(name) if same_str(name, "Tsit5") => Some(Method::Tsitouras54),
+        Some(_) => panic!("SINGLETRACK_PAIR must name a pair, BS3, DP5 or Tsit5, or be unset"),
+    };
+
     /// The name the documentation and the benchmarks give the pair.
     pub fn name(self) -> &'static str {
         match self {
@@ -191,6 +207,22 @@ impl Method {
             Method::Tsitouras54 => "Tsitouras 5(4)",
         }
     }
+}
+
+/// Whether two strings are equal, in a constant (`str`'s `==` is not `const`).
+const fn same_str(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
 }
 
 /// An embedded explicit Runge–Kutta pair with `S` stages whose last stage is

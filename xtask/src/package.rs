@@ -88,6 +88,10 @@ pub struct Archives {
     pub fmi3: PathBuf,
 }
 
+/// The compile-time variable that pins the FMU's integrator to one pair
+/// (`singletrack::solver::Method::PINNED`), for the bench's builds alone.
+pub const PAIR_VARIABLE: &str = "SINGLETRACK_PAIR";
+
 /// Builds the library of every FMU of the workspace ([`fmus::ALL`]) for
 /// every platform of `selection`, checks each binary, writes the two
 /// archives of each FMU from the same binaries (and, beside the FMI 2.0
@@ -97,6 +101,13 @@ pub fn package_fmu(
     workspace: &Workspace,
     selection: Selection,
 ) -> Result<[Archives; fmus::ALL.len()], String> {
+    if let Some(pair) = std::env::var_os(PAIR_VARIABLE) {
+        return Err(format!(
+            "{PAIR_VARIABLE} is set (to {}), which would pin the integrator's pair in the \
+             packaged FMUs; unset it to package them (the bench sets it only for its own builds)",
+            pair.to_string_lossy()
+        ));
+    }
     let platforms = selection.platforms()?;
     cross_build::install_tools(workspace, &platforms)?;
     // Read first, so that a broken model description fails before the builds.

@@ -23,6 +23,7 @@ use std::process::Command;
 
 use crate::c_peer::{self, KeyValues};
 use crate::fmi2_types::fmi2ValueReference;
+use crate::package;
 use crate::packaged_fmu::PackagedFmu;
 use crate::process;
 use crate::workspace::Workspace;
@@ -41,27 +42,16 @@ pub const C_ABSOLUTE_PER_RELATIVE: f64 = 1e-2;
 
 const DRIVER: &str = "work_precision";
 
-/// How the pairs compared when the choice by tolerance was made: one build
-/// of the FMU per pair on this maneuver (evaluations and errors are the same
-/// bits on every run, so they need no repetition).
+/// The pairs compared, by the name `SINGLETRACK_PAIR` takes and the one
+/// the documentation gives.
+pub const PAIRS: [(&str, &str); 3] = [
+    ("BS3", "Bogacki–Shampine 3(2)"),
+    ("DP5", "Dormand–Prince 5(4)"),
+    ("Tsit5", "Tsitouras 5(4)"),
+];
+
+/// Why the tolerance chooses the pair it does, after the table of the pairs.
 const CHOICE: &str = "
-The pair the FMU takes is chosen by the tolerance (`Method::for_tolerance` in `src/solver.rs`). \
-When the choice was made, one build of the FMU per pair on this maneuver gave (evaluations per \
-simulated second, error):
-
-| step | tolerance | Bogacki–Shampine 3(2) | Dormand–Prince 5(4) | Tsitouras 5(4) |
-|---:|---:|---:|---:|---:|
-| 1 ms | 1e-3 … 1e-6 | 4000, 5.8e-9 | 7000, 9.8e-15 | 7000, 9.6e-15 |
-| 1 ms | 1e-7, 1e-8 | 4000, 5.8e-9 | 7000, 9.8e-15 | 7000, 9.6e-15 |
-| 1 ms | 1e-9 | 4926, 4.1e-9 | 7000, 9.8e-15 | 7000, 9.6e-15 |
-| 1 ms | 1e-10 | 8496, 4.0e-10 | 7000, 9.8e-15 | 7000, 9.6e-15 |
-| 10 ms | 1e-3 … 1e-5 | 400, 5.9e-6 | 700, 1.0e-10 | 700, 1.9e-11 |
-| 10 ms | 1e-6 | 494, 4.4e-6 | 700, 1.0e-10 | 700, 1.9e-11 |
-| 10 ms | 1e-7 | 850, 4.3e-7 | 700, 1.0e-10 | 700, 1.9e-11 |
-| 10 ms | 1e-8 | 1518, 4.5e-8 | 701, 1.0e-10 | 701, 1.9e-11 |
-| 10 ms | 1e-9 | 2988, 4.5e-9 | 701, 1.0e-10 | 701, 1.9e-11 |
-| 10 ms | 1e-10 | 6145, 4.6e-10 | 958, 5.1e-11 | 701, 1.9e-11 |
-
 Every 1 ms communication step is one integrator step at these tolerances: the third-order pair \
 spends 4 evaluations on it (the first, as the input changed, and 3 stages), a fifth-order pair 7, \
 and the third order's error stays below the tolerance down to 1e-8 (at 10 ms it is a few times \
@@ -75,7 +65,8 @@ const STATES: [&str; 6] = ["x", "y", "v", "beta", "psi", "w_z"];
 /// One point of the diagram.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Point {
-    /// "FMU" or "C".
+    /// "FMU", "C", or a pair of [`PAIRS`] in a build of the FMU that takes it
+    /// at every tolerance.
     pub peer: &'static str,
     pub step: f64,
     pub tolerance: f64,
@@ -125,6 +116,10 @@ pub fn measure(
     let list =
         |vrs: &[fmi2ValueReference]| vrs.iter().map(u32::to_string).collect::<Vec<_>>().join(",");
     let runs = runs.clamp(1, 31).to_string();
+    let pinned = PAIRS
+        .iter()
+        .map(|&(pair, _)| pinned_binary(workspace, pair).map(|binary| (pair, binary)))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut points = Vec::new();
     for step in STEPS {
         let reference = reference(workspace, python, step)?;
@@ -140,16 +135,22 @@ pub fn measure(
                     .arg(format!("{tolerance:e}"));
                 command
             };
+            let of_fmu = |binary: &Path| {
+                let mut command = common("fmu");
+                command
+                    .arg(binary)
+                    .arg(&fmu.description.guid)
+                    .args(&inputs)
+                    .arg(list(&outputs))
+                    .arg(list(&states));
+                command
+            };
             let mut c = common("c");
             c.arg(format!("{:e}", tolerance * C_ABSOLUTE_PER_RELATIVE));
-            let mut f = common("fmu");
-            f.arg(&binary)
-                .arg(&fmu.description.guid)
-                .args(&inputs)
-                .arg(list(&outputs))
-                .arg(list(&states));
-            for (peer, command) in [("FMU", &mut f), ("C", &mut c)] {
-                let values = KeyValues::parse(&process::capture_stdout(command)?);
+            let mut peers = vec![("FMU", of_fmu(&binary)), ("C", c)];
+            peers.extend(pinned.iter().map(|(pair, binary)| (*pair, of_fmu(binary))));
+            for (peer, mut command) in peers {
+                let values = KeyValues::parse(&process::capture_stdout(&mut command)?);
                 let point = Point {
                     peer,
                     step,
@@ -159,7 +160,7 @@ pub fn measure(
                     error: values.value("error")?,
                 };
                 println!(
-                    "{peer:>3}, step {step:e} s, tolerance {tolerance:e}: {:.3} ms/s, {:.0} evaluations/s, error {:.2e}",
+                    "{peer:>5}, step {step:e} s, tolerance {tolerance:e}: {:.3} ms/s, {:.0} evaluations/s, error {:.2e}",
                     1e3 * point.cost,
                     point.evaluations,
                     point.error
@@ -169,6 +170,43 @@ pub fn measure(
         }
     }
     Ok(Some(points))
+}
+
+/// The FMU's binary with its integrator pinned to `pair` at every tolerance
+/// (`SINGLETRACK_PAIR`, read when the crate compiles), built like the
+/// packaged one into `target/perf-limit/pairs/` and kept there as
+/// `SingleTrack-<pair>.so`: one cargo run per pair, each rebuilding the FMU
+/// crate alone.
+fn pinned_binary(workspace: &Workspace, pair: &str) -> Result<PathBuf, String> {
+    let target_dir = c_peer::output_dir(workspace).join("pairs");
+    let mut cargo = workspace.cargo();
+    cargo
+        .args([
+            "rustc",
+            "--release",
+            "--package",
+            crate::workspace::FMU_PACKAGE,
+            "--lib",
+            "--crate-type",
+            "cdylib",
+            "--target-dir",
+        ])
+        .arg(&target_dir)
+        .env(package::PAIR_VARIABLE, pair);
+    process::run(&mut cargo)?;
+    let built = target_dir.join("release").join(format!(
+        "lib{}.so",
+        crate::workspace::FMU_PACKAGE.replace('-', "_")
+    ));
+    let kept = target_dir.join(format!("SingleTrack-{pair}.so"));
+    fs::copy(&built, &kept).map_err(|e| {
+        format!(
+            "could not copy {} to {}: {e}",
+            built.display(),
+            kept.display()
+        )
+    })?;
+    Ok(kept)
 }
 
 /// The reference solution on the grid of `step`: `target/bench/work_precision_reference_<step>.csv`,
@@ -202,7 +240,7 @@ fn reference(workspace: &Workspace, python: &Path, step: f64) -> Result<PathBuf,
 pub fn plot(workspace: &Workspace, python: &Path, points: &[Point]) -> Result<bool, String> {
     let csv = workspace.bench_dir().join("work_precision.csv");
     let mut text = String::from("peer,step_s,tolerance,cost_s_per_s,evaluations_per_s,error\n");
-    for p in points {
+    for p in points.iter().filter(|p| p.peer == "FMU" || p.peer == "C") {
         let _ = writeln!(
             text,
             "{},{:e},{:e},{:e},{:e},{:e}",
@@ -243,6 +281,47 @@ fn cost_at_error(points: &[Point], peer: &str, step: f64, error: f64) -> Option<
             (a.cost.ln() + s * (b.cost.ln() - a.cost.ln())).exp()
         })
     })
+}
+
+/// The table of the pairs, each in a build that takes it at every
+/// tolerance: evaluations per simulated second and error per step and
+/// tolerance (empty without those points).
+fn pairs_table(points: &[Point]) -> String {
+    let find = |peer: &str, step: f64, tolerance: f64| {
+        points
+            .iter()
+            .find(|p| p.peer == peer && p.step == step && p.tolerance == tolerance)
+    };
+    if !PAIRS
+        .iter()
+        .all(|&(pair, _)| points.iter().any(|p| p.peer == pair))
+    {
+        return String::new();
+    }
+    let mut text = String::from(
+        "\nThe pair the FMU takes is chosen by the tolerance (`Method::for_tolerance` in \
+         `src/solver.rs`). Each pair alone, in a build of the FMU that takes it at every \
+         tolerance (`SINGLETRACK_PAIR`; evaluations per simulated second, error):\n\n| step | tolerance |",
+    );
+    for (_, name) in PAIRS {
+        let _ = write!(text, " {name} |");
+    }
+    text.push_str("\n|---:|---:|---:|---:|---:|\n");
+    for step in STEPS {
+        for tolerance in TOLERANCES {
+            let _ = write!(text, "| {} ms | {tolerance:.0e} |", step * 1e3);
+            for (pair, _) in PAIRS {
+                match find(pair, step, tolerance) {
+                    Some(p) => {
+                        let _ = write!(text, " {:.0}, {:.1e} |", p.evaluations, p.error);
+                    }
+                    None => text.push_str(" – |"),
+                }
+            }
+            text.push('\n');
+        }
+    }
+    text
 }
 
 /// The section "Work and precision" of `BENCHMARKS.md`: `points` as a table,
@@ -302,6 +381,7 @@ pub fn markdown(points: Option<&[Point]>, figure: bool) -> String {
             );
         }
     }
+    text.push_str(&pairs_table(points));
     text.push_str(CHOICE);
     text.push_str(
         "\nThe last column is what the C code would pay for the FMU's error (its cost interpolated \
@@ -342,12 +422,12 @@ mod tests {
     }
 
     #[test]
-    fn the_section_has_a_row_per_step_and_tolerance_with_both_peers() {
-        let points: Vec<Point> = STEPS
-            .iter()
-            .flat_map(|&step| {
-                TOLERANCES.iter().flat_map(move |&tolerance| {
-                    ["FMU", "C"].map(|peer| Point {
+    fn the_section_has_a_row_per_step_and_tolerance_with_both_peers_and_one_per_pair() {
+        let peers = ["FMU", "C"].into_iter().chain(PAIRS.map(|(pair, _)| pair));
+        let points: Vec<Point> = peers
+            .flat_map(|peer| {
+                STEPS.iter().flat_map(move |&step| {
+                    TOLERANCES.iter().map(move |&tolerance| Point {
                         peer,
                         step,
                         tolerance,
@@ -358,15 +438,24 @@ mod tests {
                 })
             })
             .collect();
+        let rows = |text: &str| {
+            text.lines()
+                .filter(|l| l.starts_with("| 1") && l.contains(" ms |"))
+                .count()
+        };
         let text = markdown(Some(&points), true);
         assert!(text.starts_with(SECTION));
-        let measured = &text[..text.find("The pair the FMU takes").unwrap()];
-        let rows = measured
-            .lines()
-            .filter(|l| l.starts_with("| 1") && l.contains(" ms |"))
-            .count();
-        assert_eq!(rows, STEPS.len() * TOLERANCES.len());
+        let (measured, pairs) = text.split_at(text.find("The pair the FMU takes").unwrap());
+        assert_eq!(rows(measured), STEPS.len() * TOLERANCES.len());
+        assert_eq!(rows(pairs), STEPS.len() * TOLERANCES.len());
+        assert!(pairs.contains("| 10 ms | 1e-7 | 4000, 1.0e-7 | 4000, 1.0e-7 | 4000, 1.0e-7 |"));
         assert!(text.contains("benches/work_precision.png"));
+        // without the pinned builds' points there is no table of the pairs
+        let peers_only: Vec<Point> = points
+            .into_iter()
+            .filter(|p| p.peer == "FMU" || p.peer == "C")
+            .collect();
+        assert!(!markdown(Some(&peers_only), true).contains("The pair the FMU takes"));
         assert!(markdown(None, false).contains("Not measured"));
     }
 }
