@@ -1,10 +1,14 @@
 /* The FMI 2.0 types and function types the drivers of this folder use,
  * declared as the FMI 2.0 standard's fmi2TypesPlatform.h and
- * fmi2FunctionTypes.h declare them (only what the drivers call). */
+ * fmi2FunctionTypes.h declare them (only what the drivers call), and the
+ * two helpers both drivers load a binary and read their arguments with. */
 #ifndef FMI2_API_H
 #define FMI2_API_H
 
+#include <dlfcn.h>
 #include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
 
 typedef void *fmi2Component;
 typedef unsigned int fmi2ValueReference;
@@ -30,5 +34,31 @@ typedef int (*get_real_fn)(fmi2Component, const fmi2ValueReference *, size_t,
 typedef int (*set_integer_fn)(fmi2Component, const fmi2ValueReference *,
                               size_t, const int *);
 typedef int (*do_step_fn)(fmi2Component, double, double, int);
+
+/* Reads a comma-separated list of value references into `vrs`; how many. */
+static inline size_t parse_list(const char *text, fmi2ValueReference *vrs,
+                                size_t max)
+{
+    size_t n = 0;
+    while (*text && n < max) {
+        char *end;
+        vrs[n++] = (fmi2ValueReference)strtoul(text, &end, 10);
+        if (end == text)
+            break;
+        text = *end == ',' ? end + 1 : end;
+    }
+    return n;
+}
+
+/* The function `name` that `library` exports; else `program` says so and exits. */
+static inline void *symbol(const char *program, void *library, const char *name)
+{
+    void *f = dlsym(library, name);
+    if (!f) {
+        fprintf(stderr, "%s: the binary does not export %s\n", program, name);
+        exit(1);
+    }
+    return f;
+}
 
 #endif

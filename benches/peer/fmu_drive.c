@@ -129,30 +129,6 @@ static double median(double *x, int n)
     return x[n / 2];
 }
 
-/* Reads a comma-separated list of value references into `vrs`. */
-static size_t parse_list(const char *text, fmi2ValueReference *vrs, size_t max)
-{
-    size_t n = 0;
-    while (*text && n < max) {
-        char *end;
-        vrs[n++] = (fmi2ValueReference)strtoul(text, &end, 10);
-        if (end == text)
-            break;
-        text = *end == ',' ? end + 1 : end;
-    }
-    return n;
-}
-
-static void *symbol(void *library, const char *name)
-{
-    void *f = dlsym(library, name);
-    if (!f) {
-        fprintf(stderr, "fmu_drive: the binary does not export %s\n", name);
-        exit(1);
-    }
-    return f;
-}
-
 /* The functions the driver calls besides the stepping. */
 static instantiate_fn instantiate;
 static setup_fn setup;
@@ -248,15 +224,15 @@ int main(int argc, char **argv)
         fprintf(stderr, "fmu_drive: %s\n", dlerror());
         return 1;
     }
-    instantiate = (instantiate_fn)symbol(library, "fmi2Instantiate");
-    setup = (setup_fn)symbol(library, "fmi2SetupExperiment");
-    enter = (lifecycle_fn)symbol(library, "fmi2EnterInitializationMode");
-    leave = (lifecycle_fn)symbol(library, "fmi2ExitInitializationMode");
-    set_integer = (set_integer_fn)symbol(library, "fmi2SetInteger");
-    free_instance = (free_fn)symbol(library, "fmi2FreeInstance");
-    set_real = (set_real_fn)symbol(library, "fmi2SetReal");
-    get_real = (get_real_fn)symbol(library, "fmi2GetReal");
-    do_step = (do_step_fn)symbol(library, "fmi2DoStep");
+    instantiate = (instantiate_fn)symbol("fmu_drive", library, "fmi2Instantiate");
+    setup = (setup_fn)symbol("fmu_drive", library, "fmi2SetupExperiment");
+    enter = (lifecycle_fn)symbol("fmu_drive", library, "fmi2EnterInitializationMode");
+    leave = (lifecycle_fn)symbol("fmu_drive", library, "fmi2ExitInitializationMode");
+    set_integer = (set_integer_fn)symbol("fmu_drive", library, "fmi2SetInteger");
+    free_instance = (free_fn)symbol("fmu_drive", library, "fmi2FreeInstance");
+    set_real = (set_real_fn)symbol("fmu_drive", library, "fmi2SetReal");
+    get_real = (get_real_fn)symbol("fmu_drive", library, "fmi2GetReal");
+    do_step = (do_step_fn)symbol("fmu_drive", library, "fmi2DoStep");
 
     double y[STATES];
     if (timing) {

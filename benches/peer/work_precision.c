@@ -174,29 +174,6 @@ static void logger(void *env, const char *instance, int status,
         accepted += a, rejected += r, evaluations += e;
 }
 
-static size_t parse_list(const char *text, fmi2ValueReference *vrs, size_t max)
-{
-    size_t n = 0;
-    while (*text && n < max) {
-        char *end;
-        vrs[n++] = (fmi2ValueReference)strtoul(text, &end, 10);
-        if (end == text)
-            break;
-        text = *end == ',' ? end + 1 : end;
-    }
-    return n;
-}
-
-static void *symbol(void *library, const char *name)
-{
-    void *f = dlsym(library, name);
-    if (!f) {
-        fprintf(stderr, "work_precision: the binary does not export %s\n", name);
-        exit(1);
-    }
-    return f;
-}
-
 static void run_fmu(int runs, double rtol, char **argv)
 {
     void *library = dlopen(argv[0], RTLD_NOW | RTLD_LOCAL);
@@ -218,15 +195,15 @@ static void run_fmu(int runs, double rtol, char **argv)
         if (position[i] == n_outputs)
             die("a state is not among the outputs");
     }
-    instantiate_fn instantiate = (instantiate_fn)symbol(library, "fmi2Instantiate");
-    setup_fn setup = (setup_fn)symbol(library, "fmi2SetupExperiment");
-    lifecycle_fn enter = (lifecycle_fn)symbol(library, "fmi2EnterInitializationMode");
-    lifecycle_fn leave = (lifecycle_fn)symbol(library, "fmi2ExitInitializationMode");
-    set_integer_fn set_integer = (set_integer_fn)symbol(library, "fmi2SetInteger");
-    free_fn free_instance = (free_fn)symbol(library, "fmi2FreeInstance");
-    set_real_fn set_real = (set_real_fn)symbol(library, "fmi2SetReal");
-    get_real_fn get_real = (get_real_fn)symbol(library, "fmi2GetReal");
-    do_step_fn do_step = (do_step_fn)symbol(library, "fmi2DoStep");
+    instantiate_fn instantiate = (instantiate_fn)symbol("work_precision", library, "fmi2Instantiate");
+    setup_fn setup = (setup_fn)symbol("work_precision", library, "fmi2SetupExperiment");
+    lifecycle_fn enter = (lifecycle_fn)symbol("work_precision", library, "fmi2EnterInitializationMode");
+    lifecycle_fn leave = (lifecycle_fn)symbol("work_precision", library, "fmi2ExitInitializationMode");
+    set_integer_fn set_integer = (set_integer_fn)symbol("work_precision", library, "fmi2SetInteger");
+    free_fn free_instance = (free_fn)symbol("work_precision", library, "fmi2FreeInstance");
+    set_real_fn set_real = (set_real_fn)symbol("work_precision", library, "fmi2SetReal");
+    get_real_fn get_real = (get_real_fn)symbol("work_precision", library, "fmi2GetReal");
+    do_step_fn do_step = (do_step_fn)symbol("work_precision", library, "fmi2DoStep");
 
     double t[MAX_RUNS], values[MAX_OUTPUTS];
     /* a first maneuver with logging on for the solver's counts (and to size

@@ -697,7 +697,21 @@ fn count_with(
 /// function it is inlined into). The symbols do not change the generated
 /// code; the counts of the packaged binary are the ones reported.
 fn symbolised_binary(workspace: &Workspace) -> Result<PathBuf, String> {
-    let target_dir = output_dir(workspace).join("symbols");
+    fmu_library(
+        workspace,
+        &output_dir(workspace).join("symbols"),
+        ("CARGO_PROFILE_RELEASE_STRIP", "none"),
+    )
+}
+
+/// The FMU's library built as the packaged one (`cargo rustc --release`,
+/// a cdylib) into `target_dir`, with the environment variable `env` set for
+/// the build: a variant of the packaged binary for a bench.
+pub fn fmu_library(
+    workspace: &Workspace,
+    target_dir: &Path,
+    (variable, value): (&str, &str),
+) -> Result<PathBuf, String> {
     let mut cargo = workspace.cargo();
     cargo
         .args([
@@ -708,8 +722,8 @@ fn symbolised_binary(workspace: &Workspace) -> Result<PathBuf, String> {
             "--lib",
         ])
         .args(["--crate-type", "cdylib", "--target-dir"])
-        .arg(&target_dir)
-        .env("CARGO_PROFILE_RELEASE_STRIP", "none");
+        .arg(target_dir)
+        .env(variable, value);
     process::run(&mut cargo)?;
     let library = target_dir.join("release").join(format!(
         "lib{}.so",

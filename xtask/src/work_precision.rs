@@ -179,25 +179,7 @@ pub fn measure(
 /// crate alone.
 fn pinned_binary(workspace: &Workspace, pair: &str) -> Result<PathBuf, String> {
     let target_dir = c_peer::output_dir(workspace).join("pairs");
-    let mut cargo = workspace.cargo();
-    cargo
-        .args([
-            "rustc",
-            "--release",
-            "--package",
-            crate::workspace::FMU_PACKAGE,
-            "--lib",
-            "--crate-type",
-            "cdylib",
-            "--target-dir",
-        ])
-        .arg(&target_dir)
-        .env(package::PAIR_VARIABLE, pair);
-    process::run(&mut cargo)?;
-    let built = target_dir.join("release").join(format!(
-        "lib{}.so",
-        crate::workspace::FMU_PACKAGE.replace('-', "_")
-    ));
+    let built = c_peer::fmu_library(workspace, &target_dir, (package::PAIR_VARIABLE, pair))?;
     let kept = target_dir.join(format!("SingleTrack-{pair}.so"));
     fs::copy(&built, &kept).map_err(|e| {
         format!(
