@@ -96,12 +96,16 @@ struct Fmu {
 
 impl Fmu {
     fn initialized(start: &[(fmi2ValueReference, f64)]) -> Self {
-        Self::initialized_as(fmi2CoSimulation, start)
+        Self::initialized_as(fmi2CoSimulation, DEFAULT_TOLERANCE, start)
     }
 
     /// Initialised as an instance of `fmu_type`: a Model Exchange one is then
     /// in event mode.
-    fn initialized_as(fmu_type: fmi2Type, start: &[(fmi2ValueReference, f64)]) -> Self {
+    fn initialized_as(
+        fmu_type: fmi2Type,
+        tolerance: f64,
+        start: &[(fmi2ValueReference, f64)],
+    ) -> Self {
         let log = Box::new(Log::default());
         let recording = fmu_test_kit::callbacks(&log);
         // The same C layout, field by field.
@@ -129,7 +133,9 @@ impl Fmu {
         assert!(!c.is_null());
         // SAFETY: a live instance, one element per pointer.
         unsafe {
-            ok(fmi2SetupExperiment(c, fmi2True, 1e-6, 0.0, fmi2False, 0.0));
+            ok(fmi2SetupExperiment(
+                c, fmi2True, tolerance, 0.0, fmi2False, 0.0,
+            ));
             ok(fmi2EnterInitializationMode(c));
             for &(reference, value) in start {
                 ok(fmi2SetReal(c, &reference, 1, &value));
@@ -146,6 +152,9 @@ impl Drop for Fmu {
         unsafe { fmi2FreeInstance(self.c) };
     }
 }
+
+/// The default experiment's relative tolerance.
+const DEFAULT_TOLERANCE: f64 = 1e-6;
 
 /// Values to set, by value reference.
 type Values = &'static [(fmi2ValueReference, f64)];
@@ -210,14 +219,17 @@ fn cruising_cornering_and_creeping_allocate_nothing() {
         (&[(vr::v, 20.0)], &[(vr::phi, 0.3), (vr::delta, 0.1)]),
         (&[(vr::v, 0.6)], &[(vr::phi, 0.02), (vr::delta, 0.2)]),
     ];
-    for (start, inputs) in regimes {
-        let mut fmu = Fmu::initialized(start);
-        for h in [0.001, 0.01, 0.1] {
-            assert_eq!(
-                allocations_while_driving(&mut fmu, inputs, 200, h),
-                0,
-                "start {start:?}, inputs {inputs:?}, steps of {h} s"
-            );
+    // the default tolerance takes Bogacki-Shampine 3(2), 1e-8 Tsitouras 5(4)
+    for tolerance in [DEFAULT_TOLERANCE, 1e-8] {
+        for (start, inputs) in regimes {
+            let mut fmu = Fmu::initialized_as(fmi2CoSimulation, tolerance, start);
+            for h in [0.001, 0.01, 0.1] {
+                assert_eq!(
+                    allocations_while_driving(&mut fmu, inputs, 200, h),
+                    0,
+                    "tolerance {tolerance}, start {start:?}, inputs {inputs:?}, steps of {h} s"
+                );
+            }
         }
     }
 }
@@ -245,7 +257,11 @@ fn stopping_and_pulling_away_allocate_nothing() {
 fn a_model_exchange_solver_loop_through_a_stop_allocates_nothing() {
     // Braking from 3 m/s: explicit Euler steps of 1 ms, the stop found by
     // the event indicator and settled by the event iteration, then held.
-    let fmu = Fmu::initialized_as(fmi2ModelExchange, &[(vr::v, 3.0), (vr::F_B, 8000.0)]);
+    let fmu = Fmu::initialized_as(
+        fmi2ModelExchange,
+        DEFAULT_TOLERANCE,
+        &[(vr::v, 3.0), (vr::F_B, 8000.0)],
+    );
     let c = fmu.c;
     let mut info = std::mem::MaybeUninit::<fmi2EventInfo>::zeroed();
     // SAFETY: a live instance and a place for the event info.
