@@ -165,12 +165,14 @@ impl Method {
     /// The pair for a relative tolerance: Bogacki–Shampine 3(2) from
     /// [`Self::LOW_ORDER_DOWN_TO`] up, Tsitouras 5(4) below. On the
     /// measurements of `BENCHMARKS.md` (section "Work and precision", the
-    /// sine steer at 1 ms and 10 ms communication steps), each reaches the
-    /// smallest error for the cost there: at 1e-6 and looser the third-order
-    /// pair takes one step of three evaluations per 1 ms communication step,
-    /// with errors far below the tolerance, where a fifth-order pair spends
-    /// six; tighter, it needs more steps than Tsitouras 5(4), which at the
-    /// same evaluations as Dormand–Prince 5(4) errs a fifth as much.
+    /// sine steer at 1 ms and 10 ms communication steps): at loose
+    /// tolerances the third-order pair takes one step of three evaluations
+    /// per 1 ms communication step where a fifth-order pair spends six;
+    /// tighter, it needs more steps than Tsitouras 5(4), which at the same
+    /// evaluations as Dormand–Prince 5(4) errs a fifth as much. The default
+    /// experiment's 1e-6 takes Tsitouras 5(4): there the third-order pair
+    /// would err 10^3 to 10^5 times as much, and the accuracy users of the
+    /// default have had (the fifth order's, far below the tolerance) stays.
     ///
     /// A build for the benchmarks' comparison of the pairs pins one with
     /// [`Self::PINNED`]; the FMUs `cargo xtask fmu` packages pin none.
@@ -186,7 +188,7 @@ impl Method {
 
     /// The tightest relative tolerance at which [`Self::for_tolerance`]
     /// takes the third-order pair.
-    pub const LOW_ORDER_DOWN_TO: f64 = 1e-6;
+    pub const LOW_ORDER_DOWN_TO: f64 = 1e-5;
 
     /// The pair a build takes at every tolerance, named at compile time by
     /// the environment variable `SINGLETRACK_PAIR` (`BS3`, `DP5` or `Tsit5`;

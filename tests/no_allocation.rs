@@ -219,8 +219,8 @@ fn cruising_cornering_and_creeping_allocate_nothing() {
         (&[(vr::v, 20.0)], &[(vr::phi, 0.3), (vr::delta, 0.1)]),
         (&[(vr::v, 0.6)], &[(vr::phi, 0.02), (vr::delta, 0.2)]),
     ];
-    // the default tolerance takes Bogacki-Shampine 3(2), 1e-8 Tsitouras 5(4)
-    for tolerance in [DEFAULT_TOLERANCE, 1e-8] {
+    // 1e-5 takes Bogacki-Shampine 3(2), the default 1e-6 Tsitouras 5(4)
+    for tolerance in [1e-5, DEFAULT_TOLERANCE] {
         for (start, inputs) in regimes {
             let mut fmu = Fmu::initialized_as(fmi2CoSimulation, tolerance, start);
             for h in [0.001, 0.01, 0.1] {

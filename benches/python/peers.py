@@ -5,7 +5,7 @@ output grid.
 - `numpy`: the same model in NumPy (tests/python/reference_model.py, written
   from docs/model.md independently of the Rust code), integrated by scipy's
   solve_ivp with RK45 (the Dormand-Prince 5(4) pair; the FMU takes
-  Bogacki-Shampine 3(2) at this tolerance, see BENCHMARKS.md), at
+  Tsitouras 5(4) at this tolerance, see BENCHMARKS.md), at
   rtol = 1e-6 and atol = 1e-6 times each state's nominal, with the steering
   angle sampled at each communication point and held until the next, as the
   FMU sees it, and the states returned on the communication grid.

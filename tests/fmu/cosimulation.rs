@@ -41,12 +41,9 @@ fn global_error_allowance() -> f64 {
 }
 
 /// The same for communication steps of 10 ms and less: they, not the
-/// tolerance, bound the solver's steps, so its error stays below what the
-/// tolerance asks. At the default rtol 1e-6 the pair is Bogacki-Shampine
-/// 3(2), whose third-order error over 3 to 5 s with 1 and 10 ms steps was
-/// measured at most 8e-9 (Dormand-Prince 5(4), taken at that tolerance
-/// before, erred 1.4e-11): rtol / 100 still fails a wrong model by far.
-const SHORT_STEP_ALLOWANCE: f64 = 1e-8;
+/// tolerance, bound the solver's steps, and its error is far below what the
+/// tolerance asks (measured at most 1.4e-11 over 3 to 5 s, with 1 and 10 ms).
+const SHORT_STEP_ALLOWANCE: f64 = 1e-9;
 
 /// Asserts that each state agrees within `rel * (|expected| + nominal)`.
 fn assert_states_close(what: &str, got: [f64; 6], expected: [f64; 6], rel: f64) {

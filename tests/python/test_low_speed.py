@@ -332,18 +332,17 @@ def test_outputs_are_continuous_when_accelerating_through_v_blend_while_steering
     assert not too_big, f"jumps near v_blend at t = {t[crossing]} s (near, elsewhere, size): {too_big}"
 
     # And the values: reference_model's low-speed extension, DOP853 at 1e-12,
-    # against the FMU at the default rtol 1e-6, where the integrator is the
-    # third-order Bogacki-Shampine pair: through v_blend its steps are as long
-    # as the 1 ms communication steps allow, with an error the tolerance
-    # bounds: measured 1.9e-7 of a state's nominal (beta; the fifth-order
-    # pair erred 6e-11); bound the tolerance itself, 1e-6.
+    # against the FMU at the default rtol 1e-6. The 1 ms communication steps
+    # keep the integrator's steps far shorter than its tolerance needs, so
+    # its error is far below it: measured 6e-11 of a state's nominal (beta);
+    # bound 1e-8.
     reference = ref.integrate_extended({**AT_REST, "v": v0, "beta": beta0, "w_z": w_z0},
                                        [(0.0, inputs)], 0.65, p, ref.PACEJKA, t_eval=t)
     errors = {n: float(np.max(np.abs(result[n] - reference[n]))) / NOMINALS[n] for n in STATES}
     report("through v_blend, |FMU - reference| / nominal: "
            + ", ".join(f"{n} {e:.1e}" for n, e in errors.items()))
-    too_large = {n: f"{e:.2e}" for n, e in errors.items() if not e <= 1e-6}
-    assert not too_large, f"through v_blend, |FMU - reference| / nominal above 1e-6: {too_large}"
+    too_large = {n: f"{e:.2e}" for n, e in errors.items() if not e <= 1e-8}
+    assert not too_large, f"through v_blend, |FMU - reference| / nominal above 1e-8: {too_large}"
 
 
 # --- 6. Stop and go --------------------------------------------------------------------

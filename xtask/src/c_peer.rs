@@ -878,8 +878,9 @@ impl Comparison {
              outputs. The FMU is the packaged binary, driven natively as an importer does: at \
              each 1 ms communication point `fmi2SetReal` of the inputs that change, \
              `fmi2DoStep`, and `fmi2GetReal` of all {} Real outputs. At the tolerance here the \
-             FMU takes Bogacki–Shampine 3(2) ([Work and precision](#work-and-precision)): fewer \
-             right-hand sides per step, counted in \"The same work\" below.\n",
+             FMU takes Tsitouras 5(4) ([Work and precision](#work-and-precision)), with as many \
+             right-hand sides per step as Dormand–Prince 5(4) (\"The same work\" below counts \
+             them).\n",
             self.outputs
         );
         let _ = writeln!(

@@ -57,8 +57,12 @@ spends 4 evaluations on it (the first, as the input changed, and 3 stages), a fi
 and the third order's error stays below the tolerance down to 1e-8 (at 10 ms it is a few times \
 the tolerance, as a global error over 10 s may be). From 1e-7 on, at 10 ms, it needs more steps \
 than a fifth-order pair; there Tsitouras 5(4) costs what Dormand–Prince 5(4) \
-costs and errs a fifth as much. Hence Bogacki–Shampine 3(2) at 1e-6 and looser, Tsitouras 5(4) \
-below.
+costs and errs a fifth as much. Hence Bogacki–Shampine 3(2) at 1e-5 and looser, Tsitouras 5(4) \
+below; and Tsitouras 5(4) at the default experiment's 1e-6 too, though the third-order pair would \
+cost 4 evaluations of 7 there at 1 ms: its error would be 10^3 to 10^5 times the fifth order's \
+(at 1 ms, 5.8e-9 against 9.6e-15; at 10 ms, 4.4e-6 against 1.9e-11), and the FMU's reference \
+tests, its systems' closed-loop references and the figures of its README rest on the fifth \
+order's accuracy at the default.
 ";
 const STATES: [&str; 6] = ["x", "y", "v", "beta", "psi", "w_z"];
 
