@@ -1,7 +1,8 @@
 /* The FMI 2.0 types and function types the drivers of this folder use,
  * declared as the FMI 2.0 standard's fmi2TypesPlatform.h and
  * fmi2FunctionTypes.h declare them (only what the drivers call), and the
- * two helpers both drivers load a binary and read their arguments with. */
+ * helpers both drivers load a binary, read their arguments and time runs
+ * with. */
 #ifndef FMI2_API_H
 #define FMI2_API_H
 
@@ -9,6 +10,7 @@
 #include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <time.h>
 
 typedef void *fmi2Component;
 typedef unsigned int fmi2ValueReference;
@@ -59,6 +61,21 @@ static inline void *symbol(const char *program, void *library, const char *name)
         exit(1);
     }
     return f;
+}
+
+/* Monotonic wall-clock time [s]. */
+static inline double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+/* qsort's order of doubles, for the medians of the timed runs. */
+static inline int compare_doubles(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
 }
 
 #endif

@@ -414,8 +414,9 @@ fn load_average() -> Option<f64> {
         .ok()
 }
 
-/// The value references the drivers use, from the model description.
-struct References {
+/// The value references the drivers of `benches/peer/` use, from the model
+/// description.
+pub struct References {
     delta: fmi2ValueReference,
     phi: fmi2ValueReference,
     v: fmi2ValueReference,
@@ -427,7 +428,7 @@ struct References {
 }
 
 impl References {
-    fn of(fmu: &PackagedFmu) -> Result<Self, String> {
+    pub fn of(fmu: &PackagedFmu) -> Result<Self, String> {
         let outputs: Vec<_> = fmu
             .description
             .variables
@@ -447,6 +448,23 @@ impl References {
             outputs,
             states,
         })
+    }
+
+    /// The arguments every driver of the FMU takes after its own: the value
+    /// references of delta, phi, v and gear, then the outputs and the
+    /// states as comma-separated lists.
+    pub fn driver_arguments(&self) -> Vec<String> {
+        let list = |vrs: &[fmi2ValueReference]| {
+            vrs.iter()
+                .map(|vr| vr.to_string())
+                .collect::<Vec<_>>()
+                .join(",")
+        };
+        [self.delta, self.phi, self.v, self.gear]
+            .map(|vr| vr.to_string())
+            .into_iter()
+            .chain([list(&self.outputs), list(&self.states)])
+            .collect()
     }
 }
 
@@ -476,22 +494,13 @@ impl<'a> Drivers<'a> {
     }
 
     fn fmu_command(&self, maneuver: &str, steps: usize, statistics: bool) -> Command {
-        let r = self.references;
-        let list = |vrs: &[fmi2ValueReference]| {
-            vrs.iter()
-                .map(|vr| vr.to_string())
-                .collect::<Vec<_>>()
-                .join(",")
-        };
         let mut command = Command::new(self.fmu);
         command
             .arg(self.binary)
             .arg(&self.guid)
             .arg(maneuver)
             .arg(steps.to_string())
-            .args([r.delta, r.phi, r.v, r.gear].map(|vr| vr.to_string()))
-            .arg(list(&r.outputs))
-            .arg(list(&r.states));
+            .args(self.references.driver_arguments());
         if statistics {
             command.arg("stats");
         }

@@ -22,7 +22,6 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use crate::c_peer::{self, KeyValues};
-use crate::fmi2_types::fmi2ValueReference;
 use crate::package;
 use crate::packaged_fmu::PackagedFmu;
 use crate::process;
@@ -64,7 +63,6 @@ cost 4 evaluations of 7 there at 1 ms: its error would be 10^3 to 10^5 times the
 tests, its systems' closed-loop references and the figures of its README rest on the fifth \
 order's accuracy at the default.
 ";
-const STATES: [&str; 6] = ["x", "y", "v", "beta", "psi", "w_z"];
 
 /// One point of the diagram.
 #[derive(Clone, Debug, PartialEq)]
@@ -102,23 +100,7 @@ pub fn measure(
     let binary = workspace
         .unpacked_binaries()
         .join(format!("{}.so", fmu.model_identifier));
-    let outputs: Vec<fmi2ValueReference> = fmu
-        .description
-        .variables
-        .iter()
-        .filter(|v| v.causality == "output" && v.kind == "Real")
-        .map(|v| v.value_reference)
-        .collect();
-    let states = STATES
-        .iter()
-        .map(|name| fmu.value_reference(name))
-        .collect::<Result<Vec<_>, _>>()?;
-    let inputs = ["delta", "phi", "v", "gear"]
-        .iter()
-        .map(|name| fmu.value_reference(name).map(|vr| vr.to_string()))
-        .collect::<Result<Vec<_>, _>>()?;
-    let list =
-        |vrs: &[fmi2ValueReference]| vrs.iter().map(u32::to_string).collect::<Vec<_>>().join(",");
+    let references = c_peer::References::of(&fmu)?.driver_arguments();
     let runs = runs.clamp(1, 31).to_string();
     let pinned = PAIRS
         .iter()
@@ -144,9 +126,7 @@ pub fn measure(
                 command
                     .arg(binary)
                     .arg(&fmu.description.guid)
-                    .args(&inputs)
-                    .arg(list(&outputs))
-                    .arg(list(&states));
+                    .args(&references);
                 command
             };
             let mut c = common("c");
